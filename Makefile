@@ -1,0 +1,31 @@
+# tiago_routine — the commands users run. Every target sets up what is missing first.
+SHELL := /bin/bash
+.DEFAULT_GOAL := help
+ENV := source tools/env.sh &&
+PYTEST_ARGS ?=
+
+.PHONY: help setup test unit rostest lint run clean
+
+help:  ## list the targets
+	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
+
+setup:  ## install apt + pip packages and build the catkin workspace (idempotent)
+	@tools/setup.sh
+
+test: setup  ## run every test: pytest unit tests and every rostest (test/*.test)
+	@$(ENV) python -m pytest $(PYTEST_ARGS)
+
+unit: setup  ## run only the tests that need no ROS master
+	@$(ENV) python -m pytest -m "not ros" $(PYTEST_ARGS)
+
+rostest: setup  ## run only the rostest integration tests
+	@$(ENV) python -m pytest -m ros $(PYTEST_ARGS)
+
+lint: setup  ## ruff
+	@$(ENV) ruff check . && ruff format --check .
+
+run: setup  ## run what exists of the routine (see README)
+	@$(ENV) tools/run.sh
+
+clean:  ## remove the catkin workspace (the venv stays)
+	rm -rf .catkin

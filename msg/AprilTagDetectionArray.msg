@@ -1,0 +1,3 @@
+# Stand-in for apriltag_ros/AprilTagDetectionArray (same fields).
+std_msgs/Header header
+AprilTagDetection[] detections

@@ -1,0 +1,18 @@
+"""Python packages of tiago_routine for catkin_python_setup(): the routine and the MuJoCo bridge."""
+
+from catkin_pkg.python_setup import generate_distutils_setup
+from setuptools import setup
+
+setup(
+    **generate_distutils_setup(
+        packages=[
+            "tiago_routine",
+            "tiago_routine.nodes",
+            "tiago_routine.operations",
+            "tiago_routine.models",
+            "tiago_routine.util",
+            "sim_bridge",
+        ],
+        package_dir={"tiago_routine": "src/tiago_routine", "sim_bridge": "sim_bridge"},
+    )
+)

@@ -1,0 +1,17 @@
+"""The package's exceptions: one base class, so callers can catch everything the routine raises.
+
+Each error carries a human-readable reason that names the bad value and, where it helps, the
+valid ones; nodes put that reason into logs and action results.
+"""
+
+
+class TiagoRoutineError(Exception):
+    """Base class of every error raised by tiago_routine."""
+
+
+class ConfigError(TiagoRoutineError):
+    """A configuration file, parameter or scenario is malformed."""
+
+
+class InvalidOrderError(ConfigError):
+    """An order of object ids is not a permutation of the known ids."""

@@ -1,0 +1,1 @@
+"""Containers for the task's entities (objects, obstacles, tables, navigation poses)."""

@@ -1,0 +1,1 @@
+"""ROS communication: each module wires one node's topics, services and actions to operations."""

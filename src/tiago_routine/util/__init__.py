@@ -1,0 +1,1 @@
+"""General helpers: geometry, parsing, trees, paths."""

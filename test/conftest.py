@@ -1,0 +1,72 @@
+"""Shared pytest fixtures: a real roscore on a free port for tests that need a master."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+MASTER_START_TIMEOUT_S = 20.0
+
+
+def pytest_sessionstart(session: pytest.Session) -> None:
+    """Fail fast, with the fix, when pytest runs outside the project's environment."""
+    try:
+        import rospy  # noqa: F401
+
+        import tiago_routine.msg  # noqa: F401
+    except ImportError as error:
+        pytest.exit(
+            f"cannot import ROS or the generated messages ({error}); "
+            "run 'make test', or 'source tools/env.sh' first",
+            returncode=3,
+        )
+
+
+def free_port() -> int:
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        return sock.getsockname()[1]
+
+
+@pytest.fixture
+def ros_env(tmp_path: Path) -> Iterator[dict[str, str]]:
+    """Start a roscore on a free loopback port; yield the environment that talks to it."""
+    import rosgraph
+
+    port = free_port()
+    env = dict(os.environ)
+    env.update(
+        ROS_MASTER_URI=f"http://localhost:{port}",
+        ROS_HOSTNAME="localhost",
+        ROS_HOME=str(tmp_path / "ros_home"),
+        ROS_LOG_DIR=str(tmp_path / "ros_log"),
+    )
+    core = subprocess.Popen(
+        [shutil.which("roscore") or "roscore", "-p", str(port)],
+        env=env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + MASTER_START_TIMEOUT_S
+    master = rosgraph.Master("/pytest", master_uri=env["ROS_MASTER_URI"])
+    while not master.is_online():
+        if time.monotonic() > deadline or core.poll() is not None:
+            core.kill()
+            pytest.fail(f"roscore did not come up on port {port}")
+        time.sleep(0.1)
+    try:
+        yield env
+    finally:
+        core.terminate()
+        try:
+            core.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            core.kill()
