@@ -28,4 +28,4 @@ run: setup  ## run what exists of the routine (see README)
 	@$(ENV) tools/run.sh
 
 clean:  ## remove the catkin workspace (the venv stays)
-	rm -rf .catkin
+	@source tools/paths.sh && echo "removing $$TR_WS" && rm -rf "$$TR_WS"

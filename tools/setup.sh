@@ -1,16 +1,15 @@
 #!/usr/bin/env bash
 # One-command set-up of tiago_routine on Debian 12: apt packages, the Python venv, the catkin
 # workspace. Idempotent: every step is skipped when its inputs have not changed since it last
-# succeeded (stamps in .catkin/stamps), so a second run takes a second or two.
+# succeeded (stamps in the workspace's stamps/), so a second run takes a second or two.
 #
 #   tools/setup.sh            set up whatever is missing
 #   FORCE=1 tools/setup.sh    redo every step
 set -euo pipefail
 shopt -s nullglob
 
-ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-VENV="$ROOT/.venv"
-WS="$ROOT/.catkin"
+source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
+ROOT=$TR_ROOT VENV=$TR_VENV WS=$TR_WS
 STAMPS="$WS/stamps"
 APT_LIST="$ROOT/deps/apt.txt"
 SYSTEM_PYTHON=/usr/bin/python3

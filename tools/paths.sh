@@ -1,0 +1,7 @@
+# Where set-up puts things; sourced by setup.sh and env.sh (one definition of each path).
+# The catkin workspace lives outside the source tree: its src/tiago_routine links back to this
+# repository, and a workspace inside the tree would make rosrun's `find -L` see the build
+# space's copies of every script. One workspace per checkout, keyed by the checkout's path.
+TR_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)
+TR_VENV="$TR_ROOT/.venv"
+TR_WS="${TIAGO_ROUTINE_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/tiago_routine/ws-$(printf %s "$TR_ROOT" | sha256sum | cut -c1-12)}"
