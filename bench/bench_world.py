@@ -15,11 +15,11 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
+import mujoco
 
-from sim_bridge.scenario import load_scenario  # noqa: E402
-from sim_bridge.sensors import CameraRenderer, LaserScanner  # noqa: E402
-from sim_bridge.world import build_world  # noqa: E402
+from sim_bridge.scenario import load_scenario
+from sim_bridge.sensors import CameraRenderer, LaserScanner
+from sim_bridge.world import build_world
 
 
 def timed(function, repeats: int) -> list[float]:

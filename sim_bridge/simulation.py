@@ -1,0 +1,294 @@
+"""Simulation: the robot's controllers and sensors on one MuJoCo world, with no ROS in it.
+
+The bridge node drives it from its physics loop and its ROS callbacks; tests drive it directly.
+All access goes through ``lock`` (an RLock): the physics loop holds it while stepping, ROS
+callbacks while they read or change the state.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import yaml
+
+from sim_bridge.base_drive import BaseLimits, DiffDriveCommand, Odometry
+from sim_bridge.constants import ROBOT_NAME
+from sim_bridge.sensors import LaserScanner
+from sim_bridge.tiago import BASE_JOINTS
+from sim_bridge.trajectory import (
+    ActiveTrajectory,
+    ControllerSpec,
+    Outcome,
+    TrajectoryPoint,
+    validate_trajectory,
+)
+from sim_bridge.world import ATTACH_LINK, World
+from tiago_routine.util.paths import config_file
+
+PREEMPTED = Outcome(code=1, message="preempted")  # not a control_msgs code: the caller's word
+
+
+@dataclass
+class TrajectoryHandle:
+    """One trajectory's progress, shared between the physics loop and an action server."""
+
+    controller: str
+    trajectory: ActiveTrajectory
+    done: threading.Event = field(default_factory=threading.Event)
+    outcome: Outcome | None = None
+    desired: np.ndarray | None = None
+    actual: np.ndarray | None = None
+    velocity: np.ndarray | None = None
+
+    def finish(self, outcome: Outcome) -> None:
+        self.outcome = outcome
+        self.done.set()
+
+
+def load_controller_specs(model: mujoco.MjModel) -> tuple[dict[str, ControllerSpec], dict]:
+    """Controller specs from config/controllers.yaml, limits from the compiled model."""
+    config = yaml.safe_load(config_file("controllers.yaml").read_text())
+    specs = {}
+    for name, entry in config["controllers"].items():
+        joints = tuple(entry["joints"])
+        specs[name] = ControllerSpec(
+            name=name,
+            joints=joints,
+            limits={j: tuple(float(v) for v in model.joint(j).range) for j in joints},
+            goal_tolerance=float(entry["goal_tolerance"]),
+            goal_time=float(entry["goal_time"]),
+            stall_velocity=entry.get("stall_velocity"),
+            stall_time=float(entry.get("stall_time", 0.1)),
+        )
+    return specs, config["mobile_base_controller"]
+
+
+class Simulation:
+    """Physics, controllers, odometry and sensors of one world."""
+
+    def __init__(self, world: World, seed: int | None = None) -> None:
+        self.world = world
+        self.model = world.model
+        self.data = world.make_data()
+        self.lock = threading.RLock()
+        self.controllers, base_config = load_controller_specs(self.model)
+        self.drive = DiffDriveCommand(BaseLimits.from_config(base_config))
+        drift = world.scenario.odometry
+        self.odometry = Odometry(
+            linear_scale_error=float(drift.get("linear_scale_error", 0.0)),
+            angular_scale_error=float(drift.get("angular_scale_error", 0.0)),
+        )
+        self.laser = LaserScanner(self.model)
+        self.laser_noise = world.scenario.laser_noise_stddev
+        self.rng = np.random.default_rng(seed)
+        self._active: dict[str, TrajectoryHandle | None] = dict.fromkeys(self.controllers)
+        self._qpos = {j: self.model.joint(j).qposadr[0] for j in self._all_joints()}
+        self._dof = {j: self.model.joint(j).dofadr[0] for j in self._all_joints()}
+        self._servo = {
+            j: self.model.actuator(f"{j}_position").id
+            for spec in self.controllers.values()
+            for j in spec.joints
+        }
+        self._base_servo = [self.model.actuator(f"{j}_velocity").id for j in BASE_JOINTS]
+        self.joint_names = [j for spec in self.controllers.values() for j in spec.joints]
+
+    def _all_joints(self) -> list[str]:
+        return [
+            self.model.joint(i).name
+            for i in range(self.model.njnt)
+            if self.model.jnt_type[i] != mujoco.mjtJoint.mjJNT_FREE
+        ]
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    # --- stepping -------------------------------------------------------------------------------
+    def step(self, count: int = 1) -> None:
+        """Advance physics by ``count`` steps, running the controllers at every step."""
+        dt = self.model.opt.timestep
+        with self.lock:
+            for _ in range(count):
+                self._apply_base(dt)
+                for handle in self._active.values():
+                    if handle is not None:
+                        self._apply_trajectory(handle)
+                mujoco.mj_step(self.model, self.data)
+                linear, angular = self.base_velocity()
+                self.odometry.integrate(linear, angular, dt)
+                for name, handle in self._active.items():
+                    if handle is not None:
+                        self._judge(name, handle)
+
+    def _apply_base(self, dt: float) -> None:
+        linear, angular = self.drive.update(self.time + dt, dt)
+        yaw = self.data.qpos[self._qpos["base_yaw_joint"]]
+        targets = (linear * math.cos(yaw), linear * math.sin(yaw), angular)
+        for actuator, target in zip(self._base_servo, targets, strict=True):
+            self.data.ctrl[actuator] = target
+
+    def _apply_trajectory(self, handle: TrajectoryHandle) -> None:
+        desired, _ = handle.trajectory.desired(self.time + self.model.opt.timestep)
+        for joint, value in zip(handle.trajectory.spec.joints, desired, strict=True):
+            self.data.ctrl[self._servo[joint]] = value
+        handle.desired = desired
+
+    def _judge(self, name: str, handle: TrajectoryHandle) -> None:
+        joints = handle.trajectory.spec.joints
+        handle.actual = np.array([self.data.qpos[self._qpos[j]] for j in joints])
+        handle.velocity = np.array([self.data.qvel[self._dof[j]] for j in joints])
+        outcome = handle.trajectory.check(self.time, handle.actual, handle.velocity)
+        if outcome is not None:
+            if not outcome.ok:
+                self._hold(joints)
+            self._active[name] = None
+            handle.finish(outcome)
+
+    def _hold(self, joints) -> None:
+        for joint in joints:
+            self.data.ctrl[self._servo[joint]] = self.data.qpos[self._qpos[joint]]
+
+    # --- controllers ----------------------------------------------------------------------------
+    def start_trajectory(
+        self,
+        controller: str,
+        joint_names: list[str],
+        points: list[TrajectoryPoint],
+        path_tolerance: dict | None = None,
+        goal_tolerance: dict | None = None,
+        goal_time_tolerance: float = 0.0,
+    ) -> TrajectoryHandle | Outcome:
+        """Start a trajectory (replacing the controller's current one) or return why not."""
+        spec = self.controllers[controller]
+        names = list(path_tolerance or {}) + list(goal_tolerance or {})
+        rejection = validate_trajectory(spec, joint_names, points, names)
+        if rejection is not None:
+            return rejection
+        with self.lock:
+            current = np.array([self.data.qpos[self._qpos[j]] for j in spec.joints])
+            trajectory = ActiveTrajectory.start(
+                spec,
+                joint_names,
+                points,
+                self.time,
+                current,
+                path_tolerance,
+                goal_tolerance,
+                goal_time_tolerance,
+            )
+            self.cancel(controller)
+            handle = TrajectoryHandle(controller, trajectory)
+            self._active[controller] = handle
+            return handle
+
+    def cancel(self, controller: str) -> None:
+        """Stop a controller's trajectory where the joints are now."""
+        with self.lock:
+            handle = self._active[controller]
+            if handle is not None:
+                self._active[controller] = None
+                self._hold(self.controllers[controller].joints)
+                handle.finish(PREEMPTED)
+
+    # --- state ----------------------------------------------------------------------------------
+    def joint_state(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """Names, positions, velocities and efforts of every robot joint with a controller."""
+        with self.lock:
+            positions = np.array([self.data.qpos[self._qpos[j]] for j in self.joint_names])
+            velocities = np.array([self.data.qvel[self._dof[j]] for j in self.joint_names])
+            efforts = np.array([self.data.qfrc_actuator[self._dof[j]] for j in self.joint_names])
+        return self.joint_names, positions, velocities, efforts
+
+    def base_pose(self) -> tuple[float, float, float]:
+        """Ground truth (x, y, yaw) of base_footprint in the world (map) frame."""
+        return tuple(float(self.data.qpos[self._qpos[j]]) for j in BASE_JOINTS)
+
+    def base_velocity(self) -> tuple[float, float]:
+        """Measured forward and angular velocity of the base."""
+        yaw = self.data.qpos[self._qpos["base_yaw_joint"]]
+        vx, vy, wz = (self.data.qvel[self._dof[j]] for j in BASE_JOINTS)
+        return float(vx * math.cos(yaw) + vy * math.sin(yaw)), float(wz)
+
+    def scan(self) -> np.ndarray:
+        with self.lock:
+            return self.laser.scan(self.data, self.laser_noise, self.rng)
+
+    # --- ground truth and scene control (tests and reports) --------------------------------------
+    def model_names(self) -> list[str]:
+        return [ROBOT_NAME, *self.world.object_bodies.values()]
+
+    def model_pose(self, name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """World position, (w, x, y, z) quaternion, linear and angular velocity of a model."""
+        body = "base_footprint" if name == ROBOT_NAME else name
+        if body != "base_footprint" and name not in self.world.object_bodies.values():
+            raise KeyError(f"unknown model {name!r}; models: {self.model_names()}")
+        with self.lock:
+            view = self.data.body(body)
+            velocity = np.zeros(6)
+            mujoco.mj_objectVelocity(
+                self.model, self.data, mujoco.mjtObj.mjOBJ_BODY, view.id, velocity, 0
+            )
+            return view.xpos.copy(), view.xquat.copy(), velocity[3:].copy(), velocity[:3].copy()
+
+    def set_model_pose(self, name: str, position, quaternion) -> None:
+        """Teleport a model (the robot: its planar pose from position x, y and the yaw)."""
+        with self.lock:
+            if name == ROBOT_NAME:
+                w, x, y, z = quaternion
+                yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+                before = self.base_pose()
+                for joint, value in zip(BASE_JOINTS, (position[0], position[1], yaw), strict=True):
+                    self.data.qpos[self._qpos[joint]] = value
+                    self.data.qvel[self._dof[joint]] = 0.0
+                self.drive.stop()
+                self.odometry.follow_teleport(before, self.base_pose())
+            elif name in self.world.object_bodies.values():
+                joint = self.model.joint(f"{name}_joint")
+                self.data.qpos[joint.qposadr[0] : joint.qposadr[0] + 7] = [*position, *quaternion]
+                self.data.qvel[joint.dofadr[0] : joint.dofadr[0] + 6] = 0.0
+            else:
+                raise KeyError(f"unknown model {name!r}; models: {self.model_names()}")
+            mujoco.mj_forward(self.model, self.data)
+
+    def reset(self) -> None:
+        """Back to the scenario's start; sim time keeps running (tf and actionlib stay sane)."""
+        with self.lock:
+            now = self.data.time
+            before = self.base_pose()
+            for controller in self.controllers:
+                self.cancel(controller)
+            for body in self.world.welds:
+                self.world.detach(self.data, body)
+            self.world.reset(self.data)
+            self.data.time = now
+            self.drive.stop()
+            self.odometry.follow_teleport(before, self.base_pose())
+
+    def attach(self, model_1: str, link_1: str, model_2: str, link_2: str) -> tuple[bool, str]:
+        """gazebo_ros_link_attacher's attach: the robot's gripper and an object, either order."""
+        pair = {(model_1, link_1), (model_2, link_2)}
+        robot = [p for p in pair if p[0] == ROBOT_NAME]
+        held = [p for p in pair if p[0] != ROBOT_NAME]
+        if len(robot) != 1 or len(held) != 1:
+            return False, f"attach needs {ROBOT_NAME!r} and one object, got {sorted(pair)}"
+        if robot[0][1] not in (ATTACH_LINK, "arm_7_link", "gripper_grasping_frame"):
+            return False, f"the robot attaches at {ATTACH_LINK!r}, not {robot[0][1]!r}"
+        if held[0][0] not in self.world.welds:
+            return False, f"unknown object {held[0][0]!r}; objects: {sorted(self.world.welds)}"
+        with self.lock:
+            self.world.attach(self.data, held[0][0])
+        return True, f"{held[0][0]} attached to {ATTACH_LINK}"
+
+    def detach(self, model_1: str, link_1: str, model_2: str, link_2: str) -> tuple[bool, str]:
+        """Detach always works for a known object (a no-op if it was not attached)."""
+        names = [m for m in (model_1, model_2) if m in self.world.welds]
+        if not names:
+            return False, f"no known object in ({model_1!r}, {model_2!r})"
+        with self.lock:
+            for name in names:
+                self.world.detach(self.data, name)
+        return True, f"{', '.join(names)} detached"
