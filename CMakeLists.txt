@@ -28,6 +28,8 @@ add_service_files(FILES
   Attach.srv
   GetModelState.srv
   SetModelState.srv
+  # Sim control for tests (no gazebo counterpart with an argument).
+  StepSimulation.srv
 )
 add_action_files(FILES
   Navigation.action

@@ -464,3 +464,14 @@ def add_tiago(spec: mujoco.MjSpec, parent: mujoco.MjsBody) -> RobotHandles:
     for first, second in EXCLUDED_PAIRS:
         spec.add_exclude(bodyname1=first, bodyname2=second)
     return handles
+
+
+def robot_description_xml() -> str:
+    """MJCF of the robot alone (no world, no objects): what goes on ``/robot_description_mjcf``
+    for the routine's kinematic model, as URDF goes on ``robot_description``."""
+    spec = mujoco.MjSpec()
+    spec.modelname = "tiago"
+    spec.compiler.degree = False
+    add_tiago(spec, spec.worldbody)
+    spec.compile()
+    return spec.to_xml()

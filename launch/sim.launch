@@ -1,0 +1,22 @@
+<launch>
+  <!-- The MuJoCo simulator bridge: TIAGo's ROS 1 interface on the scenario's world. -->
+  <arg name="scenario" default="default" doc="scenario file or name under config/scenarios"/>
+  <arg name="seed" default="" doc="randomize the scenario with this seed; empty = as written"/>
+  <arg name="real_time_factor" default="1.0" doc="1.0 = real time, 0 = as fast as possible"/>
+  <arg name="camera" default="true" doc="render the head camera (RGB, depth, camera_info)"/>
+  <arg name="noise" default="true" doc="laser noise as the scenario says (false: none)"/>
+  <arg name="gui" default="false" doc="MuJoCo's passive viewer (needs a display)"/>
+  <arg name="enable_sim_control" default="false"
+       doc="offer /sim/set_model_state and /sim/reset (tests and benchmarks)"/>
+
+  <param name="/use_sim_time" value="true"/>
+  <node pkg="tiago_routine" type="sim_bridge" name="sim_bridge" output="screen" required="true">
+    <param name="scenario" value="$(arg scenario)"/>
+    <param name="seed" value="$(arg seed)" type="str"/>
+    <param name="real_time_factor" value="$(arg real_time_factor)"/>
+    <param name="camera" value="$(arg camera)"/>
+    <param name="noise" value="$(arg noise)"/>
+    <param name="gui" value="$(arg gui)"/>
+    <param name="enable_sim_control" value="$(arg enable_sim_control)"/>
+  </node>
+</launch>

@@ -1,0 +1,631 @@
+"""SimBridge: TIAGo's ROS 1 interface on the MuJoCo simulation (the gazebo_ros stand-in).
+
+Offers what a Gazebo TIAGo offers: ``/clock`` from MuJoCo's time, ``/joint_states``, ``/tf``
+and ``/tf_static``, ``/scan``, the Xtion's RGB, depth and camera_info, the base's odometry and
+``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper, the link
+attacher, and (for tests and reports, with ``~enable_sim_control``) pause/step/reset and ground
+truth. Physics runs in the main loop and never waits for the camera, which renders a copy of
+the state in its own thread (its GL context belongs to that thread).
+
+Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
+(bool), camera_rate, laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps
+per /clock message), noise (bool: laser noise as the scenario says, or none),
+enable_sim_control (bool).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import threading
+import time
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import actionlib
+import mujoco
+import numpy as np
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import Pose, TransformStamped, Twist
+from nav_msgs.msg import Odometry as OdometryMsg
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
+from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
+from tf2_msgs.msg import TFMessage
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
+
+from sim_bridge.scenario import load_scenario
+from sim_bridge.sensors import CameraRenderer
+from sim_bridge.simulation import PREEMPTED, Simulation, TrajectoryHandle
+from sim_bridge.tiago import robot_description_xml
+from sim_bridge.trajectory import TrajectoryPoint
+from sim_bridge.world import build_world
+from tiago_routine.msg import (
+    FollowJointTrajectoryAction,
+    FollowJointTrajectoryFeedback,
+    FollowJointTrajectoryResult,
+    ModelStates,
+)
+from tiago_routine.srv import (
+    Attach,
+    AttachResponse,
+    GetModelState,
+    GetModelStateResponse,
+    SetModelState,
+    SetModelStateResponse,
+    StepSimulation,
+    StepSimulationResponse,
+)
+
+CAMERA_FRAME = "xtion_rgb_optical_frame"
+LASER_FRAME = "base_laser_link"
+DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
+FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
+MAX_STEP_REQUEST = 100000
+
+
+def _stamp(sim_time: float) -> rospy.Time:
+    return rospy.Time.from_sec(sim_time)
+
+
+def _pose_msg(position, quaternion) -> Pose:
+    pose = Pose()
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
+    w, x, y, z = (float(v) for v in quaternion)
+    pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = w, x, y, z
+    return pose
+
+
+def _transform(parent: str, child: str, position, quaternion, stamp) -> TransformStamped:
+    message = TransformStamped()
+    message.header.stamp = stamp
+    message.header.frame_id = parent
+    message.child_frame_id = child
+    t = message.transform
+    t.translation.x, t.translation.y, t.translation.z = (float(v) for v in position)
+    w, x, y, z = (float(v) for v in quaternion)
+    t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z = w, x, y, z
+    return message
+
+
+def _relative_poses(data: mujoco.MjData, parents: np.ndarray, children: np.ndarray):
+    """Poses of bodies ``children`` in their ``parents``' frames, vectorized: positions (n, 3)
+    and (w, x, y, z) quaternions (n, 4)."""
+    rotations = data.xmat[parents].reshape(-1, 3, 3)
+    positions = np.einsum("nji,nj->ni", rotations, data.xpos[children] - data.xpos[parents])
+    p, c = data.xquat[parents], data.xquat[children]
+    pw, pv = p[:, :1], -p[:, 1:]  # conjugate of the parent's rotation
+    cw, cv = c[:, :1], c[:, 1:]
+    w = pw * cw - np.sum(pv * cv, axis=1, keepdims=True)
+    v = pw * cv + cw * pv + np.cross(pv, cv)
+    return positions, np.hstack([w, v])
+
+
+class FrameTree:
+    """The robot's body tree as tf frames: which transforms are static, which move."""
+
+    def __init__(self, model: mujoco.MjModel, root: str = "base_footprint") -> None:
+        root_id = model.body(root).id
+        self.static: list[tuple[int, int]] = []
+        self.moving: list[tuple[int, int]] = []
+        self.names = {}
+        for body in range(model.nbody):
+            ancestor, inside = body, False
+            while ancestor != 0:
+                if ancestor == root_id:
+                    inside = True
+                    break
+                ancestor = model.body_parentid[ancestor]
+            if not inside or body == root_id:
+                continue
+            parent = int(model.body_parentid[body])
+            self.names[body], self.names[parent] = model.body(body).name, model.body(parent).name
+            (self.moving if model.body_jntnum[body] > 0 else self.static).append((parent, body))
+
+    def transforms(self, data: mujoco.MjData, pairs, stamp) -> list[TransformStamped]:
+        parents = np.array([p for p, _ in pairs], dtype=int)
+        children = np.array([c for _, c in pairs], dtype=int)
+        positions, quaternions = _relative_poses(data, parents, children)
+        return [
+            _transform(self.names[p], self.names[c], positions[i], quaternions[i], stamp)
+            for i, (p, c) in enumerate(pairs)
+        ]
+
+
+class CameraThread(threading.Thread):
+    """Renders the head camera from copies of the state and publishes RGB, depth and info."""
+
+    def __init__(self, sim: Simulation, publishers: dict) -> None:
+        super().__init__(name="camera", daemon=True)
+        self.sim = sim
+        self.publishers = publishers
+        self.request = threading.Event()
+        self.idle = threading.Event()
+        self.idle.set()
+        self._qpos = np.zeros(sim.model.nq)
+        self._time = 0.0
+        self.render_seconds = 0.0
+        self.frames = 0
+        self.gl_renderer = "unknown"
+        self.ready = threading.Event()
+
+    def submit(self, data: mujoco.MjData) -> bool:
+        """Hand over the current state if the renderer is free; never blocks physics."""
+        if not self.idle.is_set():
+            return False
+        self.idle.clear()
+        self._qpos[:] = data.qpos
+        self._time = float(data.time)
+        self.request.set()
+        return True
+
+    def run(self) -> None:
+        renderer = CameraRenderer(self.sim.model)
+        try:
+            from OpenGL import GL
+
+            self.gl_renderer = GL.glGetString(GL.GL_RENDERER).decode()
+        except Exception as error:
+            self.gl_renderer = f"unknown ({error})"
+        self.ready.set()
+        data = mujoco.MjData(self.sim.model)
+        info = self._camera_info(renderer)
+        while not rospy.is_shutdown():
+            if not self.request.wait(timeout=0.5):
+                continue
+            self.request.clear()
+            start = time.perf_counter()
+            data.qpos[:] = self._qpos
+            mujoco.mj_kinematics(self.sim.model, data)
+            mujoco.mj_camlight(self.sim.model, data)  # camera poses: not part of kinematics
+            stamp = _stamp(self._time)
+            rgb = renderer.rgb(data)
+            depth = renderer.depth(data)
+            depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
+            self.render_seconds = time.perf_counter() - start
+            self.frames += 1
+            info.header.stamp = stamp
+            self.publishers["rgb"].publish(self._image(rgb, "rgb8", stamp))
+            self.publishers["info"].publish(info)
+            self.publishers["depth"].publish(self._image(depth, "32FC1", stamp))
+            self.publishers["depth_info"].publish(info)
+            self.idle.set()
+        renderer.close()
+
+    @staticmethod
+    def _image(array: np.ndarray, encoding: str, stamp) -> Image:
+        image = Image()
+        image.header.stamp = stamp
+        image.header.frame_id = CAMERA_FRAME
+        image.height, image.width = array.shape[:2]
+        image.encoding = encoding
+        image.is_bigendian = 0
+        image.step = array.strides[0]
+        image.data = np.ascontiguousarray(array).tobytes()
+        return image
+
+    @staticmethod
+    def _camera_info(renderer: CameraRenderer) -> CameraInfo:
+        k = renderer.intrinsics()
+        info = CameraInfo()
+        info.header.frame_id = CAMERA_FRAME
+        info.width, info.height = renderer.width, renderer.height
+        info.distortion_model = "plumb_bob"
+        info.D = [0.0] * 5
+        info.K = k.reshape(-1).tolist()
+        info.R = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
+        info.P = np.hstack([k, np.zeros((3, 1))]).reshape(-1).tolist()
+        return info
+
+
+class ControllerServer:
+    """One controller's FollowJointTrajectory action server and command topic."""
+
+    def __init__(self, bridge: SimBridge, name: str) -> None:
+        self.bridge = bridge
+        self.name = name
+        self.server = actionlib.SimpleActionServer(
+            f"/{name}/follow_joint_trajectory",
+            FollowJointTrajectoryAction,
+            execute_cb=self.execute,
+            auto_start=False,
+        )
+        self.server.start()
+        rospy.Subscriber(f"/{name}/command", JointTrajectory, self.command, queue_size=1)
+
+    def _start(self, trajectory: JointTrajectory, goal=None) -> TrajectoryHandle | object:
+        points = [
+            TrajectoryPoint(tuple(p.positions), tuple(p.velocities), p.time_from_start.to_sec())
+            for p in trajectory.points
+        ]
+        path = {t.name: t.position for t in (goal.path_tolerance if goal else []) if t.position > 0}
+        final = {
+            t.name: t.position for t in (goal.goal_tolerance if goal else []) if t.position > 0
+        }
+        goal_time = goal.goal_time_tolerance.to_sec() if goal else 0.0
+        return self.bridge.sim.start_trajectory(
+            self.name, list(trajectory.joint_names), points, path, final, goal_time
+        )
+
+    def command(self, trajectory: JointTrajectory) -> None:
+        started = self._start(trajectory)
+        if not isinstance(started, TrajectoryHandle):
+            rospy.logerr("%s/command: %s", self.name, started.message)
+
+    def execute(self, goal) -> None:
+        started = self._start(goal.trajectory, goal)
+        result = FollowJointTrajectoryResult()
+        if not isinstance(started, TrajectoryHandle):
+            result.error_code, result.error_string = started.code, started.message
+            rospy.logwarn("%s: goal refused: %s", self.name, started.message)
+            self.server.set_aborted(result, started.message)
+            return
+        handle = started
+        while not handle.done.wait(FEEDBACK_PERIOD_S):
+            if self.server.is_preempt_requested() or rospy.is_shutdown():
+                self.bridge.sim.cancel(self.name)
+                break
+            self._feedback(handle)
+        outcome = handle.outcome
+        if outcome is PREEMPTED or outcome is None:
+            result.error_string = "preempted"
+            self.server.set_preempted(result, "preempted")
+            return
+        result.error_code, result.error_string = outcome.code, outcome.message
+        if outcome.ok:
+            self.server.set_succeeded(result, outcome.message)
+        else:
+            rospy.logwarn("%s: %s", self.name, outcome.message)
+            self.server.set_aborted(result, outcome.message)
+
+    def _feedback(self, handle: TrajectoryHandle) -> None:
+        if handle.actual is None or handle.desired is None:
+            return
+        feedback = FollowJointTrajectoryFeedback()
+        feedback.header.stamp = _stamp(self.bridge.sim.time)
+        feedback.joint_names = list(handle.trajectory.spec.joints)
+        feedback.desired = JointTrajectoryPoint(positions=handle.desired.tolist())
+        feedback.actual = JointTrajectoryPoint(
+            positions=handle.actual.tolist(), velocities=handle.velocity.tolist()
+        )
+        feedback.error = JointTrajectoryPoint(positions=(handle.desired - handle.actual).tolist())
+        self.server.publish_feedback(feedback)
+
+
+class SimBridge:
+    """Wires a Simulation to ROS; ``run`` is the physics loop."""
+
+    def __init__(self) -> None:
+        seed = rospy.get_param("~seed", "")
+        seed = None if seed in ("", None) else int(seed)
+        scenario = load_scenario(rospy.get_param("~scenario", "default"), seed=seed)
+        start = time.perf_counter()
+        self.world = build_world(scenario)
+        rospy.loginfo(
+            "sim_bridge: scenario %s built in %.2f s", scenario.name, time.perf_counter() - start
+        )
+        self.sim = Simulation(self.world, seed=seed)
+        if not rospy.get_param("~noise", True):
+            self.sim.laser_noise = 0.0
+        self.rtf_target = float(rospy.get_param("~real_time_factor", 1.0))
+        self.clock_steps = max(1, int(rospy.get_param("~clock_steps", 10)))
+        self.periods = {
+            "joint_states": 1.0 / float(rospy.get_param("~joint_state_rate", 50.0)),
+            "tf": 1.0 / float(rospy.get_param("~tf_rate", 50.0)),
+            "scan": 1.0 / float(rospy.get_param("~laser_rate", 10.0)),
+            "camera": 1.0 / float(rospy.get_param("~camera_rate", 10.0)),
+            "model_states": 0.1,
+        }
+        self.next_due = dict.fromkeys(self.periods, 0.0)
+        self.camera_on = bool(rospy.get_param("~camera", scenario.camera))
+        self.paused = False
+        self.pending_steps = 0
+        self.frames = FrameTree(self.sim.model)
+        rospy.set_param("/robot_description_mjcf", robot_description_xml())
+
+        self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
+        self.joint_pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
+        self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100)
+        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
+        self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=5)
+        self.odom_pub = rospy.Publisher("/mobile_base_controller/odom", OdometryMsg, queue_size=10)
+        self.model_states_pub = rospy.Publisher("/sim/model_states", ModelStates, queue_size=2)
+        self.diagnostics_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=2)
+        self.camera_publishers = {
+            "rgb": rospy.Publisher("/xtion/rgb/image_raw", Image, queue_size=2),
+            "info": rospy.Publisher("/xtion/rgb/camera_info", CameraInfo, queue_size=2),
+            "depth": rospy.Publisher("/xtion/depth_registered/image_raw", Image, queue_size=2),
+            "depth_info": rospy.Publisher(
+                "/xtion/depth_registered/camera_info", CameraInfo, queue_size=2
+            ),
+        }
+        self.camera = CameraThread(self.sim, self.camera_publishers)
+        if self.camera_on:
+            self.camera.start()
+            if self.camera.ready.wait(30.0):
+                level = rospy.logwarn if "llvmpipe" in self.camera.gl_renderer else rospy.loginfo
+                level(
+                    "sim_bridge: camera renders with %s%s",
+                    self.camera.gl_renderer,
+                    " (software rendering: slow)" if level is rospy.logwarn else "",
+                )
+        rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, self.on_cmd_vel, queue_size=5)
+        self.controllers = [ControllerServer(self, n) for n in self.sim.controllers]
+        rospy.Service("/link_attacher_node/attach", Attach, self.on_attach)
+        rospy.Service("/link_attacher_node/detach", Attach, self.on_detach)
+        rospy.Service("/sim/pause", Empty, self.on_pause)
+        rospy.Service("/sim/unpause", Empty, self.on_unpause)
+        rospy.Service("/sim/step", StepSimulation, self.on_step)
+        rospy.Service("/sim/info", Trigger, self.on_info)
+        rospy.Service("/sim/get_model_state", GetModelState, self.on_get_model_state)
+        self.sim_control = bool(rospy.get_param("~enable_sim_control", False))
+        rospy.Service("/sim/set_model_state", SetModelState, self.on_set_model_state)
+        rospy.Service("/sim/reset", Trigger, self.on_reset)
+        self.measured_rtf = 0.0
+        self.step_seconds = 0.0
+        self.viewer = self._open_viewer() if rospy.get_param("~gui", False) else None
+
+    def _open_viewer(self):
+        """MuJoCo's passive viewer when a display exists; headless (with a warning) otherwise."""
+        if not os.environ.get("DISPLAY"):
+            rospy.logwarn("sim_bridge: gui requested but no DISPLAY; running headless")
+            return None
+        import mujoco.viewer
+
+        return mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
+
+    # --- callbacks ---------------------------------------------------------------------------
+    def on_cmd_vel(self, twist: Twist) -> None:
+        self.sim.drive.command(twist.linear.x, twist.angular.z, self.sim.time)
+
+    def on_attach(self, request) -> AttachResponse:
+        ok, reason = self.sim.attach(
+            request.model_name_1, request.link_name_1, request.model_name_2, request.link_name_2
+        )
+        (rospy.loginfo if ok else rospy.logwarn)("attach: %s", reason)
+        return AttachResponse(ok=ok)
+
+    def on_detach(self, request) -> AttachResponse:
+        ok, reason = self.sim.detach(
+            request.model_name_1, request.link_name_1, request.model_name_2, request.link_name_2
+        )
+        (rospy.loginfo if ok else rospy.logwarn)("detach: %s", reason)
+        return AttachResponse(ok=ok)
+
+    def on_pause(self, _request) -> EmptyResponse:
+        self.paused = True
+        return EmptyResponse()
+
+    def on_unpause(self, _request) -> EmptyResponse:
+        self.paused = False
+        return EmptyResponse()
+
+    def on_step(self, request) -> StepSimulationResponse:
+        if not self.paused:
+            return StepSimulationResponse(success=False, message="not paused: call /sim/pause")
+        if not 0 < request.steps <= MAX_STEP_REQUEST:
+            return StepSimulationResponse(
+                success=False, message=f"steps must be 1..{MAX_STEP_REQUEST}"
+            )
+        self.pending_steps += request.steps
+        return StepSimulationResponse(success=True, message=f"{request.steps} steps queued")
+
+    def on_info(self, _request) -> TriggerResponse:
+        scenario = self.world.scenario
+        info = {
+            "scenario": scenario.name,
+            "seed": scenario.seed,
+            "sim_time": self.sim.time,
+            "real_time_factor_target": self.rtf_target,
+            "real_time_factor": self.measured_rtf,
+            "paused": self.paused,
+            "gl_renderer": self.camera.gl_renderer,
+            "camera": self.camera_on,
+            "models": self.sim.model_names(),
+        }
+        return TriggerResponse(success=True, message=json.dumps(info))
+
+    def on_get_model_state(self, request) -> GetModelStateResponse:
+        response = GetModelStateResponse()
+        response.header.stamp = _stamp(self.sim.time)
+        response.header.frame_id = request.relative_entity_name or "world"
+        if request.relative_entity_name not in ("", "world", "map"):
+            response.status_message = "only the world frame is supported ('', 'world', 'map')"
+            return response
+        try:
+            position, quaternion, linear, angular = self.sim.model_pose(request.model_name)
+        except KeyError as error:
+            response.status_message = str(error)
+            return response
+        response.pose = _pose_msg(position, quaternion)
+        response.twist.linear.x, response.twist.linear.y, response.twist.linear.z = linear
+        response.twist.angular.x, response.twist.angular.y, response.twist.angular.z = angular
+        response.success = True
+        response.status_message = "ok"
+        return response
+
+    def on_set_model_state(self, request) -> SetModelStateResponse:
+        if not self.sim_control:
+            return SetModelStateResponse(False, "sim control is off (~enable_sim_control)")
+        state = request.model_state
+        if state.reference_frame not in ("", "world", "map"):
+            return SetModelStateResponse(False, "only the world frame is supported")
+        p, q = state.pose.position, state.pose.orientation
+        values = [p.x, p.y, p.z, q.w, q.x, q.y, q.z]
+        norm = math.sqrt(q.w**2 + q.x**2 + q.y**2 + q.z**2)
+        if not all(math.isfinite(v) for v in values) or norm < 1e-9:
+            return SetModelStateResponse(False, f"invalid pose {values}")
+        try:
+            self.sim.set_model_pose(
+                state.model_name, (p.x, p.y, p.z), (q.w / norm, q.x / norm, q.y / norm, q.z / norm)
+            )
+        except KeyError as error:
+            return SetModelStateResponse(False, str(error))
+        return SetModelStateResponse(True, f"{state.model_name} moved")
+
+    def on_reset(self, _request) -> TriggerResponse:
+        if not self.sim_control:
+            return TriggerResponse(False, "sim control is off (~enable_sim_control)")
+        self.sim.reset()
+        return TriggerResponse(True, "scene reset to the scenario; sim time keeps running")
+
+    # --- publishing ----------------------------------------------------------------------------
+    def publish_static(self) -> None:
+        stamp = _stamp(self.sim.time)
+        with self.sim.lock:
+            transforms = self.frames.transforms(self.sim.data, self.frames.static, stamp)
+        self.tf_static_pub.publish(TFMessage(transforms=transforms))
+
+    def _due(self, name: str, now: float) -> bool:
+        if now + 1e-9 < self.next_due[name]:
+            return False
+        self.next_due[name] = max(self.next_due[name] + self.periods[name], now)
+        return True
+
+    def publish_due(self) -> None:
+        now = self.sim.time
+        stamp = _stamp(now)
+        self.clock_pub.publish(Clock(clock=stamp))
+        if self._due("joint_states", now):
+            names, positions, velocities, efforts = self.sim.joint_state()
+            message = JointState(
+                name=names,
+                position=positions.tolist(),
+                velocity=velocities.tolist(),
+                effort=efforts.tolist(),
+            )
+            message.header.stamp = stamp
+            self.joint_pub.publish(message)
+        if self._due("tf", now):
+            self._publish_tf_and_odom(stamp)
+        if self._due("scan", now):
+            self._publish_scan(stamp)
+        if self._due("model_states", now) and self.model_states_pub.get_num_connections():
+            self._publish_model_states()
+        if (
+            self.camera_on
+            and self._due("camera", now)
+            and any(p.get_num_connections() for p in self.camera_publishers.values())
+        ):
+            with self.sim.lock:
+                self.camera.submit(self.sim.data)
+
+    def _publish_tf_and_odom(self, stamp) -> None:
+        odometry = self.sim.odometry
+        half = odometry.yaw / 2.0
+        quaternion = (math.cos(half), 0.0, 0.0, math.sin(half))
+        with self.sim.lock:
+            transforms = self.frames.transforms(self.sim.data, self.frames.moving, stamp)
+        transforms.append(
+            _transform("odom", "base_footprint", (odometry.x, odometry.y, 0.0), quaternion, stamp)
+        )
+        self.tf_pub.publish(TFMessage(transforms=transforms))
+        message = OdometryMsg()
+        message.header.stamp = stamp
+        message.header.frame_id = "odom"
+        message.child_frame_id = "base_footprint"
+        message.pose.pose = _pose_msg((odometry.x, odometry.y, 0.0), quaternion)
+        message.twist.twist.linear.x = odometry.linear
+        message.twist.twist.angular.z = odometry.angular
+        self.odom_pub.publish(message)
+
+    def _publish_scan(self, stamp) -> None:
+        spec = self.sim.laser.spec
+        ranges = self.sim.scan()
+        message = LaserScan()
+        message.header.stamp = stamp
+        message.header.frame_id = LASER_FRAME
+        message.angle_min, message.angle_max = spec.angle_min, spec.angle_max
+        message.angle_increment = spec.angle_increment
+        message.scan_time = 1.0 / spec.rate_hz
+        # All beams are cast at one instant in the simulation.
+        message.time_increment = 0.0
+        message.range_min, message.range_max = spec.range_min, spec.range_max
+        message.ranges = ranges.tolist()
+        self.scan_pub.publish(message)
+
+    def _publish_model_states(self) -> None:
+        message = ModelStates()
+        for name in self.sim.model_names():
+            position, quaternion, linear, angular = self.sim.model_pose(name)
+            message.name.append(name)
+            message.pose.append(_pose_msg(position, quaternion))
+            twist = Twist()
+            twist.linear.x, twist.linear.y, twist.linear.z = linear
+            twist.angular.x, twist.angular.y, twist.angular.z = angular
+            message.twist.append(twist)
+        self.model_states_pub.publish(message)
+
+    def _publish_diagnostics(self) -> None:
+        status = DiagnosticStatus(
+            name="sim_bridge", hardware_id="mujoco", level=DiagnosticStatus.OK, message="running"
+        )
+        values = {
+            "real_time_factor": f"{self.measured_rtf:.2f}",
+            "real_time_factor_target": str(self.rtf_target),
+            "physics_step_us": f"{self.step_seconds * 1e6:.1f}",
+            "camera_render_ms": f"{self.camera.render_seconds * 1e3:.1f}",
+            "camera_frames": str(self.camera.frames),
+            "gl_renderer": self.camera.gl_renderer,
+            "paused": str(self.paused),
+        }
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        array = DiagnosticArray(status=[status])
+        array.header.stamp = _stamp(self.sim.time)
+        self.diagnostics_pub.publish(array)
+
+    # --- the physics loop ------------------------------------------------------------------------
+    def run(self) -> None:
+        self.publish_static()
+        self.publish_due()
+        wall_origin, sim_origin = time.perf_counter(), self.sim.time
+        window_wall, window_sim = wall_origin, sim_origin
+        step_time, step_count = 0.0, 0
+        while not rospy.is_shutdown():
+            if self.paused and self.pending_steps <= 0:
+                time.sleep(0.01)
+                wall_origin, sim_origin = time.perf_counter(), self.sim.time
+                continue
+            steps = self.clock_steps
+            if self.paused:
+                steps = min(steps, self.pending_steps)
+                self.pending_steps -= steps
+            start = time.perf_counter()
+            self.sim.step(steps)
+            step_time += time.perf_counter() - start
+            step_count += steps
+            self.publish_due()
+            wall_now = time.perf_counter()
+            if wall_now - window_wall >= 1.0:
+                self.measured_rtf = (self.sim.time - window_sim) / (wall_now - window_wall)
+                self.step_seconds = step_time / max(step_count, 1)
+                window_wall, window_sim, step_time, step_count = wall_now, self.sim.time, 0.0, 0
+                self._publish_diagnostics()
+            if self.rtf_target > 0 and not self.paused:
+                ahead = (self.sim.time - sim_origin) / self.rtf_target - (wall_now - wall_origin)
+                if ahead > 0:
+                    time.sleep(ahead)
+                elif ahead < -0.5:  # fell behind (slow machine): do not try to catch up in bursts
+                    wall_origin, sim_origin = wall_now, self.sim.time
+            if self.viewer is not None and self.viewer.is_running():
+                with self.sim.lock:
+                    self.viewer.sync()
+
+
+def main() -> None:
+    rospy.init_node("sim_bridge", disable_signals=False)
+    if not rospy.get_param("/use_sim_time", False):
+        rospy.logfatal(
+            "sim_bridge: /use_sim_time is not true; set it before any node starts "
+            '(<param name="/use_sim_time" value="true"/> in the launch file)'
+        )
+        raise SystemExit(1)
+    try:
+        bridge = SimBridge()
+    except Exception as error:  # a bad scenario or parameter: say why and stop
+        rospy.logfatal("sim_bridge: cannot start: %s", error)
+        raise SystemExit(1) from error
+    rospy.loginfo("sim_bridge: running at real_time_factor %s", bridge.rtf_target)
+    bridge.run()
