@@ -5,7 +5,8 @@ and ``/tf_static``, ``/scan``, the Xtion's RGB, depth and camera_info, the base'
 ``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper, the link
 attacher, and (for tests and reports, with ``~enable_sim_control``) pause/step/reset and ground
 truth. Physics runs in the main loop and never waits for the camera, which renders a copy of
-the state in its own thread (its GL context belongs to that thread).
+the state in a child process (MuJoCo's calls hold the GIL, so a rendering thread would stall
+physics for every frame).
 
 Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
 (bool), camera_rate, laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps
@@ -18,7 +19,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import threading
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -36,8 +36,8 @@ from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
 from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from sim_bridge.render_process import RenderProcess
 from sim_bridge.scenario import load_scenario
-from sim_bridge.sensors import CameraRenderer
 from sim_bridge.simulation import PREEMPTED, Simulation, TrajectoryHandle
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.trajectory import TrajectoryPoint
@@ -103,6 +103,17 @@ def _relative_poses(data: mujoco.MjData, parents: np.ndarray, children: np.ndarr
     return positions, np.hstack([w, v])
 
 
+def _own_the_clock() -> None:
+    """The bridge is the clock: rather than receive its own /clock (rospy subscribes when
+    /use_sim_time is set, costing a deserialization per tick), it sets rospy's sim time
+    directly as it publishes."""
+    from rospy.impl import simtime
+
+    if simtime._clock_sub is not None:
+        simtime._clock_sub.unregister()
+        simtime._clock_sub = None
+
+
 class FrameTree:
     """The robot's body tree as tf frames: which transforms are static, which move."""
 
@@ -134,90 +145,29 @@ class FrameTree:
         ]
 
 
-class CameraThread(threading.Thread):
-    """Renders the head camera from copies of the state and publishes RGB, depth and info."""
+def _image(array: np.ndarray, encoding: str, stamp) -> Image:
+    image = Image()
+    image.header.stamp = stamp
+    image.header.frame_id = CAMERA_FRAME
+    image.height, image.width = array.shape[:2]
+    image.encoding = encoding
+    image.is_bigendian = 0
+    image.step = array.strides[0]
+    image.data = np.ascontiguousarray(array).tobytes()
+    return image
 
-    def __init__(self, sim: Simulation, publishers: dict) -> None:
-        super().__init__(name="camera", daemon=True)
-        self.sim = sim
-        self.publishers = publishers
-        self.request = threading.Event()
-        self.idle = threading.Event()
-        self.idle.set()
-        self._qpos = np.zeros(sim.model.nq)
-        self._time = 0.0
-        self.render_seconds = 0.0
-        self.frames = 0
-        self.gl_renderer = "unknown"
-        self.ready = threading.Event()
 
-    def submit(self, data: mujoco.MjData) -> bool:
-        """Hand over the current state if the renderer is free; never blocks physics."""
-        if not self.idle.is_set():
-            return False
-        self.idle.clear()
-        self._qpos[:] = data.qpos
-        self._time = float(data.time)
-        self.request.set()
-        return True
-
-    def run(self) -> None:
-        renderer = CameraRenderer(self.sim.model)
-        try:
-            from OpenGL import GL
-
-            self.gl_renderer = GL.glGetString(GL.GL_RENDERER).decode()
-        except Exception as error:
-            self.gl_renderer = f"unknown ({error})"
-        self.ready.set()
-        data = mujoco.MjData(self.sim.model)
-        info = self._camera_info(renderer)
-        while not rospy.is_shutdown():
-            if not self.request.wait(timeout=0.5):
-                continue
-            self.request.clear()
-            start = time.perf_counter()
-            data.qpos[:] = self._qpos
-            mujoco.mj_kinematics(self.sim.model, data)
-            mujoco.mj_camlight(self.sim.model, data)  # camera poses: not part of kinematics
-            stamp = _stamp(self._time)
-            rgb = renderer.rgb(data)
-            depth = renderer.depth(data)
-            depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
-            self.render_seconds = time.perf_counter() - start
-            self.frames += 1
-            info.header.stamp = stamp
-            self.publishers["rgb"].publish(self._image(rgb, "rgb8", stamp))
-            self.publishers["info"].publish(info)
-            self.publishers["depth"].publish(self._image(depth, "32FC1", stamp))
-            self.publishers["depth_info"].publish(info)
-            self.idle.set()
-        renderer.close()
-
-    @staticmethod
-    def _image(array: np.ndarray, encoding: str, stamp) -> Image:
-        image = Image()
-        image.header.stamp = stamp
-        image.header.frame_id = CAMERA_FRAME
-        image.height, image.width = array.shape[:2]
-        image.encoding = encoding
-        image.is_bigendian = 0
-        image.step = array.strides[0]
-        image.data = np.ascontiguousarray(array).tobytes()
-        return image
-
-    @staticmethod
-    def _camera_info(renderer: CameraRenderer) -> CameraInfo:
-        k = renderer.intrinsics()
-        info = CameraInfo()
-        info.header.frame_id = CAMERA_FRAME
-        info.width, info.height = renderer.width, renderer.height
-        info.distortion_model = "plumb_bob"
-        info.D = [0.0] * 5
-        info.K = k.reshape(-1).tolist()
-        info.R = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
-        info.P = np.hstack([k, np.zeros((3, 1))]).reshape(-1).tolist()
-        return info
+def _camera_info(intrinsics: np.ndarray, width: int, height: int) -> CameraInfo:
+    """camera_info whose K and P are exactly the rendering's (no distortion)."""
+    info = CameraInfo()
+    info.header.frame_id = CAMERA_FRAME
+    info.width, info.height = width, height
+    info.distortion_model = "plumb_bob"
+    info.D = [0.0] * 5
+    info.K = intrinsics.reshape(-1).tolist()
+    info.R = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
+    info.P = np.hstack([intrinsics, np.zeros((3, 1))]).reshape(-1).tolist()
+    return info
 
 
 class ControllerServer:
@@ -325,6 +275,7 @@ class SimBridge:
         self.frames = FrameTree(self.sim.model)
         rospy.set_param("/robot_description_mjcf", robot_description_xml())
 
+        _own_the_clock()
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.joint_pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100)
@@ -341,16 +292,10 @@ class SimBridge:
                 "/xtion/depth_registered/camera_info", CameraInfo, queue_size=2
             ),
         }
-        self.camera = CameraThread(self.sim, self.camera_publishers)
+        self.camera = None
+        self.gl_renderer = "camera off"
         if self.camera_on:
-            self.camera.start()
-            if self.camera.ready.wait(30.0):
-                level = rospy.logwarn if "llvmpipe" in self.camera.gl_renderer else rospy.loginfo
-                level(
-                    "sim_bridge: camera renders with %s%s",
-                    self.camera.gl_renderer,
-                    " (software rendering: slow)" if level is rospy.logwarn else "",
-                )
+            self._start_camera()
         rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, self.on_cmd_vel, queue_size=5)
         self.controllers = [ControllerServer(self, n) for n in self.sim.controllers]
         rospy.Service("/link_attacher_node/attach", Attach, self.on_attach)
@@ -421,7 +366,7 @@ class SimBridge:
             "real_time_factor_target": self.rtf_target,
             "real_time_factor": self.measured_rtf,
             "paused": self.paused,
-            "gl_renderer": self.camera.gl_renderer,
+            "gl_renderer": self.gl_renderer,
             "camera": self.camera_on,
             "models": self.sim.model_names(),
         }
@@ -487,6 +432,7 @@ class SimBridge:
     def publish_due(self) -> None:
         now = self.sim.time
         stamp = _stamp(now)
+        rospy.rostime._set_rostime(stamp)  # this node's own clock (see _own_the_clock)
         self.clock_pub.publish(Clock(clock=stamp))
         if self._due("joint_states", now):
             names, positions, velocities, efforts = self.sim.joint_state()
@@ -504,10 +450,45 @@ class SimBridge:
             self._publish_scan(stamp)
         if self._due("model_states", now) and self.model_states_pub.get_num_connections():
             self._publish_model_states()
-        if (
-            self.camera_on
-            and self._due("camera", now)
-            and any(p.get_num_connections() for p in self.camera_publishers.values())
+        if self.camera_on:
+            self._camera_frames(now)
+
+    def _start_camera(self) -> None:
+        self.camera = RenderProcess(self.sim.model)
+        rospy.on_shutdown(self.camera.close)
+        if not self.camera.wait_ready():
+            rospy.logerr(
+                "sim_bridge: the camera renderer did not start (EGL missing?); "
+                "running without a camera"
+            )
+            self.camera.close()
+            self.camera, self.camera_on, self.gl_renderer = None, False, "failed"
+            return
+        self.gl_renderer = self.camera.gl_renderer
+        software = any(name in self.gl_renderer for name in ("llvmpipe", "softpipe"))
+        (rospy.logwarn if software else rospy.loginfo)(
+            "sim_bridge: camera renders with %s%s",
+            self.gl_renderer,
+            " (software rendering: slow)" if software else "",
+        )
+        self.camera_info = _camera_info(
+            self.camera.intrinsics, self.camera.width, self.camera.height
+        )
+
+    def _camera_frames(self, now: float) -> None:
+        """Publish a finished frame; hand the renderer a new state when one is due."""
+        frame = self.camera.collect()
+        if frame is not None:
+            sim_time, rgb, depth = frame
+            stamp = _stamp(sim_time)
+            depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
+            self.camera_info.header.stamp = stamp
+            self.camera_publishers["rgb"].publish(_image(rgb, "rgb8", stamp))
+            self.camera_publishers["info"].publish(self.camera_info)
+            self.camera_publishers["depth"].publish(_image(depth, "32FC1", stamp))
+            self.camera_publishers["depth_info"].publish(self.camera_info)
+        if self._due("camera", now) and any(
+            p.get_num_connections() for p in self.camera_publishers.values()
         ):
             with self.sim.lock:
                 self.camera.submit(self.sim.data)
@@ -566,9 +547,9 @@ class SimBridge:
             "real_time_factor": f"{self.measured_rtf:.2f}",
             "real_time_factor_target": str(self.rtf_target),
             "physics_step_us": f"{self.step_seconds * 1e6:.1f}",
-            "camera_render_ms": f"{self.camera.render_seconds * 1e3:.1f}",
-            "camera_frames": str(self.camera.frames),
-            "gl_renderer": self.camera.gl_renderer,
+            "camera_render_ms": f"{self.camera.render_seconds * 1e3:.1f}" if self.camera else "off",
+            "camera_frames": str(self.camera.frames if self.camera else 0),
+            "gl_renderer": self.gl_renderer,
             "paused": str(self.paused),
         }
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]

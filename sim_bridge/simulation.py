@@ -95,6 +95,8 @@ class Simulation:
         }
         self._base_servo = [self.model.actuator(f"{j}_velocity").id for j in BASE_JOINTS]
         self.joint_names = [j for spec in self.controllers.values() for j in spec.joints]
+        self._joint_qpos = np.array([self._qpos[j] for j in self.joint_names])
+        self._joint_dof = np.array([self._dof[j] for j in self.joint_names])
 
     def _all_joints(self) -> list[str]:
         return [
@@ -195,12 +197,16 @@ class Simulation:
                 handle.finish(PREEMPTED)
 
     # --- state ----------------------------------------------------------------------------------
-    def joint_state(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
-        """Names, positions, velocities and efforts of every robot joint with a controller."""
+    def joint_state(
+        self, data: mujoco.MjData | None = None
+    ) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """Names, positions, velocities and efforts of every robot joint with a controller
+        (from ``data``, a copy of the state, or from the live state)."""
         with self.lock:
-            positions = np.array([self.data.qpos[self._qpos[j]] for j in self.joint_names])
-            velocities = np.array([self.data.qvel[self._dof[j]] for j in self.joint_names])
-            efforts = np.array([self.data.qfrc_actuator[self._dof[j]] for j in self.joint_names])
+            data = self.data if data is None else data
+            positions = data.qpos[self._joint_qpos].copy()
+            velocities = data.qvel[self._joint_dof].copy()
+            efforts = data.qfrc_actuator[self._joint_dof].copy()
         return self.joint_names, positions, velocities, efforts
 
     def base_pose(self) -> tuple[float, float, float]:
@@ -213,7 +219,10 @@ class Simulation:
         vx, vy, wz = (self.data.qvel[self._dof[j]] for j in BASE_JOINTS)
         return float(vx * math.cos(yaw) + vy * math.sin(yaw)), float(wz)
 
-    def scan(self) -> np.ndarray:
+    def scan(self, data: mujoco.MjData | None = None) -> np.ndarray:
+        """A laser scan of the live state, or of ``data`` (a copy with kinematics done)."""
+        if data is not None:
+            return self.laser.scan(data, self.laser_noise, self.rng)
         with self.lock:
             return self.laser.scan(self.data, self.laser_noise, self.rng)
 

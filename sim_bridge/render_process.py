@@ -1,0 +1,178 @@
+"""The head camera rendered in a child process, so physics never waits for it.
+
+MuJoCo's Python calls hold the GIL: a 60 ms software-rendered frame in a thread would stall
+the physics loop for 60 ms. Here a spawned process owns the EGL context and renders from a copy
+of ``qpos`` placed in shared memory; the bridge hands over a state when the renderer is idle
+and collects the pixels when they are ready, never blocking.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import sys
+import tempfile
+import time
+from multiprocessing import shared_memory
+
+import mujoco
+import numpy as np
+
+from sim_bridge.sensors import CameraRenderer, camera_matrix
+from sim_bridge.tiago import CAMERA_HEIGHT, CAMERA_NAME, CAMERA_WIDTH
+
+START_TIMEOUT_S = 60.0
+
+
+GL_STRING_SIZE = 256
+
+
+def _worker(
+    model_path: str,
+    names: dict,
+    nq: int,
+    width: int,
+    height: int,
+    events: dict,
+    gl_renderer,
+    render_seconds,
+) -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    model = mujoco.MjModel.from_binary_path(model_path)
+    data = mujoco.MjData(model)
+    memory = {key: shared_memory.SharedMemory(name=name) for key, name in names.items()}
+    state = np.ndarray((nq + 1,), np.float64, memory["state"].buf)
+    rgb = np.ndarray((height, width, 3), np.uint8, memory["rgb"].buf)
+    depth = np.ndarray((height, width), np.float32, memory["depth"].buf)
+    renderer = CameraRenderer(model, width, height)
+    try:
+        from OpenGL import GL
+
+        text = GL.glGetString(GL.GL_RENDERER).decode()
+    except Exception as error:
+        text = f"unknown ({error})"
+    gl_renderer.value = text.encode()[: GL_STRING_SIZE - 1]
+    events["ready"].set()
+    while not events["stop"].is_set():
+        if not events["request"].wait(0.5):
+            continue
+        events["request"].clear()
+        start = time.perf_counter()
+        data.qpos[:] = state[1:]
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_camlight(model, data)  # camera poses are not part of kinematics
+        rgb[:] = renderer.rgb(data)
+        depth[:] = renderer.depth(data)
+        render_seconds.value = time.perf_counter() - start
+        events["done"].set()
+    renderer.close()
+    for block in memory.values():
+        block.close()
+
+
+class RenderProcess:
+    """Parent-side handle: ``submit`` a state, ``collect`` the frame when it is ready."""
+
+    def __init__(
+        self, model: mujoco.MjModel, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT
+    ) -> None:
+        self.width, self.height = width, height
+        self.intrinsics = camera_matrix(width, height, float(model.cam(CAMERA_NAME).fovy[0]))
+        handle, self._model_path = tempfile.mkstemp(suffix=".mjb", prefix="tiago_world_")
+        os.close(handle)
+        mujoco.mj_saveModel(model, self._model_path, None)
+        sizes = {
+            "state": (model.nq + 1) * 8,
+            "rgb": height * width * 3,
+            "depth": height * width * 4,
+        }
+        self._memory = {
+            key: shared_memory.SharedMemory(create=True, size=size) for key, size in sizes.items()
+        }
+        self._state = np.ndarray((model.nq + 1,), np.float64, self._memory["state"].buf)
+        self._rgb = np.ndarray((height, width, 3), np.uint8, self._memory["rgb"].buf)
+        self._depth = np.ndarray((height, width), np.float32, self._memory["depth"].buf)
+        context = mp.get_context("spawn")
+        self._gl_renderer = context.Array("c", GL_STRING_SIZE)
+        self._render_seconds = context.Value("d", 0.0)
+        self._events = {name: context.Event() for name in ("request", "done", "ready", "stop")}
+        self._busy = False
+        self._closed = False
+        self._stamp = 0.0
+        self.frames = 0
+        self._process = context.Process(
+            target=_worker,
+            name="sim_bridge_camera",
+            daemon=True,
+            args=(
+                self._model_path,
+                {k: m.name for k, m in self._memory.items()},
+                model.nq,
+                width,
+                height,
+                self._events,
+                self._gl_renderer,
+                self._render_seconds,
+            ),
+        )
+        # A spawned child re-runs the parent's main script unless that has no __file__; the
+        # worker lives in this module, so the child needs none of the bridge's start-up.
+        main = sys.modules["__main__"]
+        main_file = main.__dict__.pop("__file__", None)
+        try:
+            self._process.start()
+        finally:
+            if main_file is not None:
+                main.__file__ = main_file
+
+    def wait_ready(self, timeout: float = START_TIMEOUT_S) -> bool:
+        """True once the child renders; False if it died or did not start in time."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self._events["ready"].wait(0.1):
+                return True
+            if not self._process.is_alive():
+                return False
+        return False
+
+    @property
+    def gl_renderer(self) -> str:
+        return self._gl_renderer.value.decode() or "starting"
+
+    @property
+    def render_seconds(self) -> float:
+        return float(self._render_seconds.value)
+
+    def submit(self, data: mujoco.MjData) -> bool:
+        """Hand over the current state if the renderer is idle; never blocks."""
+        if self._busy or not self._process.is_alive():
+            return False
+        self._state[0] = data.time
+        self._state[1:] = data.qpos
+        self._stamp = float(data.time)
+        self._events["done"].clear()
+        self._busy = True
+        self._events["request"].set()
+        return True
+
+    def collect(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """(sim time of the state, RGB, depth) once a submitted frame is done, else None."""
+        if not self._busy or not self._events["done"].is_set():
+            return None
+        self._busy = False
+        self.frames += 1
+        return self._stamp, self._rgb.copy(), self._depth.copy()
+
+    def close(self) -> None:
+        """Stop the child and free the shared memory (safe to call twice)."""
+        if self._closed:
+            return
+        self._closed = True
+        self._events["stop"].set()
+        self._process.join(timeout=5.0)
+        if self._process.is_alive():
+            self._process.terminate()
+        for block in self._memory.values():
+            block.close()
+            block.unlink()
+        os.unlink(self._model_path)
