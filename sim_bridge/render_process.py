@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import signal
 import sys
 import tempfile
 import time
@@ -37,6 +38,10 @@ def _worker(
     gl_renderer,
     render_seconds,
 ) -> None:
+    # Ctrl-C reaches the whole process group: the parent stops this child (or, should the
+    # parent die, the loop notices that its parent changed).
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    parent = os.getppid()
     os.environ.setdefault("MUJOCO_GL", "egl")
     model = mujoco.MjModel.from_binary_path(model_path)
     data = mujoco.MjData(model)
@@ -53,7 +58,7 @@ def _worker(
         text = f"unknown ({error})"
     gl_renderer.value = text.encode()[: GL_STRING_SIZE - 1]
     events["ready"].set()
-    while not events["stop"].is_set():
+    while not events["stop"].is_set() and os.getppid() == parent:
         if not events["request"].wait(0.5):
             continue
         events["request"].clear()

@@ -31,3 +31,53 @@ def test_a_bad_scenario_stops_it_with_the_reason(ros_env):
     proc = _run_bridge(ros_env, "_scenario:=nowhere")
     assert proc.returncode != 0
     assert "known scenarios" in proc.stdout + proc.stderr
+
+
+@pytest.mark.ros
+def test_sigint_shuts_everything_down_cleanly(tmp_path):
+    import os
+    import signal
+    import time
+
+    from conftest import free_port
+
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}", ROS_HOME=str(tmp_path))
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), "tiago_routine", "sim.launch"],
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
+    # Wait for the first camera frame: the render process is then up too.
+    deadline = time.monotonic() + 60.0
+    while time.monotonic() < deadline:
+        echo = subprocess.run(
+            ["rostopic", "echo", "-n", "1", "/xtion/rgb/camera_info/header"],
+            env=env,
+            capture_output=True,
+            timeout=60,
+            check=False,
+        )
+        if echo.returncode == 0:
+            break
+        time.sleep(0.5)
+    else:
+        launch.kill()
+        pytest.fail("no camera frame within 60 s")
+    bridge = subprocess.run(
+        ["pgrep", "-f", f"__log:={tmp_path}.*sim_bridge"],
+        capture_output=True,
+        text=True,
+        check=False,
+    ).stdout.split()
+    assert bridge, "the bridge process was not found"
+    start = time.monotonic()
+    launch.send_signal(signal.SIGINT)
+    output, _ = launch.communicate(timeout=30)
+    assert launch.returncode == 0
+    assert time.monotonic() - start < 15.0
+    assert "Traceback" not in output, output[-3000:]
+    for pid in bridge:
+        assert not os.path.exists(f"/proc/{pid}"), "the bridge outlived roslaunch"

@@ -115,6 +115,39 @@ def test_a_new_goal_replaces_the_old(world):
     assert run_until_done(sim, second).code == SUCCESSFUL
 
 
+def test_the_gripper_closing_on_an_object_stalls_and_reports_success(world):
+    from sim_helpers import ARM_TORSO, pointing_down, set_joints, solve_ik
+
+    sim = Simulation(world)
+    model, data = sim.model, sim.data
+    sim.set_model_pose(
+        "tiago", (7.9, -2.08, 0.0), (math.cos(-math.pi / 4), 0, 0, math.sin(-math.pi / 4))
+    )
+    sim.set_model_pose("red_cube", (7.9, -2.63, 0.8), (1.0, 0.0, 0.0, 0.0))
+    for name in ("gold_obstacle_4", "gold_obstacle_7", "blue_hexagon"):
+        sim.set_model_pose(name, (20.0, 20.0 + len(name), 0.2), (1.0, 0.0, 0.0, 0.0))
+    seed = {n: data.qpos[model.joint(n).qposadr[0]] for n in ARM_TORSO}
+    grasp = solve_ik(
+        model,
+        data,
+        "gripper_grasping_frame",
+        np.array([7.9, -2.63, 0.887]),
+        pointing_down(-math.pi / 2),
+        seed,
+    )
+    set_joints(model, data, grasp)
+    sim.step(250)
+    fingers = ["gripper_right_finger_joint", "gripper_left_finger_joint"]
+    handle = sim.start_trajectory(
+        "gripper_controller", fingers, [TrajectoryPoint((0.0, 0.0), (), 1.0)]
+    )
+    outcome = run_until_done(sim, handle)
+    assert outcome.code == SUCCESSFUL and "stalled" in outcome.message, outcome.message
+    _, positions, _, _ = sim.joint_state()
+    held = positions[[sim.joint_names.index(f) for f in fingers]]
+    assert np.all(np.abs(held - 0.025) < 0.003), f"fingers at {held}, the cube is 0.05 wide"
+
+
 def test_diff_drive_clamps_ramps_and_times_out():
     drive = DiffDriveCommand(BaseLimits())
     drive.command(5.0, -9.0, now=0.0)
