@@ -1,29 +1,61 @@
 #!/usr/bin/env bash
 # `make run`: runs what exists of the routine, headless, and reports. Called with tools/env.sh
-# sourced. Today only the human node is complete; the script says so and exits non-zero until
-# the whole routine (bridge, perception, navigation, manipulation, Node A) has landed.
+# sourced. Today: the MuJoCo bridge and the human node. The script says what is missing and
+# exits non-zero until the whole routine (perception, navigation, manipulation, Node A) lands.
 set -euo pipefail
 PORT=${ROS_PORT:-11411}
 export ROS_MASTER_URI="http://localhost:$PORT"
+RESULTS="$TIAGO_ROUTINE_ROOT/results"
+mkdir -p "$RESULTS"
 LOG_DIR=$(mktemp -d /tmp/tiago_routine_run.XXXXXX)
 export ROS_HOME="$LOG_DIR"
 
-echo "[run] starting the human node (roslaunch on $ROS_MASTER_URI, logs in $LOG_DIR)"
-roslaunch -p "$PORT" tiago_routine human_node.launch seed:="${SEED:-}" order:="${ORDER:-}" \
-  >"$LOG_DIR/roslaunch.log" 2>&1 &
-LAUNCH_PID=$!
-trap 'kill -INT $LAUNCH_PID 2>/dev/null; wait $LAUNCH_PID 2>/dev/null || true' EXIT
-
+echo "[run] starting the simulator bridge and the human node on $ROS_MASTER_URI (logs: $LOG_DIR)"
+roslaunch -p "$PORT" tiago_routine sim.launch real_time_factor:=0 seed:="${SEED:-}" \
+  >"$LOG_DIR/sim.log" 2>&1 &
+SIM_PID=$!
+HUMAN_PID=""
+cleanup() {  # SIGTERM: a background job of a script ignores SIGINT
+  kill -TERM $HUMAN_PID "$SIM_PID" 2>/dev/null || true
+  wait 2>/dev/null || true
+}
+trap cleanup EXIT
+for _ in $(seq 150); do
+  rosservice list 2>/dev/null | grep -qx /sim/info && break
+  sleep 0.2
+done
+rosrun tiago_routine human_node _seed:="${SEED:-}" _order:="${ORDER:-}" >"$LOG_DIR/human.log" 2>&1 &
+HUMAN_PID=$!
 for _ in $(seq 100); do
   rosservice list 2>/dev/null | grep -qx /human_objects_srv && break
   sleep 0.2
 done
 echo "[run] the human node chooses the order:"
 rosservice call /human_objects_srv "{ready: true, all_objs: true}"
+python - "$RESULTS/camera.png" <<'PY'
+import json
+import sys
+
+import cv2
+import numpy as np
+import rospy
+from sensor_msgs.msg import Image
+from std_srvs.srv import Trigger
+
+rospy.init_node("run_report", anonymous=True)
+info = json.loads(rospy.ServiceProxy("/sim/info", Trigger)().message)
+print("[run] the simulator says:")
+for key, value in info.items():
+    print(f"      {key}: {value}")
+image = rospy.wait_for_message("/xtion/rgb/image_raw", Image, timeout=60)
+pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
+cv2.imwrite(sys.argv[1], cv2.cvtColor(pixels, cv2.COLOR_RGB2BGR))
+print(f"[run] head camera frame at sim time {image.header.stamp.to_sec():.2f} s -> {sys.argv[1]}")
+PY
 
 cat <<'MSG'
-[run] not there yet: the MuJoCo bridge, perception (tag detector, Node B), navigation
-      (map server, localization, move_base, /navigation), manipulation (Node C) and Node A.
-      The full routine runs here once they land; see README.md "Status".
+[run] not there yet: perception (tag detector, Node B), navigation (map server, localization,
+      move_base, /navigation), manipulation (Node C) and Node A. The full routine runs here
+      once they land; see README.md "Status".
 MSG
 exit 1
