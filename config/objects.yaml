@@ -4,6 +4,8 @@
 tag_family: tag36h11
 # The black square of a printed tag covers this fraction of the tag plate's edge (white margin).
 tag_black_fraction: 0.8
+# Thickness of the printed tag plate on the object's face (the tag frame is on its surface).
+tag_plate_thickness: 0.001
 
 objects:
   - id: 1

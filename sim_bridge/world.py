@@ -34,7 +34,6 @@ from tiago_routine.util.paths import config_file
 GEOM = mujoco.mjtGeom
 TIMESTEP = 0.002  # s
 ATTACH_LINK = "gripper_link"
-TAG_PLATE_HALF_THICKNESS = 0.0005
 # Off-screen buffer large enough for the top view (the camera needs only 640x480).
 OFFSCREEN_SIZE = (1920, 1080)
 # Contact of the objects with the table and each other.
@@ -92,11 +91,6 @@ class World:
         return data
 
 
-def object_height(spec: ObjectSpec) -> float:
-    dims = spec.dimensions
-    return float(dims["size"][2]) if spec.shape == "box" else float(dims["height"])
-
-
 def _prism_vertices(spec: ObjectSpec) -> list[float]:
     """Vertices of a prism, centred on its bounding box (MuJoCo takes their convex hull)."""
     dims = spec.dimensions
@@ -108,22 +102,6 @@ def _prism_vertices(spec: ObjectSpec) -> list[float]:
     b, h, length = dims["base"], dims["height"], dims["length"]
     section = [(-b / 2, -h / 2), (b / 2, -h / 2), (0.0, h / 2)]
     return [v for x in (-length / 2, length / 2) for y, z in section for v in (x, y, z)]
-
-
-def tag_plate_pose(spec: ObjectSpec, black_fraction: float) -> tuple[list[float], list[float]]:
-    """Pose (pos, quat) of the tag plate in the object's frame.
-
-    The plate's frame is the tag's: x to the printed tag's right, y up as printed, z out of
-    the face. On a top face the print's up is the object's +y; on the triangle's -y flank it
-    is up the slope (the plate turned +45 degrees about x).
-    """
-    lift = TAG_PLATE_HALF_THICKNESS
-    if spec.tag_face == "top":
-        return [0.0, 0.0, object_height(spec) / 2 + lift], [1.0, 0.0, 0.0, 0.0]
-    b = spec.dimensions["base"]
-    normal = np.array([0.0, -1.0, 1.0]) / math.sqrt(2.0)
-    centre = np.array([0.0, -b / 4, 0.0]) + lift * normal
-    return centre.tolist(), tiago.quat_from_rpy(math.radians(45.0), 0.0, 0.0)
 
 
 def _add_tag_material(spec: mujoco.MjSpec, tag_id: int, black_fraction: float) -> str:
@@ -242,7 +220,7 @@ def _add_objects(
         obj = catalog[placed.id]
         body = spec.worldbody.add_body(
             name=obj.name,
-            pos=[placed.x, placed.y, table_top + object_height(obj) / 2],
+            pos=[placed.x, placed.y, table_top + obj.height / 2],
             quat=tiago.quat_from_rpy(0, 0, placed.yaw),
         )
         body.add_freejoint(name=f"{obj.name}_joint")
@@ -259,13 +237,16 @@ def _add_objects(
         geom.condim = OBJECT_CONDIM
         geom.contype, geom.conaffinity = CONTACT_OBJECT, CONTACT_OBJECT_AFFINITY
         geom.group = WORLD_GROUP
-        plate_pos, plate_quat = tag_plate_pose(obj, catalog.tag_black_fraction)
+        # The tag body is the tag frame (on the printed surface); the plate lies under it.
+        tag_pos, tag_quat = catalog.tag_pose(obj.id)
         plate_half = obj.tag_size / catalog.tag_black_fraction / 2
-        tag = body.add_body(name=f"{obj.name}_tag", pos=plate_pos, quat=plate_quat)
+        thickness = catalog.tag_plate_thickness
+        tag = body.add_body(name=f"{obj.name}_tag", pos=tag_pos, quat=tag_quat)
         tag.add_geom(
             name=f"{obj.name}_tag_geom",
             type=GEOM.mjGEOM_BOX,
-            size=[plate_half, plate_half, TAG_PLATE_HALF_THICKNESS],
+            size=[plate_half, plate_half, thickness / 2],
+            pos=[0.0, 0.0, -thickness / 2],
             material=_add_tag_material(spec, obj.id, catalog.tag_black_fraction),
             contype=0,
             conaffinity=0,

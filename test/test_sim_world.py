@@ -30,7 +30,7 @@ from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer, LaserScanner
 from sim_bridge.snapshot import place_robot
 from sim_bridge.tags import tag_dictionary
-from sim_bridge.world import build_world, object_height
+from sim_bridge.world import build_world
 
 # robot.md §1, restated here independently of sim_bridge/tiago.py.
 FACT_LIMITS = {
@@ -251,7 +251,7 @@ def test_the_closed_gripper_lifts_and_carries_each_object_without_a_weld(world, 
     # The fingers close on flat faces: the hexagon's flats, the triangle's end faces.
     object_yaw = math.pi / 2 if spec.shape == "triangular_prism" else 0.0
     address = model.joint(f"{name}_joint").qposadr[0]
-    data.qpos[address : address + 3] = [*target, TABLE_TOP + object_height(spec) / 2]
+    data.qpos[address : address + 3] = [*target, TABLE_TOP + spec.height / 2]
     data.qpos[address + 3 : address + 7] = [
         math.cos(object_yaw / 2),
         0,

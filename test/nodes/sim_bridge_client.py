@@ -22,7 +22,6 @@ from std_srvs.srv import Empty, Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from sim_bridge.tags import tag_dictionary
-from sim_bridge.world import tag_plate_pose
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, ModelState
 from tiago_routine.msg import FollowJointTrajectoryResult as Result
@@ -307,7 +306,7 @@ class SimBridgeTest(unittest.TestCase):
         self.assertIn(4, found)
         # Ground truth: the obstacle's pose, its tag's placement, the camera pose (tf + truth).
         cube_position, cube_quaternion, _ = self.truth("gold_obstacle_4")
-        plate_position, _ = tag_plate_pose(self.catalog[4], self.catalog.tag_black_fraction)
+        plate_position, _ = self.catalog.tag_pose(4)
         world_from_cube = matrix_from(cube_position, cube_quaternion)
         tag_centre = world_from_cube @ np.array([*plate_position, 1.0])
         robot_position, robot_quaternion, _ = self.truth("tiago")

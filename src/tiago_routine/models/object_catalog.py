@@ -6,6 +6,7 @@ it, perception turns tag poses into object centres with it, manipulation grasps 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -42,6 +43,32 @@ class ObjectSpec:
     def is_pickable(self) -> bool:
         return self.role == "object"
 
+    @property
+    def height(self) -> float:
+        """Extent along the object's vertical axis (its frame is at its bounding box's centre)."""
+        dims = self.dimensions
+        return float(dims["size"][2]) if self.shape == "box" else float(dims["height"])
+
+    def tag_pose(self, plate_thickness: float) -> tuple[list[float], list[float]]:
+        """Pose (position, (w, x, y, z)) of the tag frame in the object's frame.
+
+        The tag frame (apriltag_ros' convention) lies on the printed surface, x to the tag's
+        right, y up as printed, z out of the face. On a top face the print's up is the
+        object's +y; on the triangle's -y flank it is up the slope (+45 degrees about x).
+        Prisms: hexagons have a vertex on +x; the triangle is extruded along x with its
+        flanks facing -y and +y.
+        """
+        if self.tag_face == "top":
+            return [0.0, 0.0, self.height / 2 + plate_thickness], [1.0, 0.0, 0.0, 0.0]
+        base = float(self.dimensions["base"])
+        # The -y flank runs from (y -base/2, z -h/2) to (0, +h/2): its middle is (-base/4, 0).
+        normal = (-math.sqrt(0.5), math.sqrt(0.5))  # (y, z) of the flank's outward normal
+        half = math.radians(45.0) / 2
+        return (
+            [0.0, -base / 4 + plate_thickness * normal[0], plate_thickness * normal[1]],
+            [math.cos(half), math.sin(half), 0.0, 0.0],
+        )
+
 
 @dataclass(frozen=True)
 class ObjectCatalog:
@@ -50,6 +77,11 @@ class ObjectCatalog:
     specs: tuple[ObjectSpec, ...]
     tag_family: str
     tag_black_fraction: float
+    tag_plate_thickness: float = 0.001
+
+    def tag_pose(self, tag_id: int) -> tuple[list[float], list[float]]:
+        """The tag frame of ``tag_id`` in its object's frame (see ObjectSpec.tag_pose)."""
+        return self[tag_id].tag_pose(self.tag_plate_thickness)
 
     def __getitem__(self, tag_id: int) -> ObjectSpec:
         for spec in self.specs:
@@ -126,4 +158,5 @@ def load_catalog(path: Path | str | None = None) -> ObjectCatalog:
         specs=specs,
         tag_family=str(data.get("tag_family", "tag36h11")),
         tag_black_fraction=float(data.get("tag_black_fraction", 0.8)),
+        tag_plate_thickness=float(data.get("tag_plate_thickness", 0.001)),
     )

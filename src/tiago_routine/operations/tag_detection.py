@@ -1,0 +1,147 @@
+"""TagDetector: AprilTag 36h11 detection and pose on camera pixels (apriltag_ros' role), no ROS.
+
+OpenCV's ArUco module decodes the tags (``DICT_APRILTAG_36h11``) and refines the corners to
+sub-pixel accuracy with the AprilTag method (edge fits: on MuJoCo's renderings it is 3-5x more
+accurate than ``CORNER_REFINE_SUBPIX``, whose corners sit inside the blurred border and make
+tags look 1-2 % farther). Each tag's pose comes from a square-marker PnP
+(``SOLVEPNP_IPPE_SQUARE``, the better of its two solutions) with the tag's size from the
+object catalogue. Poses are those of
+apriltag_ros: in the camera's optical frame, the tag frame with x to the tag's right, y up as
+printed and z out of its face. Small tags (2.6 cm at 0.8 m is ~18 px) decode far more reliably
+on an upscaled image, so the image is upscaled before detection and the corners scaled back.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+DEFAULT_UPSCALE = 2.0
+
+
+@dataclass(frozen=True)
+class TagDetection:
+    """One decoded tag: its id and size, its corners (TL, TR, BR, BL as printed, pixels) and
+    its pose in the optical frame (rotation matrix columns = the tag frame's axes)."""
+
+    tag_id: int
+    size: float
+    corners: np.ndarray
+    position: np.ndarray
+    rotation: np.ndarray
+    reprojection_error: float  # pixels, RMS over the four corners
+
+
+def square_object_points(size: float) -> np.ndarray:
+    """The corners TL, TR, BR, BL of a tag of edge ``size`` in its own frame (y up)."""
+    half = size / 2.0
+    return np.array(
+        [[-half, half, 0], [half, half, 0], [half, -half, 0], [-half, -half, 0]], dtype=np.float64
+    )
+
+
+class TagDetector:
+    """Finds tag36h11 tags of known sizes in grey images.
+
+    Args:
+        sizes: tag id -> edge of the black square (m); other ids are reported as unknown.
+        upscale: detection runs on the image scaled by this factor (1 = as is).
+    """
+
+    def __init__(self, sizes: dict[int, float], upscale: float = DEFAULT_UPSCALE) -> None:
+        if upscale < 1.0:
+            raise ValueError(f"upscale must be >= 1, got {upscale}")
+        self.sizes = dict(sizes)
+        self.upscale = upscale
+        parameters = cv2.aruco.DetectorParameters()
+        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_APRILTAG
+        dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+        self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
+
+    def find_corners(self, gray: np.ndarray) -> list[tuple[int, np.ndarray]]:
+        """(id, 4x2 corners in the original image's pixels) of every decoded tag."""
+        if gray.ndim != 2:
+            raise ValueError(f"expected a grey image, got shape {gray.shape}")
+        image = gray
+        if self.upscale > 1.0:
+            image = cv2.resize(
+                gray, None, fx=self.upscale, fy=self.upscale, interpolation=cv2.INTER_LINEAR
+            )
+        corners, ids, _ = self._detector.detectMarkers(image)
+        if ids is None:
+            return []
+        # Pixel centres: x_original = (x_scaled + 0.5) / scale - 0.5.
+        scale = self.upscale
+        return [
+            (int(i), (c.reshape(4, 2) + 0.5) / scale - 0.5)
+            for i, c in zip(ids.ravel(), corners, strict=True)
+        ]
+
+    def detect(
+        self, gray: np.ndarray, camera_matrix: np.ndarray, distortion: np.ndarray | None = None
+    ) -> tuple[list[TagDetection], list[int]]:
+        """Decoded tags of known size with their poses, and the ids of unknown size seen."""
+        detections, unknown = [], []
+        distortion = np.zeros(5) if distortion is None else np.asarray(distortion, float)
+        for tag_id, corners in self.find_corners(gray):
+            if tag_id not in self.sizes:
+                unknown.append(tag_id)
+                continue
+            detection = self._pose(tag_id, corners, camera_matrix, distortion)
+            if detection is not None:
+                detections.append(detection)
+        return detections, unknown
+
+    def _pose(
+        self, tag_id: int, corners: np.ndarray, camera_matrix: np.ndarray, distortion: np.ndarray
+    ) -> TagDetection | None:
+        size = self.sizes[tag_id]
+        objects = square_object_points(size)
+        count, rvecs, tvecs, errors = cv2.solvePnPGeneric(
+            objects,
+            corners.astype(np.float64),
+            camera_matrix,
+            distortion,
+            flags=cv2.SOLVEPNP_IPPE_SQUARE,
+        )
+        if count == 0:
+            return None
+        best = int(np.argmin(np.asarray(errors).ravel()))
+        rotation, _ = cv2.Rodrigues(rvecs[best])
+        position = np.asarray(tvecs[best], float).ravel()
+        if position[2] <= 0.0:
+            return None
+        return TagDetection(
+            tag_id=tag_id,
+            size=size,
+            corners=corners,
+            position=position,
+            rotation=rotation,
+            reprojection_error=float(np.ravel(errors)[best]),
+        )
+
+    @staticmethod
+    def draw(
+        image_rgb: np.ndarray, detections: list[TagDetection], camera_matrix: np.ndarray
+    ) -> np.ndarray:
+        """A copy of the image with each tag's outline, id and axes drawn (for humans)."""
+        canvas = image_rgb.copy()
+        for detection in detections:
+            cv2.polylines(canvas, [detection.corners.astype(np.int32)], True, (0, 255, 0), 1)
+            rvec, _ = cv2.Rodrigues(detection.rotation)
+            cv2.drawFrameAxes(
+                canvas, camera_matrix, np.zeros(5), rvec, detection.position, detection.size / 2
+            )
+            x, y = detection.corners[0]
+            cv2.putText(
+                canvas,
+                str(detection.tag_id),
+                (int(x), int(y) - 4),
+                cv2.FONT_HERSHEY_SIMPLEX,
+                0.5,
+                (255, 255, 0),
+                1,
+            )
+        return canvas
