@@ -19,6 +19,9 @@ import cv2
 import numpy as np
 
 DEFAULT_UPSCALE = 2.0
+# Tags with a corner this close to the image's edge are dropped: cut by the border, their
+# corners (and so their poses) are unreliable.
+BORDER_MARGIN_PX = 4.0
 
 
 @dataclass(frozen=True)
@@ -85,9 +88,13 @@ class TagDetector:
         """Decoded tags of known size with their poses, and the ids of unknown size seen."""
         detections, unknown = [], []
         distortion = np.zeros(5) if distortion is None else np.asarray(distortion, float)
+        height, width = gray.shape[:2]
+        low, high = BORDER_MARGIN_PX, np.array([width, height]) - 1 - BORDER_MARGIN_PX
         for tag_id, corners in self.find_corners(gray):
             if tag_id not in self.sizes:
                 unknown.append(tag_id)
+                continue
+            if (corners < low).any() or (corners > high).any():
                 continue
             detection = self._pose(tag_id, corners, camera_matrix, distortion)
             if detection is not None:

@@ -1,0 +1,102 @@
+"""NodeBServiceServer: ``/detected_objects`` (DetectedObjects.srv), the original's Node B.
+
+On ``is_ready`` it runs ObjectsDetector and answers with the objects (ids 1-3) and obstacles
+(the rest) in base_footprint; ``message`` says why a list is short or empty (camera down,
+nothing seen, ids not found). It never hangs: every wait inside is bounded.
+Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import rospy
+import tf2_ros
+from geometry_msgs.msg import Pose
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.msg import PickUpObject, PickUpObstacle
+from tiago_routine.operations.object_poses import ObjectPose
+from tiago_routine.operations.objects_detector import (
+    BASE_FRAME,
+    DetectionSettings,
+    ObjectsDetector,
+)
+from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+from tiago_routine.srv import DetectedObjects, DetectedObjectsRequest, DetectedObjectsResponse
+
+SERVICE = "/detected_objects"
+
+
+def pose_message(pose: ObjectPose) -> Pose:
+    message = Pose()
+    message.position.x, message.position.y, message.position.z = (float(v) for v in pose.position)
+    x, y, z, w = pose.quaternion_xyzw
+    message.orientation.x, message.orientation.y = float(x), float(y)
+    message.orientation.z, message.orientation.w = float(z), float(w)
+    return message
+
+
+class NodeBServiceServer:
+    """Serves detections one request at a time (the head is one resource)."""
+
+    def __init__(self) -> None:
+        self.catalog = load_catalog()
+        self.settings = DetectionSettings(
+            pan=float(rospy.get_param("~head_pan", 0.0)),
+            tilt=float(rospy.get_param("~head_tilt", -0.65)),
+            frames=int(rospy.get_param("~frames", 5)),
+            timeout=float(rospy.get_param("~timeout", 5.0)),
+            sweep_pans=tuple(float(p) for p in rospy.get_param("~sweep_pans", [-0.5, 0.5])),
+        )
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self._detector = None
+        self._busy = threading.Lock()
+        self.service = rospy.Service(SERVICE, DetectedObjects, self.handle)
+
+    def _get_detector(self) -> ObjectsDetector:
+        if self._detector is None:
+            head = TiagoHeadController(self.tf_buffer, server_timeout=10.0)
+            self._detector = ObjectsDetector(head, self.tf_buffer, self.catalog, self.settings)
+        return self._detector
+
+    def handle(self, request: DetectedObjectsRequest) -> DetectedObjectsResponse:
+        response = DetectedObjectsResponse()
+        response.header.frame_id = BASE_FRAME
+        response.header.stamp = rospy.Time.now()
+        if not request.is_ready:
+            response.message = "not ready (is_ready: false): nothing detected"
+            return response
+        with self._busy:
+            try:
+                result = self._get_detector().detect()
+            except TiagoRoutineError as error:
+                response.message = f"detection failed: {error}"
+                rospy.logerr("node_b: %s", response.message)
+                return response
+        response.header.stamp = result.stamp or response.header.stamp
+        response.objects = [
+            PickUpObject(object_id=p.tag_id, object_position=pose_message(p))
+            for p in result.objects
+        ]
+        response.obstacles = [
+            PickUpObstacle(obstacle_id=p.tag_id, obstacle_position=pose_message(p))
+            for p in result.obstacles
+        ]
+        response.message = result.message
+        (rospy.logwarn if result.message else rospy.loginfo)(
+            "node_b: objects %s, obstacles %s%s",
+            [p.tag_id for p in result.objects],
+            [p.tag_id for p in result.obstacles],
+            f" ({result.message})" if result.message else "",
+        )
+        return response
+
+
+def main() -> None:
+    rospy.init_node("node_b_service_server")
+    NodeBServiceServer()
+    rospy.loginfo("node_b: %s ready", SERVICE)
+    rospy.spin()

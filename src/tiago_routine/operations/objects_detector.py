@@ -1,0 +1,169 @@
+"""ObjectsDetector: the objects and obstacles on the pick-up table, found by their AprilTags
+(the original's ObjectsDetector, detect_objects_on_pick_up_table).
+
+It tilts the head to the detection pose, collects several ``/tag_detections`` frames,
+transforms each tag into base_footprint with tf2 *at its image's stamp*, fuses the frames
+(object_poses), and turns tags into object centres by the known shapes. When an expected id
+is missing it sweeps the head's pan and looks again before giving up. Every wait is bounded
+in sim time and in wall time (so a stopped clock cannot hang it).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import rospy
+import tf2_ros
+from scipy.spatial.transform import Rotation
+
+from tiago_routine.models.object_catalog import ObjectCatalog
+from tiago_routine.msg import AprilTagDetectionArray
+from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
+from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+
+BASE_FRAME = "base_footprint"
+DETECTIONS_TOPIC = "/tag_detections"
+
+
+@dataclass
+class DetectionSettings:
+    """How to look (defaults as the original: head_1 0, head_2 -0.65)."""
+
+    pan: float = 0.0
+    tilt: float = -0.65
+    frames: int = 5
+    timeout: float = 5.0  # sim s to gather the frames of one view
+    wall_timeout: float = 30.0  # wall s, in case sim time stops
+    sweep_pans: tuple[float, ...] = (-0.5, 0.5)
+    expected_ids: tuple[int, ...] = ()
+
+
+@dataclass
+class DetectionResult:
+    objects: list[ObjectPose] = field(default_factory=list)
+    obstacles: list[ObjectPose] = field(default_factory=list)
+    stamp: rospy.Time | None = None
+    message: str = ""
+
+
+class ObjectsDetector:
+    """Detects the tagged bodies in view, in base_footprint."""
+
+    def __init__(
+        self,
+        head: TiagoHeadController,
+        tf_buffer: tf2_ros.Buffer,
+        catalog: ObjectCatalog,
+        settings: DetectionSettings | None = None,
+    ) -> None:
+        self.head = head
+        self.tf = tf_buffer
+        self.catalog = catalog
+        self.settings = settings or DetectionSettings()
+
+    def detect(self) -> DetectionResult:
+        """Look, gather, sweep if something expected is missing, fuse; never raises for
+        'nothing seen' (the result's message says why)."""
+        settings = self.settings
+        expected = set(settings.expected_ids or self.catalog.ids)
+        frames, stamp, received = [], None, 0
+        for pan in (settings.pan, *settings.sweep_pans):
+            self.head.move(pan, settings.tilt)
+            view, view_stamp, count = self._gather(settings.frames)
+            frames += view
+            received += count
+            stamp = view_stamp or stamp
+            seen = {o.tag_id for frame in frames for o in frame}
+            if expected <= seen:
+                break
+        self.head.move(settings.pan, settings.tilt)
+        objects, obstacles = detect_objects(frames, self.catalog)
+        seen = {p.tag_id for p in objects + obstacles}
+        if received == 0:
+            message = (
+                f"no tag detections on {DETECTIONS_TOPIC} within {settings.timeout} s "
+                f"(camera or tag_detector down?)"
+            )
+        elif not seen:
+            message = "no tags seen"
+        elif expected - seen:
+            message = f"not found after the head sweep: ids {sorted(expected - seen)}"
+        else:
+            message = ""
+        return DetectionResult(objects, obstacles, stamp, message)
+
+    def _gather(self, wanted: int) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
+        """Up to ``wanted`` frames of observations in base_footprint, from fresh messages."""
+        arrays: list[AprilTagDetectionArray] = []
+        arrived = threading.Event()
+        start = rospy.Time.now()
+
+        def on_array(array: AprilTagDetectionArray) -> None:
+            if array.header.stamp >= start:  # frames rendered after the head settled
+                arrays.append(array)
+                arrived.set()
+
+        subscriber = rospy.Subscriber(
+            DETECTIONS_TOPIC, AprilTagDetectionArray, on_array, queue_size=5
+        )
+        deadline_sim = start + rospy.Duration(self.settings.timeout)
+        deadline_wall = time.monotonic() + self.settings.wall_timeout
+        try:
+            while (
+                len(arrays) < wanted
+                and rospy.Time.now() < deadline_sim
+                and time.monotonic() < deadline_wall
+                and not rospy.is_shutdown()
+            ):
+                arrived.wait(0.05)
+                arrived.clear()
+        finally:
+            subscriber.unregister()
+        frames, stamp = [], None
+        for array in arrays[:wanted]:
+            frame = self._to_base(array)
+            if frame is not None:
+                frames.append(frame)
+                stamp = array.header.stamp
+        return frames, stamp, len(arrays)
+
+    def _to_base(self, array: AprilTagDetectionArray) -> list[TagObservation] | None:
+        """The frame's tags in base_footprint, with tf at the image's stamp (None if tf has
+        no transform for that instant)."""
+        try:
+            transform = self.tf.lookup_transform(
+                BASE_FRAME, array.header.frame_id, array.header.stamp, rospy.Duration(1.0)
+            )
+        except (
+            tf2_ros.LookupException,
+            tf2_ros.ExtrapolationException,
+            tf2_ros.ConnectivityException,
+        ) as error:
+            rospy.logwarn_throttle(
+                5.0,
+                "ObjectsDetector: no transform %s -> %s at %.3f: %s",
+                array.header.frame_id,
+                BASE_FRAME,
+                array.header.stamp.to_sec(),
+                error,
+            )
+            return None
+        t, q = transform.transform.translation, transform.transform.rotation
+        rotation = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+        translation = np.array([t.x, t.y, t.z])
+        observations = []
+        for detection in array.detections:
+            p = detection.pose.pose.pose.position
+            o = detection.pose.pose.pose.orientation
+            tag_rotation = Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix()
+            observations.append(
+                TagObservation(
+                    int(detection.id[0]),
+                    rotation @ np.array([p.x, p.y, p.z]) + translation,
+                    rotation @ tag_rotation,
+                )
+            )
+        return observations

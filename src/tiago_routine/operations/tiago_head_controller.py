@@ -1,0 +1,101 @@
+"""TiagoHeadController: moves TIAGo's head through its trajectory controller (the original's
+TiagoHeadController), with a look-at on the robot's own kinematics.
+
+``move`` sends pan and tilt to ``/head_controller/follow_joint_trajectory`` and waits for the
+result with a timeout; ``look_at`` turns a point in any tf frame into pan and tilt with
+HeadPointing. Failures raise HeadControllerError with the reason.
+"""
+
+from __future__ import annotations
+
+import actionlib
+import mujoco
+import numpy as np
+import rospy
+import tf2_geometry_msgs  # noqa: F401 - registers PointStamped with tf2
+import tf2_ros
+from geometry_msgs.msg import PointStamped
+from trajectory_msgs.msg import JointTrajectoryPoint
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
+from tiago_routine.operations.head_pointing import PAN, PARENT_FRAME, TILT, HeadPointing
+
+ACTION = "/head_controller/follow_joint_trajectory"
+HEAD_SPEED = 1.0  # rad/s used to time a move (the joints allow 3.0)
+MIN_DURATION = 0.3  # s
+
+
+class HeadControllerError(TiagoRoutineError):
+    """The head could not be moved: no controller, a refused goal, or a time-out."""
+
+
+class TiagoHeadController:
+    """Client of the head controller; times out every wait (sim time)."""
+
+    def __init__(
+        self, tf_buffer: tf2_ros.Buffer | None = None, server_timeout: float = 30.0
+    ) -> None:
+        self._client = actionlib.SimpleActionClient(ACTION, FollowJointTrajectoryAction)
+        if not self._client.wait_for_server(rospy.Duration(server_timeout)):
+            raise HeadControllerError(f"no head controller at {ACTION} after {server_timeout} s")
+        self._tf = tf_buffer
+        self._pointing = None
+
+    def move(
+        self,
+        pan: float,
+        tilt: float,
+        timeout: float = 10.0,
+        current: tuple[float, float] | None = None,
+    ) -> None:
+        """Move the head to (pan, tilt) and wait until the controller reports success."""
+        distance = max(abs(pan - current[0]), abs(tilt - current[1])) if current else 1.0
+        goal = FollowJointTrajectoryGoal()
+        goal.trajectory.joint_names = [PAN, TILT]
+        goal.trajectory.points = [
+            JointTrajectoryPoint(
+                positions=[pan, tilt],
+                time_from_start=rospy.Duration(max(MIN_DURATION, distance / HEAD_SPEED)),
+            )
+        ]
+        self._client.send_goal(goal)
+        if not self._client.wait_for_result(rospy.Duration(timeout)):
+            self._client.cancel_goal()
+            raise HeadControllerError(
+                f"head did not reach pan {pan:.2f}, tilt {tilt:.2f} within {timeout} s"
+            )
+        result = self._client.get_result()
+        if result is None or result.error_code != 0:
+            reason = result.error_string if result else self._client.get_goal_status_text()
+            raise HeadControllerError(
+                f"head move to pan {pan:.2f}, tilt {tilt:.2f} failed: {reason}"
+            )
+
+    def look_at(self, point: PointStamped, timeout: float = 10.0) -> tuple[float, float]:
+        """Point the camera at ``point`` (any tf frame); returns the pan and tilt used."""
+        if self._tf is None:
+            raise HeadControllerError("look_at needs a tf buffer")
+        try:
+            local = self._tf.transform(point, PARENT_FRAME, rospy.Duration(1.0))
+        except (
+            tf2_ros.LookupException,
+            tf2_ros.ExtrapolationException,
+            tf2_ros.ConnectivityException,
+        ) as error:
+            raise HeadControllerError(
+                f"cannot express the target in {PARENT_FRAME}: {error}"
+            ) from error
+        pan, tilt = self._head_pointing().look_at(
+            np.array([local.point.x, local.point.y, local.point.z])
+        )
+        self.move(pan, tilt, timeout)
+        return pan, tilt
+
+    def _head_pointing(self) -> HeadPointing:
+        if self._pointing is None:
+            description = rospy.get_param("/robot_description_mjcf", None)
+            if not description:
+                raise HeadControllerError("no /robot_description_mjcf on the parameter server")
+            self._pointing = HeadPointing(mujoco.MjModel.from_xml_string(description))
+        return self._pointing
