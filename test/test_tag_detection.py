@@ -120,3 +120,29 @@ def test_object_points_and_bad_input():
     with pytest.raises(ValueError, match="upscale"):
         TagDetector({}, upscale=0.5)
     assert TagDetector({}).detect(np.zeros((48, 64), np.uint8), np.eye(3)) == ([], [])
+
+
+def test_depth_refinement_tightens_the_range():
+    world = build_world(load_scenario(seed=7))
+    data = world.make_data()
+    camera = CameraRenderer(world.model)
+    detector = TagDetector({s.id: s.tag_size for s in world.catalog.specs})
+    table_x, table_y = world.scenario.pick_table
+    plain, refined = [], []
+    for dx, dy, yaw in SIDES:
+        place_robot(world, data, table_x + dx, table_y + dy, math.radians(yaw), (0.0, -0.65))
+        depth = camera.depth(data)
+        gray = cv2.cvtColor(camera.rgb(data), cv2.COLOR_RGB2GRAY)
+        optical = data.body("xtion_rgb_optical_frame")
+        rotation = optical.xmat.reshape(3, 3)
+        for detection in detector.detect(gray, camera.intrinsics())[0]:
+            tag = data.body(f"{world.object_bodies[detection.tag_id]}_tag")
+            truth = rotation.T @ (tag.xpos - optical.xpos)
+            plain.append(np.linalg.norm(detection.position - truth))
+            better = TagDetector.refine_with_depth(detection, depth)
+            refined.append(np.linalg.norm(better.position - truth))
+    camera.close()
+    assert plain and max(refined) < 0.005, f"max {max(refined) * 1000:.1f} mm with depth"
+    assert np.mean(refined) <= np.mean(plain) + 1e-4
+    # No valid depth (all NaN): the detection is returned unchanged.
+    assert TagDetector.refine_with_depth(better, np.full((480, 640), np.nan)) == better

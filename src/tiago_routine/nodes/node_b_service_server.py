@@ -46,8 +46,8 @@ class NodeBServiceServer:
         self.settings = DetectionSettings(
             pan=float(rospy.get_param("~head_pan", 0.0)),
             tilt=float(rospy.get_param("~head_tilt", -0.65)),
-            frames=int(rospy.get_param("~frames", 5)),
-            timeout=float(rospy.get_param("~timeout", 5.0)),
+            frames=int(rospy.get_param("~frames", 3)),
+            timeout=float(rospy.get_param("~timeout", 10.0)),
             sweep_pans=tuple(float(p) for p in rospy.get_param("~sweep_pans", [-0.5, 0.5])),
         )
         self.tf_buffer = tf2_ros.Buffer()

@@ -5,7 +5,11 @@ not rendered for nothing), keeps just the latest frame (stale frames are dropped
 queued), and publishes AprilTagDetectionArray with the image's header, poses in the image's
 optical frame. ``/tag_detections_image`` (annotated) is drawn only while subscribed. Tag sizes
 come from the object catalogue; ids without a size are ignored with one warning each.
-Parameters: ``~image_topic``, ``~camera_info_topic``, ``~upscale``.
+With ``~use_depth`` (default true) each tag's range is corrected with the registered depth
+image of the same stamp (TagDetector.refine_with_depth); without a depth frame within
+``DEPTH_WAIT_S`` the PnP range stands.
+Parameters: ``~image_topic``, ``~camera_info_topic``, ``~depth_topic``, ``~use_depth``,
+``~upscale``.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from tiago_routine.msg import AprilTagDetection, AprilTagDetectionArray
 from tiago_routine.operations.tag_detection import DEFAULT_UPSCALE, TagDetection, TagDetector
 
 IMAGE_BUFFER_BYTES = 2**24  # large enough that queue_size=1 really keeps only the latest
+DEPTH_WAIT_S = 0.3  # wall seconds to wait for the depth frame of an image's stamp
+DEPTH_FRAMES_KEPT = 4
 
 
 def detection_message(detection: TagDetection, header) -> AprilTagDetection:
@@ -65,8 +71,13 @@ class TagDetectorNode(rospy.SubscribeListener):
         )
         self.image_topic = rospy.get_param("~image_topic", "/xtion/rgb/image_raw")
         info_topic = rospy.get_param("~camera_info_topic", "/xtion/rgb/camera_info")
+        self.depth_topic = rospy.get_param("~depth_topic", "/xtion/depth_registered/image_raw")
+        self.use_depth = bool(rospy.get_param("~use_depth", True))
         self._lock = threading.Lock()
         self._image_sub = None
+        self._depth_sub = None
+        self._depths: dict[rospy.Time, np.ndarray] = {}
+        self._depth_arrived = threading.Condition()
         self._camera_matrix = None
         self._warned: set[int] = set()
         self.detections_pub = rospy.Publisher(
@@ -105,6 +116,25 @@ class TagDetectorNode(rospy.SubscribeListener):
         self._camera_matrix = np.array(info.K, dtype=float).reshape(3, 3)
         self._distortion = np.array(info.D if info.D else [0.0] * 5, dtype=float)
 
+    def on_depth(self, depth: Image) -> None:
+        if depth.encoding != "32FC1":
+            rospy.logwarn_throttle(
+                10.0, "tag_detector: depth encoding %s, expected 32FC1", depth.encoding
+            )
+            return
+        array = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
+        with self._depth_arrived:
+            self._depths[depth.header.stamp] = array
+            for stamp in sorted(self._depths)[:-DEPTH_FRAMES_KEPT]:
+                del self._depths[stamp]
+            self._depth_arrived.notify_all()
+
+    def _depth_for(self, stamp: rospy.Time) -> np.ndarray | None:
+        """The depth frame rendered with the image of ``stamp``, waiting a little for it."""
+        with self._depth_arrived:
+            self._depth_arrived.wait_for(lambda: stamp in self._depths, timeout=DEPTH_WAIT_S)
+            return self._depths.get(stamp)
+
     def on_image(self, image: Image) -> None:
         if self._camera_matrix is None:
             rospy.logwarn_throttle(5.0, "tag_detector: no camera_info yet; skipping images")
@@ -115,6 +145,9 @@ class TagDetectorNode(rospy.SubscribeListener):
             rospy.logerr_throttle(5.0, "tag_detector: %s", error)
             return
         detections, unknown = self.detector.detect(gray, self._camera_matrix, self._distortion)
+        depth = self._depth_for(image.header.stamp) if self.use_depth and detections else None
+        if depth is not None and depth.shape == gray.shape:
+            detections = [TagDetector.refine_with_depth(d, depth) for d in detections]
         for tag_id in set(unknown) - self._warned:
             rospy.logwarn("tag_detector: tag id %d has no configured size; ignored", tag_id)
             self._warned.add(tag_id)

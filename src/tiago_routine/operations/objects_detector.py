@@ -34,8 +34,8 @@ class DetectionSettings:
 
     pan: float = 0.0
     tilt: float = -0.65
-    frames: int = 5
-    timeout: float = 5.0  # sim s to gather the frames of one view
+    frames: int = 3
+    timeout: float = 10.0  # sim s to gather the frames of one view
     wall_timeout: float = 30.0  # wall s, in case sim time stops
     sweep_pans: tuple[float, ...] = (-0.5, 0.5)
     expected_ids: tuple[int, ...] = ()
@@ -70,15 +70,29 @@ class ObjectsDetector:
         settings = self.settings
         expected = set(settings.expected_ids or self.catalog.ids)
         frames, stamp, received = [], None, 0
-        for pan in (settings.pan, *settings.sweep_pans):
-            self.head.move(pan, settings.tilt)
-            view, view_stamp, count = self._gather(settings.frames)
-            frames += view
-            received += count
-            stamp = view_stamp or stamp
-            seen = {o.tag_id for frame in frames for o in frame}
-            if expected <= seen:
-                break
+        arrays: list[AprilTagDetectionArray] = []
+        arrived = threading.Event()
+
+        def on_array(array: AprilTagDetectionArray) -> None:
+            arrays.append(array)
+            arrived.set()
+
+        # One subscription for the whole request: the detector and the camera stay warm while
+        # the head moves between views.
+        subscriber = rospy.Subscriber(
+            DETECTIONS_TOPIC, AprilTagDetectionArray, on_array, queue_size=5
+        )
+        try:
+            for pan in (settings.pan, *settings.sweep_pans):
+                self.head.move(pan, settings.tilt)
+                view, view_stamp, count = self._gather(arrays, arrived, settings.frames)
+                frames += view
+                received += count
+                stamp = view_stamp or stamp
+                if expected <= {o.tag_id for frame in frames for o in frame}:
+                    break
+        finally:
+            subscriber.unregister()
         self.head.move(settings.pan, settings.tilt)
         objects, obstacles = detect_objects(frames, self.catalog)
         seen = {p.tag_id for p in objects + obstacles}
@@ -95,40 +109,34 @@ class ObjectsDetector:
             message = ""
         return DetectionResult(objects, obstacles, stamp, message)
 
-    def _gather(self, wanted: int) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
-        """Up to ``wanted`` frames of observations in base_footprint, from fresh messages."""
-        arrays: list[AprilTagDetectionArray] = []
-        arrived = threading.Event()
+    def _gather(
+        self, arrays: list, arrived: threading.Event, wanted: int
+    ) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
+        """Up to ``wanted`` frames in base_footprint, from images taken after now (the head
+        has stopped), bounded in sim and wall time."""
         start = rospy.Time.now()
-
-        def on_array(array: AprilTagDetectionArray) -> None:
-            if array.header.stamp >= start:  # frames rendered after the head settled
-                arrays.append(array)
-                arrived.set()
-
-        subscriber = rospy.Subscriber(
-            DETECTIONS_TOPIC, AprilTagDetectionArray, on_array, queue_size=5
-        )
         deadline_sim = start + rospy.Duration(self.settings.timeout)
         deadline_wall = time.monotonic() + self.settings.wall_timeout
-        try:
-            while (
-                len(arrays) < wanted
-                and rospy.Time.now() < deadline_sim
-                and time.monotonic() < deadline_wall
-                and not rospy.is_shutdown()
-            ):
-                arrived.wait(0.05)
-                arrived.clear()
-        finally:
-            subscriber.unregister()
+
+        def fresh() -> list:
+            return [a for a in list(arrays) if a.header.stamp >= start]
+
+        while (
+            len(fresh()) < wanted
+            and rospy.Time.now() < deadline_sim
+            and time.monotonic() < deadline_wall
+            and not rospy.is_shutdown()
+        ):
+            arrived.wait(0.05)
+            arrived.clear()
+        taken = fresh()[:wanted]
         frames, stamp = [], None
-        for array in arrays[:wanted]:
+        for array in taken:
             frame = self._to_base(array)
             if frame is not None:
                 frames.append(frame)
                 stamp = array.header.stamp
-        return frames, stamp, len(arrays)
+        return frames, stamp, len(taken)
 
     def _to_base(self, array: AprilTagDetectionArray) -> list[TagObservation] | None:
         """The frame's tags in base_footprint, with tf at the image's stamp (None if tf has

@@ -130,6 +130,36 @@ class TagDetector:
         )
 
     @staticmethod
+    def refine_with_depth(detection: TagDetection, depth: np.ndarray) -> TagDetection:
+        """Correct the tag's range with a registered depth image (metres, NaN = no reading).
+
+        A small tag's PnP range is its least certain part (a 0.1 px corner error is ~0.5 % of
+        its range); the depth camera measures the range directly. The position slides along
+        its own viewing ray until its depth matches the median depth over the tag's inner
+        half, the orientation stays PnP's. Without valid depth the detection is unchanged.
+        """
+        centre = detection.corners.mean(axis=0)
+        inner = centre + 0.5 * (detection.corners - centre)
+        mask = np.zeros(depth.shape[:2], np.uint8)
+        cv2.fillConvexPoly(mask, np.round(inner).astype(np.int32), 1)
+        values = depth[mask.astype(bool)]
+        values = values[np.isfinite(values)]
+        if values.size < 4 or detection.position[2] <= 0:
+            return detection
+        # The tag plane's depth at the centre pixel, from the median over the inner area: on
+        # a tilted tag the median pixel is the centre's, as depth varies linearly over it.
+        measured = float(np.median(values))
+        scale = measured / detection.position[2]
+        return TagDetection(
+            detection.tag_id,
+            detection.size,
+            detection.corners,
+            detection.position * scale,
+            detection.rotation,
+            detection.reprojection_error,
+        )
+
+    @staticmethod
     def draw(
         image_rgb: np.ndarray, detections: list[TagDetection], camera_matrix: np.ndarray
     ) -> np.ndarray:
