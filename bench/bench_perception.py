@@ -1,4 +1,5 @@
-"""Benchmark of the tag detector and the tag -> object-centre geometry on rendered views:
+"""Benchmark of the tag detector (with the depth correction, as the node runs it) and the
+tag -> object-centre geometry on rendered views:
 5 sides of the pick-up table x N seeds. Prints the detection rate per id (decoded / fully in
 view), centre position error (mean, max), yaw error, and detector time per 640x480 frame.
 No ROS: the camera pose is the simulator's, as tf would give it.
@@ -63,8 +64,10 @@ def main() -> None:
         for dx, dy, yaw in SIDES:
             place_robot(world, data, table_x + dx, table_y + dy, math.radians(yaw), (0.0, -0.65))
             gray = cv2.cvtColor(camera.rgb(data), cv2.COLOR_RGB2GRAY)
+            depth = camera.depth(data)
             start = time.perf_counter()
             detections, _ = detector.detect(gray, camera.intrinsics())
+            detections = [TagDetector.refine_with_depth(d, depth) for d in detections]
             times.append(time.perf_counter() - start)
             views += 1
             optical = data.body("xtion_rgb_optical_frame")
