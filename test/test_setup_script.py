@@ -1,0 +1,41 @@
+"""tools/setup.sh: a second run is a fast no-op; without apt it stops and names what is missing."""
+
+import os
+import shutil
+import subprocess
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_a_second_setup_is_a_fast_no_op():
+    start = time.monotonic()
+    proc = subprocess.run(
+        ["bash", str(ROOT / "tools/setup.sh")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+    elapsed = time.monotonic() - start
+    assert proc.returncode == 0, proc.stderr
+    assert "workspace up to date" in proc.stdout
+    assert elapsed < 10.0, f"no-op set-up took {elapsed:.1f} s"
+
+
+def test_without_apt_it_stops_with_a_message(tmp_path):
+    # A PATH with the basic tools the script needs, but no apt-get or dpkg.
+    for tool in ("dirname", "sha256sum", "cut", "cat", "id", "sed", "grep"):
+        os.symlink(shutil.which(tool), tmp_path / tool)
+    proc = subprocess.run(
+        ["/bin/bash", str(ROOT / "tools/setup.sh")],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+        env={"PATH": str(tmp_path), "HOME": str(tmp_path)},
+    )
+    assert proc.returncode != 0
+    assert "apt-get/dpkg not found" in proc.stderr
+    assert "Debian 12" in proc.stderr
