@@ -104,7 +104,7 @@ def test_invalid_scenarios_name_the_offending_entry(tmp_path, change, message):
 
 
 def test_unknown_scenario_file_lists_the_known_ones():
-    with pytest.raises(ScenarioError, match=r"known scenarios: \['default'\]"):
+    with pytest.raises(ScenarioError, match=r"known scenarios: \['default', 'occluded'\]"):
         load_scenario("nowhere")
 
 

@@ -2,7 +2,8 @@
 """rostest node: /detected_objects from each side of the pick-up table vs ground truth.
 
 Private params: ``~expect_camera`` (false: the camera is off, Node B must say so),
-``~tolerance`` (m, object centre vs ground truth; default 0.01).
+``~tolerance`` (m, object centre vs ground truth; default 0.01), ``~occluded_id`` and
+``~occluded_view`` (x, y, yaw in deg: a view from which that object's tag is hidden).
 """
 
 import math
@@ -45,6 +46,8 @@ class NodeBTest(unittest.TestCase):
         cls.set_state = rospy.ServiceProxy("/sim/set_model_state", SetModelState)
         cls.expect_camera = bool(rospy.get_param("~expect_camera", True))
         cls.tolerance = float(rospy.get_param("~tolerance", 0.01))
+        cls.occluded_id = rospy.get_param("~occluded_id", None)
+        cls.occluded_view = rospy.get_param("~occluded_view", None)
         rospy.ServiceProxy("/sim/reset", Trigger)()
 
     def place_robot(self, x, y, yaw):
@@ -59,8 +62,8 @@ class NodeBTest(unittest.TestCase):
         return np.array([p.x, p.y, p.z])
 
     def test_every_body_in_view_comes_back_at_its_centre(self):
-        if not self.expect_camera:
-            self.skipTest("camera off in this launch")
+        if not self.expect_camera or self.occluded_id is not None:
+            self.skipTest("camera off, or a scene made for the occlusion test")
         table_x, table_y = 7.825, -2.983  # the pick-up table (all scenarios keep it)
         returned = set()
         worst = 0.0
@@ -100,6 +103,18 @@ class NodeBTest(unittest.TestCase):
         self.assertEqual((list(response.objects), list(response.obstacles)), ([], []))
         expected = "no tags seen" if self.expect_camera else "camera or tag_detector down"
         self.assertIn(expected, response.message)
+
+    def test_an_occluded_tag_is_left_out_and_named(self):
+        if self.occluded_id is None:
+            self.skipTest("no occlusion in this scene")
+        x, y, yaw = self.occluded_view
+        self.place_robot(x, y, math.radians(yaw))
+        response = self.detect(is_ready=True)
+        returned = {o.object_id for o in response.objects}
+        self.assertNotIn(self.occluded_id, returned)
+        self.assertTrue(response.obstacles, "the occluding obstacle should be seen")
+        self.assertIn("not found after the head sweep", response.message)
+        self.assertIn(str(self.occluded_id), response.message)
 
     def test_not_ready_answers_at_once(self):
         response = self.detect(is_ready=False)

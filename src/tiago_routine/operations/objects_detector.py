@@ -38,6 +38,7 @@ class DetectionSettings:
     timeout: float = 10.0  # sim s to gather the frames of one view
     wall_timeout: float = 30.0  # wall s, in case sim time stops
     sweep_pans: tuple[float, ...] = (-0.5, 0.5)
+    settle: float = 0.5  # sim s after a head move before frames count (the servo converges)
     expected_ids: tuple[int, ...] = ()
 
 
@@ -114,7 +115,7 @@ class ObjectsDetector:
     ) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
         """Up to ``wanted`` frames in base_footprint, from images taken after now (the head
         has stopped), bounded in sim and wall time."""
-        start = rospy.Time.now()
+        start = rospy.Time.now() + rospy.Duration(self.settings.settle)
         deadline_sim = start + rospy.Duration(self.settings.timeout)
         deadline_wall = time.monotonic() + self.settings.wall_timeout
 
