@@ -31,24 +31,6 @@ from tiago_routine.operations.tag_detection import TagDetector
 SIDES = ((-0.27, 0.98, -90), (0.27, 0.98, -90), (0.0, -0.98, 90), (0.98, 0.0, 180), (-0.98, 0.0, 0))
 
 
-def in_view(world, data, intrinsics, tag_id) -> bool:
-    camera = data.body("xtion_rgb_optical_frame")
-    rotation = camera.xmat.reshape(3, 3)
-    tag = data.body(f"{world.object_bodies[tag_id]}_tag")
-    axes = tag.xmat.reshape(3, 3)
-    half = world.catalog[tag_id].tag_size / 2
-    centre = rotation.T @ (tag.xpos - camera.xpos)
-    if centre[2] < 0.1 or rotation.T @ axes[:, 2] @ -centre < 0.3 * np.linalg.norm(centre):
-        return False
-    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        u, v, w = intrinsics @ (
-            rotation.T @ (tag.xpos + half * (sx * axes[:, 0] + sy * axes[:, 1]) - camera.xpos)
-        )
-        if not (5 < u / w < 634 and 5 < v / w < 474):
-            return False
-    return True
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
@@ -73,7 +55,9 @@ def main() -> None:
             optical = data.body("xtion_rgb_optical_frame")
             rotation = optical.xmat.reshape(3, 3)
             visible = {
-                i for i in world.object_bodies if in_view(world, data, camera.intrinsics(), i)
+                i
+                for i in world.object_bodies
+                if world.tag_in_view(data, camera.intrinsics(), i, whole_plate=False, margin_px=5.0)
             }
             for tag_id in visible:
                 seen[tag_id] = seen.get(tag_id, 0) + 1

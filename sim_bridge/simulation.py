@@ -197,16 +197,12 @@ class Simulation:
                 handle.finish(PREEMPTED)
 
     # --- state ----------------------------------------------------------------------------------
-    def joint_state(
-        self, data: mujoco.MjData | None = None
-    ) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
-        """Names, positions, velocities and efforts of every robot joint with a controller
-        (from ``data``, a copy of the state, or from the live state)."""
+    def joint_state(self) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+        """Names, positions, velocities and efforts of every robot joint with a controller."""
         with self.lock:
-            data = self.data if data is None else data
-            positions = data.qpos[self._joint_qpos].copy()
-            velocities = data.qvel[self._joint_dof].copy()
-            efforts = data.qfrc_actuator[self._joint_dof].copy()
+            positions = self.data.qpos[self._joint_qpos].copy()
+            velocities = self.data.qvel[self._joint_dof].copy()
+            efforts = self.data.qfrc_actuator[self._joint_dof].copy()
         return self.joint_names, positions, velocities, efforts
 
     def base_pose(self) -> tuple[float, float, float]:
@@ -219,10 +215,7 @@ class Simulation:
         vx, vy, wz = (self.data.qvel[self._dof[j]] for j in BASE_JOINTS)
         return float(vx * math.cos(yaw) + vy * math.sin(yaw)), float(wz)
 
-    def scan(self, data: mujoco.MjData | None = None) -> np.ndarray:
-        """A laser scan of the live state, or of ``data`` (a copy with kinematics done)."""
-        if data is not None:
-            return self.laser.scan(data, self.laser_noise, self.rng)
+    def scan(self) -> np.ndarray:
         with self.lock:
             return self.laser.scan(self.data, self.laser_noise, self.rng)
 

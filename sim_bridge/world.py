@@ -85,6 +85,38 @@ class World:
     def detach(self, data: mujoco.MjData, body: str) -> None:
         data.eq_active[self.model.equality(self.welds[body]).id] = 0
 
+    def tag_in_view(
+        self,
+        data: mujoco.MjData,
+        intrinsics: np.ndarray,
+        tag_id: int,
+        whole_plate: bool = True,
+        margin_px: float = 3.0,
+        image_size: tuple[int, int] = (640, 480),
+    ) -> bool:
+        """Ground truth: whether a tag (its plate, or just its black square) lies wholly in the
+        head camera's image, ``margin_px`` inside the edges, and faces the camera enough."""
+        camera = data.body("xtion_rgb_optical_frame")
+        rotation = camera.xmat.reshape(3, 3)
+        tag = data.body(f"{self.object_bodies[tag_id]}_tag")
+        axes = tag.xmat.reshape(3, 3)
+        half = self.catalog[tag_id].tag_size / 2
+        if whole_plate:
+            half /= self.catalog.tag_black_fraction
+        centre = rotation.T @ (tag.xpos - camera.xpos)
+        facing = float(rotation.T @ axes[:, 2] @ -centre)
+        if centre[2] <= 0.1 or facing < 0.3 * np.linalg.norm(centre):
+            return False
+        width, height = image_size
+        for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+            corner = tag.xpos + half * (sx * axes[:, 0] + sy * axes[:, 1])
+            u, v, w = intrinsics @ (rotation.T @ (corner - camera.xpos))
+            if not (
+                margin_px < u / w < width - margin_px and margin_px < v / w < height - margin_px
+            ):
+                return False
+        return True
+
     def make_data(self) -> mujoco.MjData:
         data = mujoco.MjData(self.model)
         self.reset(data)

@@ -126,26 +126,6 @@ def test_objects_settle_and_stay_within_a_millimetre(world):
         assert data.body(name).xpos[2] > TABLE_TOP, f"{name} fell off the table"
 
 
-def _in_view(world, data, renderer, tag_id) -> bool:
-    """Whether all four corners of a tag's plate project into the image, face-on enough."""
-    camera = data.body("xtion_rgb_optical_frame")
-    rotation = camera.xmat.reshape(3, 3)
-    plate = data.body(f"{world.object_bodies[tag_id]}_tag")
-    axes = plate.xmat.reshape(3, 3)
-    half = world.catalog[tag_id].tag_size / world.catalog.tag_black_fraction / 2
-    centre = rotation.T @ (plate.xpos - camera.xpos)
-    if centre[2] <= 0.1 or float(np.dot(rotation.T @ axes[:, 2], -centre)) < 0.3 * np.linalg.norm(
-        centre
-    ):
-        return False
-    for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-        corner = plate.xpos + half * (sx * axes[:, 0] + sy * axes[:, 1])
-        u, v, w = renderer.intrinsics() @ (rotation.T @ (corner - camera.xpos))
-        if not (3 < u / w < 637 and 3 < v / w < 477):
-            return False
-    return True
-
-
 @pytest.mark.parametrize(
     ("pose", "must_see"),
     [((7.55, -2.0, -90.0), {3, 4}), ((8.10, -2.0, -90.0), {1}), ((7.72, -4.0, 90.0), {2})],
@@ -155,7 +135,7 @@ def test_tags_in_view_from_pick_poses_decode(world, pose, must_see):
     place_robot(world, data, pose[0], pose[1], math.radians(pose[2]), (0.0, -0.65))
     renderer = CameraRenderer(world.model)
     image = renderer.rgb(data)
-    expected = {i for i in world.object_bodies if _in_view(world, data, renderer, i)}
+    expected = {i for i in world.object_bodies if world.tag_in_view(data, renderer.intrinsics(), i)}
     renderer.close()
     assert must_see <= expected, f"pick pose {pose} should have {must_see} in view: {expected}"
     params = cv2.aruco.DetectorParameters()

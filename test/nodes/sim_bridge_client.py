@@ -20,6 +20,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from std_srvs.srv import Empty, Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
+from transforms import matrix_from
 
 from sim_bridge.tags import tag_dictionary
 from tiago_routine.models.object_catalog import load_catalog
@@ -36,20 +37,6 @@ OPEN_FLOOR = (8.4, -1.3, 0.0)  # clear floor; the divider is 1.2 m east, the con
 
 def quat_yaw(yaw):
     return (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
-
-
-def matrix_from(position, quaternion_wxyz):
-    w, x, y, z = quaternion_wxyz
-    rotation = np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-    matrix = np.eye(4)
-    matrix[:3, :3], matrix[:3, 3] = rotation, position
-    return matrix
 
 
 class SimBridgeTest(unittest.TestCase):

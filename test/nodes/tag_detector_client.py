@@ -12,6 +12,7 @@ import tf2_ros
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
+from transforms import matrix_from
 
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
@@ -23,18 +24,6 @@ from tiago_routine.msg import (
 from tiago_routine.srv import GetModelState, SetModelState
 
 TIMEOUT = 30.0
-
-
-def matrix(position, quaternion_wxyz):
-    w, x, y, z = quaternion_wxyz
-    result = np.eye(4)
-    result[:3, :3] = [
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ]
-    result[:3, 3] = position
-    return result
 
 
 class TagDetectorTest(unittest.TestCase):
@@ -68,7 +57,7 @@ class TagDetectorTest(unittest.TestCase):
     def pose_of(self, name):
         response = self.truth(model_name=name, relative_entity_name="world")
         p, q = response.pose.position, response.pose.orientation
-        return matrix((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
+        return matrix_from((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
 
     def test_detections_are_where_the_tags_are(self):
         array = None
@@ -85,7 +74,9 @@ class TagDetectorTest(unittest.TestCase):
             "base_footprint", "xtion_rgb_optical_frame", array.header.stamp, rospy.Duration(5.0)
         )
         t, r = camera.transform.translation, camera.transform.rotation
-        world_from_camera = self.pose_of("tiago") @ matrix((t.x, t.y, t.z), (r.w, r.x, r.y, r.z))
+        world_from_camera = self.pose_of("tiago") @ matrix_from(
+            (t.x, t.y, t.z), (r.w, r.x, r.y, r.z)
+        )
         for detection in array.detections:
             tag_id = detection.id[0]
             self.assertAlmostEqual(detection.size[0], self.catalog[tag_id].tag_size)
@@ -93,7 +84,7 @@ class TagDetectorTest(unittest.TestCase):
             p = detection.pose.pose.pose.position
             seen = world_from_camera @ np.array([p.x, p.y, p.z, 1.0])
             position, quaternion = self.catalog.tag_pose(tag_id)
-            true = self.pose_of(self.catalog[tag_id].name) @ matrix(position, quaternion)
+            true = self.pose_of(self.catalog[tag_id].name) @ matrix_from(position, quaternion)
             error = np.linalg.norm(seen[:3] - true[:3, 3])
             self.assertLess(error, 0.015, f"tag {tag_id} off by {error * 1000:.1f} mm")
 
