@@ -28,6 +28,8 @@ add_service_files(FILES
   Attach.srv
   GetModelState.srv
   SetModelState.srv
+  # Ground truth of the robot's contacts, for tests.
+  GetContacts.srv
   # Sim control for tests (no gazebo counterpart with an argument).
   StepSimulation.srv
 )

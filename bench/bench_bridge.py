@@ -9,17 +9,11 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import socket
 import subprocess
 import sys
 import time
 
-
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return sock.getsockname()[1]
+from ros_launch import launched
 
 
 def bridge_pid() -> int | None:
@@ -107,30 +101,17 @@ def main() -> None:
     parser.add_argument("--seconds", type=float, default=15.0)
     parser.add_argument("--json", help="also write the figures to this file")
     args = parser.parse_args()
-    port = free_port()
-    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
-    os.environ.update(env)
-    launch = subprocess.Popen(
-        ["roslaunch", "-p", str(port), "tiago_routine", "sim.launch", "real_time_factor:=0"],
-        env=env,
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
     results = {}
-    try:
+    with launched("tiago_routine", "sim.launch", "real_time_factor:=0"):
         import rospy
         from rosgraph_msgs.msg import Clock
 
-        time.sleep(3.0)
         rospy.init_node("bench_bridge", anonymous=True, disable_signals=True)
         rospy.wait_for_message("/clock", Clock, timeout=60.0)
         results["laser_only"] = measure(args.seconds, camera=False)
         results["camera_depth_laser"] = measure(args.seconds, camera=True)
         pid = bridge_pid()
         results["bridge_peak_rss_mb"] = peak_rss_mb(pid) if pid else float("nan")
-    finally:
-        launch.terminate()
-        launch.wait(timeout=30)
     for key, value in results.items():
         if isinstance(value, dict):
             for name, figure in value.items():

@@ -4,6 +4,8 @@
   <arg name="seed" default="" doc="randomize the scenario with this seed; empty = as written"/>
   <arg name="real_time_factor" default="1.0" doc="1.0 = real time, 0 = as fast as possible"/>
   <arg name="camera" default="true" doc="render the head camera (RGB, depth, camera_info)"/>
+  <arg name="camera_sync" default="false"
+       doc="physics waits for each due camera frame (full camera rate in sim time, slower)"/>
   <arg name="noise" default="true" doc="laser noise as the scenario says (false: none)"/>
   <arg name="gui" default="false" doc="MuJoCo's passive viewer (needs a display)"/>
   <arg name="enable_sim_control" default="false"
@@ -15,6 +17,7 @@
     <param name="seed" value="$(arg seed)" type="str"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="camera" value="$(arg camera)"/>
+    <param name="camera_sync" value="$(arg camera_sync)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="gui" value="$(arg gui)"/>
     <param name="enable_sim_control" value="$(arg enable_sim_control)"/>

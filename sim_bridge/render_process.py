@@ -160,6 +160,10 @@ class RenderProcess:
         self._events["request"].set()
         return True
 
+    def wait_done(self, timeout: float) -> bool:
+        """Block until the submitted frame is rendered (True), or ``timeout`` wall s passed."""
+        return not self._busy or self._events["done"].wait(timeout)
+
     def collect(self) -> tuple[float, np.ndarray, np.ndarray] | None:
         """(sim time of the state, RGB, depth) once a submitted frame is done, else None."""
         if not self._busy or not self._events["done"].is_set():

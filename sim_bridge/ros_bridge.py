@@ -9,9 +9,9 @@ the state in a child process (MuJoCo's calls hold the GIL, so a rendering thread
 physics for every frame).
 
 Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
-(bool), camera_rate, laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps
-per /clock message), noise (bool: laser noise as the scenario says, or none),
-enable_sim_control (bool).
+(bool), camera_sync (bool: physics waits for the camera's due frames), camera_rate,
+laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps per /clock
+message), noise (bool: laser noise as the scenario says, or none), enable_sim_control (bool).
 """
 
 from __future__ import annotations
@@ -51,6 +51,8 @@ from tiago_routine.msg import (
 from tiago_routine.srv import (
     Attach,
     AttachResponse,
+    GetContacts,
+    GetContactsResponse,
     GetModelState,
     GetModelStateResponse,
     SetModelState,
@@ -61,6 +63,7 @@ from tiago_routine.srv import (
 
 CAMERA_FRAME = "xtion_rgb_optical_frame"
 LASER_FRAME = "base_laser_link"
+CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera_sync
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
 FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
 MAX_STEP_REQUEST = 100000
@@ -270,6 +273,7 @@ class SimBridge:
         }
         self.next_due = dict.fromkeys(self.periods, 0.0)
         self.camera_on = bool(rospy.get_param("~camera", scenario.camera))
+        self.camera_sync = bool(rospy.get_param("~camera_sync", False))
         self.paused = False
         self.pending_steps = 0
         self.frames = FrameTree(self.sim.model)
@@ -305,6 +309,7 @@ class SimBridge:
         rospy.Service("/sim/step", StepSimulation, self.on_step)
         rospy.Service("/sim/info", Trigger, self.on_info)
         rospy.Service("/sim/get_model_state", GetModelState, self.on_get_model_state)
+        rospy.Service("/sim/get_contacts", GetContacts, self.on_get_contacts)
         self.sim_control = bool(rospy.get_param("~enable_sim_control", False))
         rospy.Service("/sim/set_model_state", SetModelState, self.on_set_model_state)
         rospy.Service("/sim/reset", Trigger, self.on_reset)
@@ -389,6 +394,20 @@ class SimBridge:
         response.twist.angular.x, response.twist.angular.y, response.twist.angular.z = angular
         response.success = True
         response.status_message = "ok"
+        return response
+
+    def on_get_contacts(self, request) -> GetContactsResponse:
+        with self.sim.lock:
+            log = sorted(self.sim.contacts.items())
+            if request.clear:
+                self.sim.contacts.clear()
+        response = GetContactsResponse()
+        for (ours, theirs), record in log:
+            response.robot_bodies.append(ours)
+            response.other_bodies.append(theirs)
+            response.first_times.append(record.first)
+            response.last_times.append(record.last)
+            response.steps.append(record.steps)
         return response
 
     def on_set_model_state(self, request) -> SetModelStateResponse:
@@ -476,7 +495,15 @@ class SimBridge:
         )
 
     def _camera_frames(self, now: float) -> None:
-        """Publish a finished frame; hand the renderer a new state when one is due."""
+        """Publish a finished frame; hand the renderer a new state when one is due. With
+        ``~camera_sync`` physics waits for a frame that is due (the camera keeps its rate in
+        sim time, the real-time factor drops to what the renderer allows while subscribed);
+        without it a busy renderer delays the next frame instead."""
+        due = now + 1e-9 >= self.next_due["camera"] and any(
+            p.get_num_connections() for p in self.camera_publishers.values()
+        )
+        if due and self.camera_sync and not self.camera.wait_done(CAMERA_SYNC_TIMEOUT_S):
+            rospy.logwarn_throttle(10.0, "sim_bridge: camera frame late; not waiting longer")
         frame = self.camera.collect()
         if frame is not None:
             sim_time, rgb, depth = frame
@@ -487,11 +514,10 @@ class SimBridge:
             self.camera_publishers["info"].publish(self.camera_info)
             self.camera_publishers["depth"].publish(_image(depth, "32FC1", stamp))
             self.camera_publishers["depth_info"].publish(self.camera_info)
-        if self._due("camera", now) and any(
-            p.get_num_connections() for p in self.camera_publishers.values()
-        ):
+        if due:
             with self.sim.lock:
-                self.camera.submit(self.sim.data)
+                if self.camera.submit(self.sim.data):
+                    self._due("camera", now)
 
     def _publish_tf_and_odom(self, stamp) -> None:
         odometry = self.sim.odometry

@@ -16,7 +16,7 @@ import numpy as np
 import yaml
 
 from sim_bridge.base_drive import BaseLimits, DiffDriveCommand, Odometry
-from sim_bridge.constants import ROBOT_NAME
+from sim_bridge.constants import CONTACT_ROBOT, ROBOT_NAME
 from sim_bridge.sensors import LaserScanner
 from sim_bridge.tiago import BASE_JOINTS
 from sim_bridge.trajectory import (
@@ -67,6 +67,15 @@ def load_controller_specs(model: mujoco.MjModel) -> tuple[dict[str, ControllerSp
     return specs, config["mobile_base_controller"]
 
 
+@dataclass
+class ContactRecord:
+    """When a robot body touched another body (sim s) and in how many physics steps."""
+
+    first: float
+    last: float
+    steps: int
+
+
 class Simulation:
     """Physics, controllers, odometry and sensors of one world."""
 
@@ -97,6 +106,9 @@ class Simulation:
         self.joint_names = [j for spec in self.controllers.values() for j in spec.joints]
         self._joint_qpos = np.array([self._qpos[j] for j in self.joint_names])
         self._joint_dof = np.array([self._dof[j] for j in self.joint_names])
+        # Ground truth for tests: every contact between a robot geom and the world or an object.
+        self._robot_geom = (self.model.geom_contype & CONTACT_ROBOT) != 0
+        self.contacts: dict[tuple[str, str], ContactRecord] = {}
 
     def _all_joints(self) -> list[str]:
         return [
@@ -120,11 +132,33 @@ class Simulation:
                     if handle is not None:
                         self._apply_trajectory(handle)
                 mujoco.mj_step(self.model, self.data)
+                if self.data.ncon:
+                    self._log_contacts()
                 linear, angular = self.base_velocity()
                 self.odometry.integrate(linear, angular, dt)
                 for name, handle in self._active.items():
                     if handle is not None:
                         self._judge(name, handle)
+
+    def _log_contacts(self) -> None:
+        geom1 = self.data.contact.geom1[: self.data.ncon]
+        geom2 = self.data.contact.geom2[: self.data.ncon]
+        robot1, robot2 = self._robot_geom[geom1], self._robot_geom[geom2]
+        for index in np.flatnonzero(robot1 != robot2):
+            if self.data.contact.dist[index] > 0.0:  # within margin, not touching
+                continue
+            ours, theirs = (geom1, geom2) if robot1[index] else (geom2, geom1)
+            key = (self._contact_name(ours[index]), self._contact_name(theirs[index]))
+            record = self.contacts.get(key)
+            if record is None:
+                self.contacts[key] = ContactRecord(self.time, self.time, 1)
+            else:
+                record.last, record.steps = self.time, record.steps + 1
+
+    def _contact_name(self, geom: int) -> str:
+        """A geom's body, or the geom itself for the world body's (walls: ``wall_<name>``)."""
+        body = self.model.geom_bodyid[geom]
+        return self.model.geom(geom).name if body == 0 else self.model.body(body).name
 
     def _apply_base(self, dt: float) -> None:
         linear, angular = self.drive.update(self.time + dt, dt)

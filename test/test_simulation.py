@@ -213,3 +213,21 @@ def test_teleport_attach_detach_and_reset(world):
     assert sim.base_pose() == pytest.approx((0.0, 0.0, 0.0))
     with pytest.raises(KeyError, match="unknown model"):
         sim.model_pose("nothing")
+
+
+def test_contacts_of_the_robot_are_logged(world):
+    """Driving into a wall leaves a record naming the robot body and the wall."""
+    sim = Simulation(world)
+    # In the start room facing north, 0.33 m from the north wall.
+    sim.set_model_pose(
+        "tiago", (0.0, 1.0, 0.0), (math.cos(math.pi / 4), 0.0, 0.0, math.sin(math.pi / 4))
+    )
+    sim.step(10)
+    assert sim.contacts == {}, "at rest in the open the robot touches nothing"
+    for _ in range(150):
+        sim.drive.command(0.3, 0.0, sim.time)
+        sim.step(10)
+    assert sim.contacts, "driving into the wall must touch it"
+    (robot_body, other), record = next(iter(sim.contacts.items()))
+    assert robot_body.startswith("base") and "wall" in other
+    assert record.steps > 0 and record.last >= record.first

@@ -24,6 +24,7 @@ from tiago_routine.msg import (
 from tiago_routine.srv import GetModelState, SetModelState
 
 TIMEOUT = 30.0
+TAG_TOLERANCE = 0.006  # m; PnP alone is up to ~10 mm off in range, depth-corrected < 5 mm
 
 
 class TagDetectorTest(unittest.TestCase):
@@ -86,7 +87,7 @@ class TagDetectorTest(unittest.TestCase):
             position, quaternion = self.catalog.tag_pose(tag_id)
             true = self.pose_of(self.catalog[tag_id].name) @ matrix_from(position, quaternion)
             error = np.linalg.norm(seen[:3] - true[:3, 3])
-            self.assertLess(error, 0.015, f"tag {tag_id} off by {error * 1000:.1f} mm")
+            self.assertLess(error, TAG_TOLERANCE, f"tag {tag_id} off by {error * 1000:.1f} mm")
 
     def test_annotated_image_while_subscribed(self):
         image = rospy.wait_for_message("/tag_detections_image", Image, timeout=TIMEOUT)

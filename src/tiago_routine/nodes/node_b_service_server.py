@@ -3,7 +3,8 @@
 On ``is_ready`` it runs ObjectsDetector and answers with the objects (ids 1-3) and obstacles
 (the rest) in base_footprint; ``message`` says why a list is short or empty (camera down,
 nothing seen, ids not found). It never hangs: every wait inside is bounded.
-Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``.
+Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``,
+``~expected_ids`` (the ids whose absence makes it sweep; default: every catalogued id).
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ class NodeBServiceServer:
             frames=int(rospy.get_param("~frames", 3)),
             timeout=float(rospy.get_param("~timeout", 10.0)),
             sweep_pans=tuple(float(p) for p in rospy.get_param("~sweep_pans", [-0.5, 0.5])),
+            expected_ids=tuple(int(i) for i in rospy.get_param("~expected_ids", [])),
         )
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)

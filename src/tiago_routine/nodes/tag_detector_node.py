@@ -108,9 +108,20 @@ class TagDetectorNode(rospy.SubscribeListener):
                     queue_size=1,
                     buff_size=IMAGE_BUFFER_BYTES,
                 )
+                if self.use_depth:
+                    self._depth_sub = rospy.Subscriber(
+                        self.depth_topic,
+                        Image,
+                        self.on_depth,
+                        queue_size=DEPTH_FRAMES_KEPT,
+                        buff_size=IMAGE_BUFFER_BYTES,
+                    )
             elif not wanted and self._image_sub is not None:
                 self._image_sub.unregister()
                 self._image_sub = None
+                if self._depth_sub is not None:
+                    self._depth_sub.unregister()
+                    self._depth_sub = None
 
     def on_camera_info(self, info: CameraInfo) -> None:
         self._camera_matrix = np.array(info.K, dtype=float).reshape(3, 3)

@@ -15,6 +15,7 @@ import rospy
 import tf2_geometry_msgs  # noqa: F401 - registers PointStamped with tf2
 import tf2_ros
 from geometry_msgs.msg import PointStamped
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.errors import TiagoRoutineError
@@ -22,6 +23,7 @@ from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectory
 from tiago_routine.operations.head_pointing import PAN, PARENT_FRAME, TILT, HeadPointing
 
 ACTION = "/head_controller/follow_joint_trajectory"
+JOINT_STATES = "/joint_states"
 HEAD_SPEED = 1.0  # rad/s used to time a move (the joints allow 3.0)
 MIN_DURATION = 0.3  # s
 
@@ -49,7 +51,9 @@ class TiagoHeadController:
         timeout: float = 10.0,
         current: tuple[float, float] | None = None,
     ) -> None:
-        """Move the head to (pan, tilt) and wait until the controller reports success."""
+        """Move the head to (pan, tilt) and wait until the controller reports success. The
+        move is timed by its distance from ``current`` (default: the latest /joint_states)."""
+        current = current or self.current()
         distance = max(abs(pan - current[0]), abs(tilt - current[1])) if current else 1.0
         goal = FollowJointTrajectoryGoal()
         goal.trajectory.joint_names = [PAN, TILT]
@@ -71,6 +75,19 @@ class TiagoHeadController:
             raise HeadControllerError(
                 f"head move to pan {pan:.2f}, tilt {tilt:.2f} failed: {reason}"
             )
+
+    @staticmethod
+    def current(timeout: float = 1.0) -> tuple[float, float] | None:
+        """(pan, tilt) from one /joint_states message, or None if none came within
+        ``timeout`` wall s."""
+        try:
+            state = rospy.wait_for_message(JOINT_STATES, JointState, timeout=timeout)
+        except rospy.ROSException:
+            return None
+        try:
+            return state.position[state.name.index(PAN)], state.position[state.name.index(TILT)]
+        except ValueError:
+            return None
 
     def look_at(self, point: PointStamped, timeout: float = 10.0) -> tuple[float, float]:
         """Point the camera at ``point`` (any tf frame); returns the pan and tilt used."""
