@@ -1,0 +1,62 @@
+# Navigation: the map, localization, move_base (costmap, global and local planner, recoveries)
+# and the original's ObstaclesDetector. Units: m, rad, s (sim).
+map:
+  resolution: 0.05
+  padding: 0.5  # free margin around the walls' bounding box
+
+robot:
+  radius: 0.275  # navigation footprint (facts/robot.md §4)
+
+costmap:
+  inflation_margin: 0.05  # lethal within radius + this of an obstacle
+  inflation_radius: 0.8  # cost decays to zero here
+  cost_scale: 4.0  # path cost = length * (1 + cost_scale * cost), cost in [0, 1)
+  laser_obstacle_range: 4.0  # marks from laser points nearer than this
+  laser_clear_range: 5.0  # rays clear the obstacle layer up to their hit (or this)
+  camera_height_band: [0.05, 1.5]  # depth points between these heights are obstacles
+  camera_range: 2.5
+  camera_stride: 4  # use every 4th depth pixel in each direction
+
+global_planner:
+  tolerance: 0.2  # a goal inside cost this close to free is moved to the nearest free cell: off
+
+local_planner:
+  max_linear: 0.6
+  min_linear: 0.05
+  max_reverse: 0.2
+  max_angular: 1.0
+  linear_acceleration: 1.0
+  angular_acceleration: 2.0
+  lookahead: 0.6  # m along the plan
+  slow_clearance: 0.6  # below this clearance (beyond the footprint) speed scales down
+  stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
+  rate: 20.0  # Hz (sim)
+  xy_tolerance: 0.05
+  yaw_tolerance: 0.0524  # 3 deg
+  fine_approach_distance: 0.4  # the last metres are driven slowly and straight
+
+recovery:
+  stuck_time: 4.0  # s without progress -> a recovery
+  progress_distance: 0.1
+  max_recoveries: 4  # then abort
+  rotate_angle: 6.283
+  backup_distance: 0.25
+  goal_timeout: 180.0
+
+localization:
+  initial_pose: [0.0, 0.0, 0.0]  # x, y, yaw in the map
+  beams: 120  # beams used per scan (evenly subsampled)
+  max_range: 8.0
+  sigma: 0.05  # likelihood field width
+  min_inlier_fraction: 0.35  # below: "lost" (the fit is not trusted)
+  inlier_distance: 0.1
+  rate_divisor: 1  # use every scan
+  transform_tolerance: 0.1  # map->odom stamped this far ahead (as amcl)
+
+obstacles_detector:
+  cluster_gap: 0.1  # neighbouring points further apart start a new cluster
+  min_points: 5
+  wall_distance: 0.12  # points this close to a mapped wall are walls
+  radius_range: [0.1, 0.35]  # fitted circles outside this are not obstacles
+  scans: 5  # scans averaged
+  max_range: 6.0

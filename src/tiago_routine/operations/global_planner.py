@@ -1,0 +1,128 @@
+"""The global planner: the cheapest 8-connected path on the costmap (Dijkstra from
+scipy.sparse.csgraph), then shortened by line-of-sight over cells of no higher cost.
+Raises PlanningError with the reason for a goal outside the map, in collision, or unreachable."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.operations.costmap import Costmap
+
+NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected edge once
+
+
+class PlanningError(TiagoRoutineError):
+    """No path: the reason is the message."""
+
+
+def plan(
+    costmap: Costmap,
+    start: tuple[float, float],
+    goal: tuple[float, float],
+    cost_scale: float = 4.0,
+) -> np.ndarray:
+    """World (N, 2) waypoints from start to goal (both included)."""
+    grid = costmap.grid
+    (start_row, start_col), (goal_row, goal_col) = (
+        tuple(int(v) for v in grid.to_cell(*start)),
+        tuple(int(v) for v in grid.to_cell(*goal)),
+    )
+    if not grid.inside(goal_row, goal_col):
+        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is outside the map")
+    if not grid.inside(start_row, start_col):
+        raise PlanningError(f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map")
+    lethal = costmap.lethal
+    if costmap.static[goal_row, goal_col]:
+        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall")
+    if lethal[goal_row, goal_col]:
+        raise PlanningError(
+            f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
+            f"{costmap.distance[goal_row, goal_col]:.2f} m away, the robot's radius "
+            f"{costmap.settings.robot_radius} m"
+        )
+    passable = ~lethal
+    passable[start_row, start_col] = True  # a start in collision may still leave
+    weight = 1.0 + cost_scale * costmap.cost()
+    height, width = passable.shape
+    index = np.arange(height * width).reshape(height, width)
+    sources, targets, costs = [], [], []
+    for d_row, d_col in NEIGHBOURS:
+        rows = slice(0, height - d_row)
+        cols = slice(max(0, -d_col), width - max(0, d_col))
+        rows_to = slice(d_row, height)
+        cols_to = slice(max(0, d_col), width - max(0, -d_col))
+        both = passable[rows, cols] & passable[rows_to, cols_to]
+        length = math.hypot(d_row, d_col) * grid.resolution
+        edge_cost = length * 0.5 * (weight[rows, cols] + weight[rows_to, cols_to])
+        sources.append(index[rows, cols][both])
+        targets.append(index[rows_to, cols_to][both])
+        costs.append(edge_cost[both])
+    sources, targets, costs = (np.concatenate(v) for v in (sources, targets, costs))
+    graph = csr_matrix((costs, (sources, targets)), shape=(height * width,) * 2)
+    goal_index, start_index = index[goal_row, goal_col], index[start_row, start_col]
+    distances, predecessors = dijkstra(
+        graph, directed=False, indices=goal_index, return_predecessors=True
+    )
+    if not np.isfinite(distances[start_index]):
+        raise PlanningError(
+            f"no path from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f}): "
+            "the goal is enclosed by obstacles"
+        )
+    cells = [start_index]
+    while cells[-1] != goal_index:
+        cells.append(predecessors[cells[-1]])
+    rows, cols = np.divmod(np.array(cells), width)
+    xs, ys = grid.to_world(rows, cols)
+    path = np.column_stack([xs, ys])
+    path[0], path[-1] = start, goal
+    return shortcut(costmap, path, weight)
+
+
+def shortcut(costmap: Costmap, path: np.ndarray, weight: np.ndarray) -> np.ndarray:
+    """Drop waypoints while the straight segment between the kept ones crosses no cell
+    costlier than the worst cell of the part it replaces, and no lethal cell (greedy,
+    deterministic)."""
+    if len(path) <= 2:
+        return path
+    grid = costmap.grid
+    weight = np.where(costmap.lethal, np.inf, weight)  # a shortcut never crosses lethal cells
+    rows, cols = grid.to_cell(path[:, 0], path[:, 1])
+    rows, cols = np.clip(rows, 0, grid.height - 1), np.clip(cols, 0, grid.width - 1)
+    along = np.where(np.isfinite(weight[rows, cols]), weight[rows, cols], 0.0)
+    kept, i = [0], 0
+    while i < len(path) - 1:
+        j = len(path) - 1
+        while j > i + 1:
+            limit = along[i : j + 1].max() + 1e-9
+            if _segment_max(grid, weight, path[i], path[j]) <= limit:
+                break
+            j -= 1
+        kept.append(j)
+        i = j
+    return path[kept]
+
+
+def _segment_max(grid, weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    count = max(2, int(np.linalg.norm(b - a) / (grid.resolution / 2)) + 1)
+    t = np.linspace(0.0, 1.0, count)
+    xs, ys = a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t
+    rows, cols = grid.to_cell(xs, ys)
+    if not grid.inside(rows, cols).all():
+        return math.inf
+    return float(weight[rows, cols].max())
+
+
+def densify(path: np.ndarray, spacing: float) -> np.ndarray:
+    """Waypoints at most ``spacing`` apart along the same polyline."""
+    points = [path[0]]
+    for a, b in itertools.pairwise(path):
+        count = max(1, math.ceil(np.linalg.norm(b - a) / spacing))
+        for t in np.linspace(0, 1, count + 1)[1:]:
+            points.append(a + (b - a) * t)
+    return np.array(points)

@@ -1,0 +1,163 @@
+"""The local controller of move_base: follows the global plan with a look-ahead point (pure
+pursuit), within the base's limits, slowing where clearance is low, stopping for anything
+inside the footprint plus a margin along the next stretch of travel, and finishing with a
+slow straight approach and a turn to the goal's yaw. Pure: poses and clearances in, (v, w)
+out."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from tiago_routine.operations.global_planner import densify
+
+HEADING_TURN_IN_PLACE = 0.7  # rad: with the look-ahead further off the heading, turn first
+CHECK_HORIZON_S = 0.6  # s of travel checked by the stop rule
+CHECK_MIN_DISTANCE = 0.15  # m checked ahead even when slow
+YAW_GAIN = 2.0
+FINE_GAIN = 1.0
+MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
+PLAN_SPACING = 0.05  # m between the followed plan's points
+PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
+
+
+@dataclass
+class LocalPlannerSettings:
+    max_linear: float = 0.6
+    min_linear: float = 0.05
+    max_angular: float = 1.0
+    linear_acceleration: float = 1.0
+    angular_acceleration: float = 2.0
+    lookahead: float = 0.6
+    slow_clearance: float = 0.6
+    stop_margin: float = 0.1
+    robot_radius: float = 0.275
+    xy_tolerance: float = 0.05
+    yaw_tolerance: float = math.radians(3.0)
+    fine_approach_distance: float = 0.4
+
+    @classmethod
+    def from_config(cls, config: dict) -> LocalPlannerSettings:
+        local = config["local_planner"]
+        fields = {k: float(local[k]) for k in cls.__dataclass_fields__ if k in local}
+        return cls(robot_radius=float(config["robot"]["radius"]), **fields)
+
+
+@dataclass
+class Command:
+    linear: float
+    angular: float
+    state: str  # "following", "turning", "approaching", "aligning", "arrived", "blocked"
+
+
+def wrap(angle: float) -> float:
+    return (angle + math.pi) % (2 * math.pi) - math.pi
+
+
+class LocalPlanner:
+    """One plan at a time; ``command`` is called at the control rate with the latest pose."""
+
+    def __init__(self, settings: LocalPlannerSettings | None = None) -> None:
+        self.settings = settings or LocalPlannerSettings()
+        self.path = np.zeros((0, 2))
+        self.goal_yaw = 0.0
+        self._progress = 0
+        self._last = (0.0, 0.0)
+        self._at_position = False
+
+    def set_plan(self, path: np.ndarray, goal_yaw: float) -> None:
+        self.path = densify(np.asarray(path, float), PLAN_SPACING)
+        self.goal_yaw = goal_yaw
+        self._progress = 0
+        self._at_position = False
+
+    def reset_velocity(self) -> None:
+        self._last = (0.0, 0.0)
+
+    def command(
+        self,
+        pose: tuple[float, float, float],
+        clearance: Callable[[np.ndarray, np.ndarray], np.ndarray],
+        dt: float,
+    ) -> Command:
+        """(v, w) for the next ``dt``; ``clearance(xs, ys)`` is the distance from points to the
+        nearest obstacle (costmap and latest scan)."""
+        s = self.settings
+        x, y, yaw = pose
+        goal = self.path[-1]
+        distance = math.hypot(goal[0] - x, goal[1] - y)
+        if self._at_position or distance <= s.xy_tolerance:
+            self._at_position = True
+            error = wrap(self.goal_yaw - yaw)
+            if abs(error) <= s.yaw_tolerance:
+                return self._limited(0.0, 0.0, dt, "arrived", hard_stop=True)
+            w = math.copysign(max(MIN_ANGULAR, min(s.max_angular, YAW_GAIN * abs(error))), error)
+            return self._limited(0.0, w, dt, "aligning")
+        if distance < s.fine_approach_distance:
+            target, state = goal, "approaching"
+        else:
+            target, state = self._lookahead_point(x, y), "following"
+        heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
+        if abs(heading) > HEADING_TURN_IN_PLACE or (
+            state == "approaching" and abs(heading) > math.radians(20)
+        ):
+            w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
+            return self._limited(0.0, w, dt, "turning")
+        own = float(clearance(np.array([x]), np.array([y]))[0])
+        free = own - s.robot_radius
+        speed = s.max_linear * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
+        if state == "approaching":
+            speed = min(speed, max(s.min_linear, FINE_GAIN * distance))
+        speed *= max(0.0, math.cos(heading))
+        to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
+        w = 2.0 * speed * math.sin(heading) / to_target
+        if abs(w) > s.max_angular:
+            speed *= s.max_angular / abs(w)
+            w = math.copysign(s.max_angular, w)
+        if not self._path_clear(x, y, yaw, speed, w, clearance):
+            return self._limited(0.0, 0.0, dt, "blocked", hard_stop=True)
+        return self._limited(speed, w, dt, state)
+
+    def _lookahead_point(self, x: float, y: float) -> np.ndarray:
+        """The plan's point ``lookahead`` past its point nearest the robot (never going back
+        along the plan)."""
+        window = self.path[self._progress : self._progress + PROGRESS_WINDOW]
+        self._progress += int(np.argmin(np.hypot(window[:, 0] - x, window[:, 1] - y)))
+        ahead = self.path[self._progress :]
+        along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
+        index = int(np.searchsorted(along, self.settings.lookahead))
+        return ahead[min(index, len(ahead) - 1)]
+
+    def _path_clear(self, x, y, yaw, v, w, clearance) -> bool:
+        """No obstacle within the footprint + margin along the next stretch of the arc."""
+        s = self.settings
+        length = max(abs(v) * CHECK_HORIZON_S, CHECK_MIN_DISTANCE)
+        count = 6
+        t = np.linspace(length / count, length, count)
+        if abs(w) < 1e-3 or abs(v) < 1e-6:
+            xs, ys = x + t * math.cos(yaw), y + t * math.sin(yaw)
+        else:
+            radius = v / w
+            angle = yaw + t / radius
+            xs = x + radius * (np.sin(angle) - math.sin(yaw))
+            ys = y - radius * (np.cos(angle) - math.cos(yaw))
+        here = float(clearance(np.array([x]), np.array([y]))[0])
+        ahead = clearance(xs, ys)
+        limit = s.robot_radius + s.stop_margin
+        # Moving away from a close obstacle is allowed: only points that get no closer count.
+        return bool(np.all((ahead >= limit) | (ahead > here + 1e-3)))
+
+    def _limited(self, v: float, w: float, dt: float, state: str, hard_stop=False) -> Command:
+        s = self.settings
+        if hard_stop:
+            self._last = (0.0, 0.0) if v == 0.0 and w == 0.0 else (v, w)
+            return Command(*self._last, state)
+        last_v, last_w = self._last
+        dv, dw = s.linear_acceleration * dt, s.angular_acceleration * dt
+        v = float(np.clip(v, last_v - dv, last_v + dv))
+        w = float(np.clip(w, last_w - dw, last_w + dw))
+        self._last = (v, w)
+        return Command(v, w, state)

@@ -1,0 +1,243 @@
+"""Navigation's pure cores without ROS: the map, the costmap, the global planner, the local
+controller's rules, circle fitting, obstacle extraction and scan matching."""
+
+import itertools
+import math
+import time
+
+import numpy as np
+import pytest
+
+from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid, load_map
+from tiago_routine.operations.costmap import Costmap, CostmapSettings
+from tiago_routine.operations.global_planner import PlanningError, plan
+from tiago_routine.operations.local_planner import LocalPlanner
+from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
+from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.util.circle import fit_circle
+
+
+@pytest.fixture(scope="module")
+def room_map():
+    return load_map()
+
+
+def small_grid(walls):
+    """A 4 x 3 m free grid at 5 cm with the given occupied rectangles (x0, y0, x1, y1)."""
+    grid = OccupancyGrid(np.zeros((60, 80), np.int8), 0.05, (0.0, 0.0))
+    rows, cols = np.mgrid[0:60, 0:80]
+    xs, ys = grid.to_world(rows, cols)
+    for x0, y0, x1, y1 in walls:
+        grid.data[(xs >= x0) & (xs <= x1) & (ys >= y0) & (ys <= y1)] = OCCUPIED
+    return grid
+
+
+def test_the_map_holds_the_walls_and_frees_the_rooms(room_map):
+    row, col = room_map.to_cell(-0.80, 0.0)  # start room west wall
+    assert room_map.data[row, col] == OCCUPIED
+    for x, y in ((0.0, 0.0), (3.0, 0.0), (7.825, -2.983), (11.5, -2.0)):
+        row, col = room_map.to_cell(x, y)
+        assert room_map.data[row, col] == 0, (x, y)  # furniture is not in the map
+    assert room_map.resolution == 0.05
+
+
+def test_inflation_makes_the_wall_neighbourhood_lethal():
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 3.0)]))
+    assert not costmap.footprint_free(np.array([2.2]), np.array([1.5]))[0]
+    assert costmap.footprint_free(np.array([2.5]), np.array([1.5]))[0]
+    cost = costmap.cost()
+    r, c = costmap.grid.to_cell(2.6, 1.5)
+    r2, c2 = costmap.grid.to_cell(3.5, 1.5)
+    assert cost[r, c] > cost[r2, c2] >= 0.0
+
+
+def test_laser_marks_hits_and_clears_what_it_sees_through():
+    costmap = Costmap(small_grid([]))
+    costmap.mark_laser((0.5, 1.5), np.array([[2.0, 1.5]]))
+    assert costmap.laser[costmap.grid.to_cell(2.0, 1.5)]
+    costmap.mark_laser((0.5, 1.5), np.array([[3.5, 1.5]]))  # the obstacle has gone
+    assert not costmap.laser[costmap.grid.to_cell(2.0, 1.5)]
+    assert costmap.laser[costmap.grid.to_cell(3.5, 1.5)]
+
+
+def test_the_plan_goes_through_the_gap():
+    # A wall across the grid with a 1 m gap at y 2.0 ... 3.0.
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 2.0)]))
+    path = plan(costmap, (0.5, 0.5), (3.5, 0.5))
+    assert path[0].tolist() == [0.5, 0.5] and path[-1].tolist() == [3.5, 0.5]
+    dense = np.concatenate([np.linspace(a, b, 20) for a, b in itertools.pairwise(path)])
+    assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all()
+    assert dense[:, 1].max() > 2.2  # through the gap
+
+
+def test_no_path_and_bad_goals_are_refused_with_the_reason():
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 3.0)]))
+    with pytest.raises(PlanningError, match="no path"):
+        plan(costmap, (0.5, 0.5), (3.5, 0.5))
+    with pytest.raises(PlanningError, match="inside a wall"):
+        plan(costmap, (0.5, 0.5), (2.0, 1.0))
+    with pytest.raises(PlanningError, match="outside the map"):
+        plan(costmap, (0.5, 0.5), (9.0, 0.5))
+    with pytest.raises(PlanningError, match="in collision"):
+        plan(costmap, (0.5, 0.5), (2.2, 1.0))
+
+
+def test_plans_on_the_room_map_from_the_start_to_the_pick_and_delivery_halves(room_map):
+    costmap = Costmap(room_map)
+    for goal in ((8.1, -2.0), (7.72, -4.0), (11.587, 0.35), (11.3, -2.5)):
+        start = time.perf_counter()
+        path = plan(costmap, (0.0, 0.0), goal)
+        elapsed = time.perf_counter() - start
+        assert elapsed < 1.0, f"planning took {elapsed:.2f} s"
+        dense = np.concatenate([np.linspace(a, b, 30) for a, b in itertools.pairwise(path)])
+        assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all(), goal
+
+
+def follow(planner, costmap, start, steps=2000, dt=0.05):
+    """Integrate the unicycle under the planner's commands; the final pose and the states."""
+    x, y, yaw = start
+    states = []
+    for _ in range(steps):
+        command = planner.command((x, y, yaw), costmap.clearance, dt)
+        states.append(command.state)
+        if command.state in ("arrived", "blocked"):
+            break
+        x += command.linear * math.cos(yaw) * dt
+        y += command.linear * math.sin(yaw) * dt
+        yaw += command.angular * dt
+    return (x, y, yaw), states
+
+
+def test_the_controller_reaches_the_goal_within_tolerance():
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 2.0)]))
+    planner = LocalPlanner()
+    planner.set_plan(plan(costmap, (0.5, 0.5), (3.5, 0.8)), math.pi / 2)
+    (x, y, yaw), states = follow(planner, costmap, (0.5, 0.5, 0.0))
+    assert states[-1] == "arrived"
+    assert math.hypot(x - 3.5, y - 0.8) <= 0.05
+    assert abs(math.remainder(yaw - math.pi / 2, math.tau)) <= math.radians(3)
+
+
+def test_the_controller_stops_for_an_obstacle_ahead_but_not_behind():
+    costmap = Costmap(small_grid([]))
+    planner = LocalPlanner()
+    planner.set_plan(np.array([[0.5, 1.5], [3.5, 1.5]]), 0.0)
+    costmap.mark_camera(np.array([[1.05, 1.5]]))  # 0.55 m ahead: inside radius + margin soon
+    costmap.update()
+    _, states = follow(planner, costmap, (0.5, 1.5, 0.0), steps=100)
+    assert states[-1] == "blocked"
+    costmap.clear_obstacles()
+    costmap.mark_camera(np.array([[0.05, 1.5]]))  # 0.45 m behind
+    costmap.update()
+    planner.set_plan(np.array([[0.5, 1.5], [3.5, 1.5]]), 0.0)
+    planner.reset_velocity()
+    command = planner.command((0.5, 1.5, 0.0), costmap.clearance, 0.05)
+    assert command.state == "following" and command.linear > 0
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_circle_fit_on_a_noisy_partial_arc(seed):
+    rng = np.random.default_rng(seed)
+    centre, radius = np.array([2.0, -1.0]), 0.183
+    angles = rng.uniform(-0.8, 0.8, 30) + math.pi  # the arc a laser to the west would see
+    points = centre + radius * np.column_stack([np.cos(angles), np.sin(angles)])
+    points += rng.normal(0.0, 0.005, points.shape)
+    circle = fit_circle(points)
+    assert math.hypot(circle.x - centre[0], circle.y - centre[1]) < 0.02
+    assert abs(circle.radius - radius) < 0.02
+
+
+def test_obstacles_are_the_circles_not_the_walls():
+    wall_x = 3.0
+    wall = np.column_stack([np.full(40, wall_x), np.linspace(-1.0, 1.0, 40)])
+    angles = np.linspace(math.pi - 0.9, math.pi + 0.9, 25)
+    cone = np.array([2.0, 0.0]) + 0.183 * np.column_stack([np.cos(angles), np.sin(angles)])
+    points = np.vstack([wall[:15], cone, wall[25:]])
+
+    def wall_distance(xs, ys):
+        return np.abs(xs - wall_x)
+
+    settings = ObstaclesSettings()
+    circles = circles_in_scan(points, wall_distance, settings)
+    assert len(circles) == 1
+    assert math.hypot(circles[0].x - 2.0, circles[0].y) < 0.01
+    merged = merge([circles, circles, []])
+    assert len(merged) == 1
+
+
+def cast(grid, pose, angles, max_range=8.0):
+    """Ranges from a pose to the grid's occupied cells (marching at a quarter cell)."""
+    steps = np.arange(0.0, max_range, grid.resolution / 4)
+    x, y, yaw = pose
+    xs = x + np.cos(yaw + angles)[:, None] * steps
+    ys = y + np.sin(yaw + angles)[:, None] * steps
+    rows, cols = grid.to_cell(xs, ys)
+    inside = grid.inside(rows, cols)
+    hit = np.zeros(xs.shape, bool)
+    hit[inside] = grid.occupied[rows[inside], cols[inside]]
+    first = np.where(hit.any(axis=1), hit.argmax(axis=1), -1)
+    return np.where(first >= 0, steps[first], np.inf)
+
+
+@pytest.mark.parametrize(
+    "true_pose",
+    [(0.0, 0.0, 0.0), (3.0, 0.05, 0.1), (8.4, -1.5, -1.2), (11.5, -2.5, 1.57), (7.5, 0.5, -1.57)],
+)
+def test_scan_matching_recovers_the_pose_from_a_drifted_guess(room_map, true_pose):
+    matcher = ScanMatcher(room_map)
+    angles = np.linspace(-1.9, 1.9, 240)
+    ranges = cast(room_map, true_pose, angles)
+    rng = np.random.default_rng(0)
+    ranges = ranges + rng.normal(0, 0.01, ranges.shape)
+    points = matcher.beam_points(ranges, angles[0], angles[1] - angles[0])
+    # Tracking: the prediction is a few cm off (the odometry's drift over a second or so).
+    guess = (true_pose[0] + 0.03, true_pose[1] - 0.02, true_pose[2] + math.radians(2))
+    fit = matcher.fit(points, guess)
+    assert not fit.lost
+    assert math.hypot(fit.pose[0] - true_pose[0], fit.pose[1] - true_pose[1]) < 0.03
+    assert abs(math.remainder(fit.pose[2] - true_pose[2], math.tau)) < math.radians(1)
+
+
+def test_costmap_settings_from_the_config():
+    import yaml
+
+    from tiago_routine.util.paths import config_file
+
+    settings = CostmapSettings.from_config(
+        yaml.safe_load(config_file("navigation.yaml").read_text())
+    )
+    assert settings.robot_radius == 0.275
+
+
+def test_tracking_along_the_corridor_with_drifting_odometry(room_map):
+    """Scan to scan (0.1 m apart) from the start through the corridor into the big room,
+    with 3 % / 2 % odometry scale errors: the estimate stays within 3 cm and 1 degree."""
+    matcher = ScanMatcher(room_map)
+    angles = np.linspace(-1.9, 1.9, 240)
+    waypoints = np.array([[0.0, 0.0], [6.9, 0.0], [6.9, -2.0]])
+    truth = []
+    for a, b in itertools.pairwise(waypoints):
+        heading = math.atan2(b[1] - a[1], b[0] - a[0])
+        for t in np.arange(0.0, np.linalg.norm(b - a), 0.1):
+            truth.append((*(a + (b - a) / np.linalg.norm(b - a) * t), heading))
+    rng = np.random.default_rng(1)
+    estimate = truth[0]
+    worst_xy, worst_yaw = 0.0, 0.0
+    for before, after in itertools.pairwise(truth):
+        # The odometry's increment in the robot frame, scaled (drift).
+        dx, dy = after[0] - before[0], after[1] - before[1]
+        c, s = math.cos(before[2]), math.sin(before[2])
+        forward, side = (c * dx + s * dy) * 1.03, (-s * dx + c * dy) * 1.03
+        turn = math.remainder(after[2] - before[2], math.tau) * 1.02
+        c, s = math.cos(estimate[2]), math.sin(estimate[2])
+        predicted = (
+            estimate[0] + c * forward - s * side,
+            estimate[1] + s * forward + c * side,
+            estimate[2] + turn,
+        )
+        ranges = cast(room_map, after, angles) + rng.normal(0, 0.01, len(angles))
+        fit = matcher.fit(matcher.beam_points(ranges, angles[0], angles[1] - angles[0]), predicted)
+        estimate = predicted if fit.lost else fit.pose
+        worst_xy = max(worst_xy, math.hypot(estimate[0] - after[0], estimate[1] - after[1]))
+        worst_yaw = max(worst_yaw, abs(math.remainder(estimate[2] - after[2], math.tau)))
+    assert worst_xy < 0.03 and worst_yaw < math.radians(1), (worst_xy, math.degrees(worst_yaw))
