@@ -8,7 +8,7 @@ robot:
   radius: 0.275  # navigation footprint (facts/robot.md §4)
 
 costmap:
-  inflation_margin: 0.05  # lethal within radius + this of an obstacle
+  inflation_margin: 0.15  # lethal within radius + this (> the stop margin: no plan it refuses)
   inflation_radius: 0.8  # cost decays to zero here
   cost_scale: 4.0  # path cost = length * (1 + cost_scale * cost), cost in [0, 1)
   laser_obstacle_range: 4.0  # marks from laser points nearer than this
@@ -31,8 +31,8 @@ local_planner:
   slow_clearance: 0.6  # below this clearance (beyond the footprint) speed scales down
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
-  xy_tolerance: 0.05
-  yaw_tolerance: 0.0524  # 3 deg
+  xy_tolerance: 0.03  # the estimate's; with localization error the truth stays within 5 cm
+  yaw_tolerance: 0.026  # 1.5 deg, the estimate's: with localization error the truth within 3
   fine_approach_distance: 0.4  # the last metres are driven slowly and straight
 
 recovery:

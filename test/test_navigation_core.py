@@ -241,3 +241,11 @@ def test_tracking_along_the_corridor_with_drifting_odometry(room_map):
         worst_xy = max(worst_xy, math.hypot(estimate[0] - after[0], estimate[1] - after[1]))
         worst_yaw = max(worst_yaw, abs(math.remainder(estimate[2] - after[2], math.tau)))
     assert worst_xy < 0.03 and worst_yaw < math.radians(1), (worst_xy, math.degrees(worst_yaw))
+
+
+def test_local_clearance_sees_marks_made_since_the_last_update():
+    costmap = Costmap(small_grid([]))
+    costmap.mark_camera(np.array([[2.0, 1.5]]))  # no update(): the global field is stale
+    fresh = costmap.local_clearance(1.5, 1.5)
+    assert fresh(np.array([2.0]), np.array([1.2]))[0] == pytest.approx(0.3, abs=0.06)
+    assert costmap.clearance(np.array([2.0]), np.array([1.2]))[0] > 1.0

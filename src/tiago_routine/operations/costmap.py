@@ -2,14 +2,15 @@
 laser, and one marked by the depth camera (what the laser's plane misses: the pick-up table's
 top), inflated by the robot's radius. Pure numpy/scipy; move_base feeds it.
 
-Distances are metres to the nearest obstacle cell. Cells nearer than the robot's radius are
-lethal (the footprint would overlap an obstacle); up to ``radius + inflation_margin`` they are
-allowed at a high cost (so a start or goal near a table still plans), beyond that the cost
-decays to zero at ``inflation_radius``.
+Distances are metres to the nearest obstacle cell. Cells nearer than the robot's radius plus
+``inflation_margin`` (the local controller's stop margin, so the planner never plans where the
+controller would refuse to drive) are lethal; beyond, the cost decays to zero at
+``inflation_radius``.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -17,13 +18,13 @@ from scipy import ndimage
 
 from tiago_routine.models.occupancy_grid import OccupancyGrid
 
-NEAR_COST = 1.0  # cost inside the inflation margin (beyond it, < 1 and decaying)
+LOCAL_WINDOW = 2.0  # m, half the side of the local controller's fresh clearance window
 
 
 @dataclass
 class CostmapSettings:
     robot_radius: float = 0.275
-    inflation_margin: float = 0.05
+    inflation_margin: float = 0.1
     inflation_radius: float = 0.8
     laser_obstacle_range: float = 4.0
     laser_clear_range: float = 5.0
@@ -53,17 +54,21 @@ class Costmap:
         self.update()
 
     # --- layers ------------------------------------------------------------------------------
-    def mark_laser(self, origin: tuple[float, float], points: np.ndarray) -> None:
-        """One scan in the map frame: ``points`` (N, 2) are the beams' ends (inf/NaN rows are
-        rays without a hit, given as the ray's end at the clearing range). Cells a ray crosses
-        are cleared, hit cells within the obstacle range marked."""
+    def mark_laser(
+        self, origin: tuple[float, float], points: np.ndarray, misses: np.ndarray | None = None
+    ) -> None:
+        """One scan in the map frame: ``points`` (N, 2) are the beams' hits, ``misses`` the
+        far ends of rays that hit nothing. Cells a ray crosses are cleared, hits within the
+        obstacle range marked."""
         points = np.asarray(points, float).reshape(-1, 2)
+        misses = np.zeros((0, 2)) if misses is None else np.asarray(misses, float).reshape(-1, 2)
         origin = np.asarray(origin, float)
-        vectors = points - origin
+        vectors = np.vstack([points, misses]) - origin
         lengths = np.linalg.norm(vectors, axis=1)
+        hit = np.arange(len(vectors)) < len(points)
         valid = np.isfinite(lengths) & (lengths > 1e-6)
-        vectors, lengths = vectors[valid], lengths[valid]
-        hit = lengths <= self.settings.laser_obstacle_range
+        vectors, lengths, hit = vectors[valid], lengths[valid], hit[valid]
+        hit &= lengths <= self.settings.laser_obstacle_range
         clear_to = np.minimum(lengths, self.settings.laser_clear_range) - self.grid.resolution
         step = self.grid.resolution / 2
         samples = np.arange(0.0, max(float(clear_to.max(initial=0.0)), 0.0), step)
@@ -115,16 +120,19 @@ class Costmap:
 
     @property
     def lethal(self) -> np.ndarray:
-        return self.distance < self.settings.robot_radius
+        """Cells the planner keeps the robot's centre out of: nearer than the radius plus the
+        margin (the local controller's stop distance) to an obstacle."""
+        return self.distance < self.settings.robot_radius + self.settings.inflation_margin
 
     def cost(self) -> np.ndarray:
-        """Per-cell cost in [0, 1] (1 in the margin and lethal zones)."""
+        """Per-cell cost in [0, 1]: 1 at the lethal distance, decaying to 0 at the inflation
+        radius."""
         s = self.settings
         near = s.robot_radius + s.inflation_margin
         decay = np.clip(
             (s.inflation_radius - self.distance) / max(s.inflation_radius - near, 1e-6), 0, 1
         )
-        return np.where(self.distance < near, NEAR_COST, decay**2)
+        return decay**2
 
     def clearance(self, x, y) -> np.ndarray:
         """Distance (m) from world points to the nearest obstacle cell; 0 outside the map."""
@@ -133,6 +141,33 @@ class Costmap:
         result = np.zeros(np.shape(rows))
         result[inside] = self.distance[rows[inside], cols[inside]]
         return result
+
+    def local_clearance(
+        self, x: float, y: float, half_size: float = LOCAL_WINDOW
+    ) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """A clearance function fresh from the current layers, computed only in a window
+        around (x, y) (cheap enough for every control step; the full ``update`` is not).
+        Points outside the window read ``half_size``."""
+        grid = self.grid
+        row, col = (int(v) for v in grid.to_cell(x, y))
+        n = int(half_size / grid.resolution)
+        r0, c0 = max(0, row - n), max(0, col - n)
+        r1, c1 = min(grid.height, row + n + 1), min(grid.width, col + n + 1)
+        window = self.obstacles[r0:r1, c0:c1]
+        if window.any():
+            distance = ndimage.distance_transform_edt(~window) * grid.resolution
+        else:
+            distance = np.full(window.shape, half_size)
+
+        def clearance(xs, ys) -> np.ndarray:
+            rows, cols = grid.to_cell(xs, ys)
+            rows, cols = np.asarray(rows) - r0, np.asarray(cols) - c0
+            inside = (rows >= 0) & (rows < r1 - r0) & (cols >= 0) & (cols < c1 - c0)
+            result = np.full(np.shape(rows), half_size, float)
+            result[inside] = np.minimum(distance[rows[inside], cols[inside]], half_size)
+            return result
+
+        return clearance
 
     def footprint_free(self, x, y) -> np.ndarray:
         """True where a robot centred at (x, y) overlaps no obstacle cell."""

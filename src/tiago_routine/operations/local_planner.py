@@ -74,6 +74,11 @@ class LocalPlanner:
         self._progress = 0
         self._at_position = False
 
+    def remaining(self) -> float:
+        """Length (m) of the plan from the robot's progress point to the goal."""
+        ahead = self.path[self._progress :]
+        return float(np.linalg.norm(np.diff(ahead, axis=0), axis=1).sum())
+
     def reset_velocity(self) -> None:
         self._last = (0.0, 0.0)
 

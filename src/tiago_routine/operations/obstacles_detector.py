@@ -33,10 +33,11 @@ class ObstaclesSettings:
 
 
 def clusters(points: np.ndarray, gap: float) -> list[np.ndarray]:
-    """Consecutive points (in scan order) closer than ``gap`` form a cluster."""
+    """Consecutive points (in scan order) closer than ``gap`` form a cluster; a NaN row
+    (a dropped point) ends one."""
     if len(points) == 0:
         return []
-    jumps = np.linalg.norm(np.diff(points, axis=0), axis=1) > gap
+    jumps = ~(np.linalg.norm(np.diff(points, axis=0), axis=1) <= gap)  # NaN rows split too
     return np.split(points, np.flatnonzero(jumps) + 1)
 
 

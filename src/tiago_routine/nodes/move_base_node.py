@@ -1,0 +1,329 @@
+"""move_base: ``/move_base`` (move_base_msgs/MoveBaseAction) on our costmap, global planner and
+local controller (operations.costmap, global_planner, local_planner).
+
+The costmap's obstacle layers come from ``/scan`` (always) and, while a goal is active, from
+the depth camera (points between ``costmap.camera_height_band`` above the floor, projected
+down: the pick-up table's top, which the laser's plane passes under). A goal is refused with
+its reason at once when it is malformed, outside the map, inside a wall or in collision, or
+unreachable; during the drive the plan is refreshed every REPLAN_PERIOD, and when the robot is
+blocked for ``recovery.stuck_time`` (or makes no progress for STALL_FACTOR times that) it runs
+recoveries in turn (replan, rotate in place, back up and clear the obstacle layers),
+aborting with the reason after
+``recovery.max_recoveries``. Preemption stops the base at once. The plan is published on
+``~plan`` (nav_msgs/Path) for inspection.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+
+import actionlib
+import numpy as np
+import rospy
+import tf2_ros
+from geometry_msgs.msg import PoseStamped, Twist
+from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
+from nav_msgs.msg import OccupancyGrid, Path
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import CameraInfo, Image, LaserScan
+
+from tiago_routine.operations.costmap import Costmap, CostmapSettings
+from tiago_routine.operations.global_planner import PlanningError, plan
+from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings, wrap
+from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.planar import from_transform, set_pose, transform_points, yaw_of
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+
+MAP_FRAME, BASE_FRAME = "map", "base_footprint"
+CMD_VEL = "/mobile_base_controller/cmd_vel"
+REPLAN_PERIOD = 2.0  # s (sim)
+SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
+TF_TIMEOUT = 0.3  # s (wall)
+STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
+
+
+class MoveBase:
+    def __init__(self) -> None:
+        config = load_navigation_config()
+        self.config = config
+        self.costmap_settings = CostmapSettings.from_config(config)
+        self.local_settings = LocalPlannerSettings.from_config(config)
+        self.recovery = config["recovery"]
+        self.cost_scale = float(config["costmap"]["cost_scale"])
+        self.height_band = tuple(config["costmap"]["camera_height_band"])
+        self.camera_range = float(config["costmap"]["camera_range"])
+        self.camera_stride = int(config["costmap"]["camera_stride"])
+        self.rate = float(config["local_planner"]["rate"])
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.costmap: Costmap | None = None
+        self.lock = threading.Lock()
+        self.camera_matrix = None
+        self.depth_sub = None
+        self.cmd_pub = rospy.Publisher(CMD_VEL, Twist, queue_size=1)
+        self.plan_pub = rospy.Publisher("~plan", Path, queue_size=1, latch=True)
+        rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
+        rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
+        rospy.Subscriber("/xtion/depth_registered/camera_info", CameraInfo, self.on_info)
+        self.server = actionlib.SimpleActionServer(
+            "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False
+        )
+        self.server.start()
+
+    # --- sensors -----------------------------------------------------------------------------
+    def on_map(self, message: OccupancyGrid) -> None:
+        with self.lock:
+            self.costmap = Costmap(grid_from_message(message), self.costmap_settings)
+        rospy.loginfo("move_base: costmap %dx%d", message.info.width, message.info.height)
+
+    def on_info(self, info: CameraInfo) -> None:
+        self.camera_matrix = np.array(info.K, float).reshape(3, 3)
+
+    def _pose(self, frame: str, stamp: rospy.Time) -> tuple | None:
+        try:
+            return from_transform(lookup(self.tf_buffer, MAP_FRAME, frame, stamp, TF_TIMEOUT))
+        except TF_ERRORS:
+            return None
+
+    def on_scan(self, scan: LaserScan) -> None:
+        if self.costmap is None:
+            return
+        laser = self._pose(scan.header.frame_id, scan.header.stamp)
+        if laser is None:
+            return
+        ranges = np.asarray(scan.ranges, float)
+        angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
+        no_hit = ~np.isfinite(ranges)
+        ranges = np.where(no_hit, self.costmap_settings.laser_clear_range + 1.0, ranges)
+        points = transform_points(
+            laser, np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
+        )
+        with self.lock:
+            self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
+
+    def on_depth(self, depth: Image) -> None:
+        if self.costmap is None or self.camera_matrix is None or depth.encoding != "32FC1":
+            return
+        try:
+            transform = lookup(
+                self.tf_buffer, MAP_FRAME, depth.header.frame_id, depth.header.stamp, TF_TIMEOUT
+            )
+        except TF_ERRORS:
+            return
+        image = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
+        stride = self.camera_stride
+        z = image[::stride, ::stride].astype(float)
+        v, u = np.mgrid[0 : depth.height : stride, 0 : depth.width : stride]
+        valid = np.isfinite(z) & (z < self.camera_range)
+        k = self.camera_matrix
+        x = (u[valid] - k[0, 2]) / k[0, 0] * z[valid]
+        y = (v[valid] - k[1, 2]) / k[1, 1] * z[valid]
+        points = np.column_stack([x, y, z[valid]])
+        t, q = transform.transform.translation, transform.transform.rotation
+        world = Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
+        band = (world[:, 2] > self.height_band[0]) & (world[:, 2] < self.height_band[1])
+        base = self._pose(BASE_FRAME, depth.header.stamp)
+        if base is not None:
+            near = np.hypot(world[:, 0] - base[0], world[:, 1] - base[1])
+            band &= near > self.costmap_settings.robot_radius + SELF_FILTER
+        with self.lock:
+            self.costmap.mark_camera(world[band, :2])
+
+    def _camera(self, on: bool) -> None:
+        if on and self.depth_sub is None:
+            self.depth_sub = rospy.Subscriber(
+                "/xtion/depth_registered/image_raw",
+                Image,
+                self.on_depth,
+                queue_size=1,
+                buff_size=2**24,
+            )
+        elif not on and self.depth_sub is not None:
+            self.depth_sub.unregister()
+            self.depth_sub = None
+
+    # --- the action --------------------------------------------------------------------------
+    def _stop(self) -> None:
+        self.cmd_pub.publish(Twist())
+
+    def _refuse(self, reason: str) -> None:
+        rospy.logwarn("move_base: goal aborted: %s", reason)
+        self._stop()
+        self.server.set_aborted(MoveBaseResult(), reason)
+
+    def _plan(self, start, goal) -> np.ndarray:
+        with self.lock:
+            self.costmap.clear_around(start[0], start[1], self.costmap_settings.robot_radius)
+            self.costmap.update()
+            path = plan(self.costmap, start[:2], goal[:2], self.cost_scale)
+        message = Path()
+        message.header.frame_id, message.header.stamp = MAP_FRAME, rospy.Time.now()
+        for x, y in path:
+            pose = PoseStamped()
+            pose.header = message.header
+            set_pose(pose.pose, (x, y, 0.0))
+            message.poses.append(pose)
+        self.plan_pub.publish(message)
+        return path
+
+    def execute(self, goal) -> None:
+        target = goal.target_pose
+        p, q = target.pose.position, target.pose.orientation
+        values = [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
+        if not all(math.isfinite(v) for v in values):
+            return self._refuse(f"goal has non-finite values: {values}")
+        if abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) > 0.01:
+            return self._refuse("goal orientation is not a unit quaternion")
+        if target.header.frame_id not in ("", MAP_FRAME):
+            return self._refuse(f"goal frame {target.header.frame_id!r}: only 'map' is supported")
+        if self.costmap is None:
+            return self._refuse("no map received on /map")
+        goal_pose = (p.x, p.y, yaw_of(q))
+        start = self._pose(BASE_FRAME, rospy.Time(0))
+        if start is None:
+            return self._refuse("no transform map -> base_footprint (localization down?)")
+        try:
+            path = self._plan(start, goal_pose)
+        except PlanningError as error:
+            return self._refuse(str(error))
+        rospy.loginfo(
+            "move_base: goal (%.2f, %.2f, %.0f deg), plan of %d waypoints",
+            goal_pose[0],
+            goal_pose[1],
+            math.degrees(goal_pose[2]),
+            len(path),
+        )
+        self._camera(True)
+        try:
+            self._drive(goal_pose, path)
+        finally:
+            self._stop()
+            self._camera(False)
+
+    def _drive(self, goal_pose: tuple, path: np.ndarray) -> None:
+        local = LocalPlanner(self.local_settings)
+        local.set_plan(path, goal_pose[2])
+        rate = rospy.Rate(self.rate)
+        dt = 1.0 / self.rate
+        started = rospy.Time.now()
+        last_plan = started
+        best_distance, best_time = math.inf, started
+        recoveries = 0
+        blocked_since, command_state = None, ""
+        feedback = MoveBaseFeedback()
+        while not rospy.is_shutdown():
+            if self.server.is_preempt_requested():
+                self._stop()
+                rospy.loginfo("move_base: preempted")
+                self.server.set_preempted(MoveBaseResult(), "preempted")
+                return
+            now = rospy.Time.now()
+            pose = self._pose(BASE_FRAME, rospy.Time(0))
+            if pose is None:
+                self._stop()
+                return self._refuse("lost the transform map -> base_footprint")
+            if (now - started).to_sec() > float(self.recovery["goal_timeout"]):
+                return self._refuse(f"goal not reached within {self.recovery['goal_timeout']} s")
+            distance = math.hypot(goal_pose[0] - pose[0], goal_pose[1] - pose[1])
+            remaining = local.remaining() if distance > local.settings.xy_tolerance else 0.0
+            if remaining < best_distance - float(self.recovery["progress_distance"]):
+                best_distance, best_time = remaining, now
+            if blocked_since is None and command_state == "blocked":
+                blocked_since = now
+            elif command_state != "blocked":
+                blocked_since = None
+            stuck_time = float(self.recovery["stuck_time"])
+            blocked = blocked_since is not None and (now - blocked_since).to_sec() > stuck_time
+            # Progress is along the plan (detours count); turning and aligning make none, so
+            # only a long wait without it counts.
+            idle = (now - best_time).to_sec() > STALL_FACTOR * stuck_time
+            if blocked or idle:
+                recoveries += 1
+                if recoveries > int(self.recovery["max_recoveries"]):
+                    return self._refuse(
+                        f"no progress after {recoveries - 1} recoveries "
+                        f"({distance:.2f} m from the goal)"
+                    )
+                try:
+                    path = self._recover(recoveries, pose, goal_pose)
+                except PlanningError as error:
+                    return self._refuse(f"recovery {recoveries} could not replan: {error}")
+                local.set_plan(path, goal_pose[2])
+                local.reset_velocity()
+                best_distance, best_time, last_plan = math.inf, rospy.Time.now(), rospy.Time.now()
+                blocked_since, command_state = None, ""
+                continue
+            if (
+                now - last_plan
+            ).to_sec() > REPLAN_PERIOD and distance > local.settings.fine_approach_distance:
+                try:
+                    local.set_plan(self._plan(pose, goal_pose), goal_pose[2])
+                except PlanningError as error:
+                    rospy.logwarn_throttle(2.0, "move_base: replanning failed: %s", error)
+                last_plan = now
+            with self.lock:
+                clearance = self.costmap.local_clearance(pose[0], pose[1])
+            command = local.command(pose, clearance, dt)
+            command_state = command.state
+            if command.state == "arrived":
+                self._stop()
+                rospy.loginfo(
+                    "move_base: goal reached (%.3f m, %.1f deg)",
+                    distance,
+                    math.degrees(abs(wrap(goal_pose[2] - pose[2]))),
+                )
+                self.server.set_succeeded(MoveBaseResult(), "goal reached")
+                return
+            if command.state == "blocked":
+                rospy.logwarn_throttle(2.0, "move_base: blocked by an obstacle ahead; waiting")
+            twist = Twist()
+            twist.linear.x, twist.angular.z = command.linear, command.angular
+            self.cmd_pub.publish(twist)
+            feedback.base_position.header.frame_id = MAP_FRAME
+            feedback.base_position.header.stamp = now
+            set_pose(feedback.base_position.pose, pose)
+            self.server.publish_feedback(feedback)
+            rate.sleep()
+
+    def _recover(self, attempt: int, pose: tuple, goal_pose: tuple) -> np.ndarray:
+        """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: back up and clear the
+        obstacle layers); returns a fresh plan."""
+        self._stop()
+        if attempt == 1:
+            rospy.logwarn("move_base: recovery 1: replanning on the current costmap")
+        elif attempt == 2:
+            rospy.logwarn("move_base: recovery 2: rotating in place")
+            self._timed(
+                0.0,
+                self.local_settings.max_angular * 0.6,
+                float(self.recovery["rotate_angle"]) / (self.local_settings.max_angular * 0.6),
+            )
+        else:
+            rospy.logwarn("move_base: recovery %d: backing up", attempt)
+            speed = 0.1
+            self._timed(-speed, 0.0, float(self.recovery["backup_distance"]) / speed)
+            with self.lock:
+                self.costmap.clear_obstacles()
+        pose = self._pose(BASE_FRAME, rospy.Time(0)) or pose
+        return self._plan(pose, goal_pose)
+
+    def _timed(self, linear: float, angular: float, duration: float) -> None:
+        """Drive a fixed twist for ``duration`` sim s (preemption stops it)."""
+        end = rospy.Time.now() + rospy.Duration(duration)
+        rate = rospy.Rate(self.rate)
+        twist = Twist()
+        twist.linear.x, twist.angular.z = linear, angular
+        while rospy.Time.now() < end and not rospy.is_shutdown():
+            if self.server.is_preempt_requested():
+                break
+            self.cmd_pub.publish(twist)
+            rate.sleep()
+        self._stop()
+
+
+def main() -> None:
+    rospy.init_node("move_base")
+    MoveBase()
+    rospy.loginfo("move_base: /move_base ready")
+    rospy.spin()

@@ -1,0 +1,137 @@
+"""NavigationActionServer (the original's): ``/navigation`` (Navigation.action) drives to the
+goal through ``/move_base``, then runs ObstaclesDetector on ``/scan`` and returns the centres
+(map frame) of the movable obstacles it sees. Feedback statuses as the original's: "moving",
+"arrived", "detection started", "detection finished", "failed: <why>"."""
+
+from __future__ import annotations
+
+import actionlib
+import numpy as np
+import rospy
+import tf2_ros
+from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Pose
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from nav_msgs.msg import OccupancyGrid
+from sensor_msgs.msg import LaserScan
+
+from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
+from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
+from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.planar import from_transform, transform_points
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+
+MAP_FRAME = "map"
+SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
+SCAN_TIMEOUT = 5.0  # s (wall) per scan of the detection
+
+
+class NavigationActionServer:
+    def __init__(self) -> None:
+        config = load_navigation_config()
+        self.settings = ObstaclesSettings.from_config(config)
+        self.goal_timeout = float(config["recovery"]["goal_timeout"]) + 10.0
+        self.tf_buffer = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        self.walls: ScanMatcher | None = None
+        rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
+        self.move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
+        self.server = actionlib.SimpleActionServer(
+            "/navigation", NavigationAction, execute_cb=self.execute, auto_start=False
+        )
+        self.server.start()
+
+    def on_map(self, message: OccupancyGrid) -> None:
+        self.walls = ScanMatcher(grid_from_message(message))  # its field: distance to walls
+
+    def _feedback(self, status: str) -> None:
+        feedback = NavigationFeedback(status=status)
+        feedback.header.stamp = rospy.Time.now()
+        self.server.publish_feedback(feedback)
+
+    def _fail(self, reason: str) -> None:
+        rospy.logwarn("navigation: %s", reason)
+        self._feedback(f"failed: {reason}")
+        result = NavigationResult()
+        result.header.stamp = rospy.Time.now()
+        self.server.set_aborted(result, reason)
+
+    def execute(self, goal) -> None:
+        if not self.move_base.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
+            return self._fail("no /move_base server")
+        move = MoveBaseGoal()
+        move.target_pose.header.frame_id = goal.header.frame_id or MAP_FRAME
+        move.target_pose.header.stamp = rospy.Time.now()
+        move.target_pose.pose = goal.target_pose
+        self._feedback("moving")
+        self.move_base.send_goal(move)
+        while not self.move_base.wait_for_result(rospy.Duration(0.1)):
+            if self.server.is_preempt_requested():
+                self.move_base.cancel_goal()
+                self.move_base.wait_for_result(rospy.Duration(2.0))
+                self.server.set_preempted(NavigationResult(), "preempted")
+                return
+            if rospy.is_shutdown():
+                return
+        state = self.move_base.get_state()
+        if state != GoalStatus.SUCCEEDED:
+            return self._fail(f"move_base: {self.move_base.get_goal_status_text() or state}")
+        self._feedback("arrived")
+        self._feedback("detection started")
+        try:
+            circles = self.detect()
+        except RuntimeError as error:
+            return self._fail(str(error))
+        result = NavigationResult()
+        result.header.frame_id, result.header.stamp = MAP_FRAME, rospy.Time.now()
+        for circle in circles:
+            pose = Pose()
+            pose.position.x, pose.position.y = circle.x, circle.y
+            pose.orientation.w = 1.0
+            result.obstacle_positions.append(pose)
+        self._feedback("detection finished")
+        rospy.loginfo(
+            "navigation: arrived; %d obstacles %s",
+            len(circles),
+            [(round(c.x, 2), round(c.y, 2), round(c.radius, 2)) for c in circles],
+        )
+        self.server.set_succeeded(result, f"arrived; {len(circles)} obstacles")
+
+    def detect(self) -> list:
+        """ObstaclesDetector: circles over ``scans`` scans, merged."""
+        if self.walls is None:
+            raise RuntimeError("no map received on /map")
+        per_scan = []
+        for _ in range(self.settings.scans):
+            try:
+                scan = rospy.wait_for_message("/scan", LaserScan, timeout=SCAN_TIMEOUT)
+            except rospy.ROSException as error:
+                raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s") from error
+            try:
+                # The robot stands still after arriving: the latest transform is the scan's.
+                laser = from_transform(
+                    lookup(self.tf_buffer, MAP_FRAME, scan.header.frame_id, rospy.Time(0), 0.5)
+                )
+            except TF_ERRORS as error:
+                raise RuntimeError(
+                    f"no transform map -> {scan.header.frame_id}: {error}"
+                ) from error
+            ranges = np.asarray(scan.ranges, float)
+            angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
+            valid = np.isfinite(ranges) & (ranges < self.settings.max_range)
+            points = transform_points(
+                laser,
+                np.column_stack(
+                    [ranges[valid] * np.cos(angles[valid]), ranges[valid] * np.sin(angles[valid])]
+                ),
+            )
+            per_scan.append(circles_in_scan(points, self.walls.distance, self.settings))
+        return merge(per_scan)
+
+
+def main() -> None:
+    rospy.init_node("navigation_action_server")
+    NavigationActionServer()
+    rospy.loginfo("navigation: /navigation ready")
+    rospy.spin()

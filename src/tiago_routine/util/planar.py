@@ -1,0 +1,54 @@
+"""Planar poses (x, y, yaw) and their conversions to and from ROS messages and tf2 lookups."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def compose(a: tuple, b: tuple) -> tuple[float, float, float]:
+    """a ∘ b: pose b given in frame a, expressed in a's parent."""
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (
+        a[0] + c * b[0] - s * b[1],
+        a[1] + s * b[0] + c * b[1],
+        math.remainder(a[2] + b[2], math.tau),
+    )
+
+
+def inverse(a: tuple) -> tuple[float, float, float]:
+    c, s = math.cos(a[2]), math.sin(a[2])
+    return (-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2])
+
+
+def transform_points(pose: tuple, points: np.ndarray) -> np.ndarray:
+    """(N, 2) points from the frame at ``pose`` into its parent."""
+    c, s = math.cos(pose[2]), math.sin(pose[2])
+    points = np.asarray(points, float).reshape(-1, 2)
+    return np.column_stack(
+        [
+            pose[0] + c * points[:, 0] - s * points[:, 1],
+            pose[1] + s * points[:, 0] + c * points[:, 1],
+        ]
+    )
+
+
+def yaw_of(q) -> float:
+    """Yaw of a geometry_msgs Quaternion (x, y, z, w attributes)."""
+    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
+
+
+def from_transform(transform) -> tuple[float, float, float]:
+    """(x, y, yaw) of a geometry_msgs TransformStamped."""
+    t = transform.transform.translation
+    return (t.x, t.y, yaw_of(transform.transform.rotation))
+
+
+def set_pose(pose_message, xy_yaw: tuple) -> None:
+    """Fill a geometry_msgs Pose (position and a yaw-only orientation)."""
+    pose_message.position.x, pose_message.position.y = float(xy_yaw[0]), float(xy_yaw[1])
+    pose_message.position.z = 0.0
+    pose_message.orientation.x = pose_message.orientation.y = 0.0
+    pose_message.orientation.z = math.sin(xy_yaw[2] / 2)
+    pose_message.orientation.w = math.cos(xy_yaw[2] / 2)

@@ -1,0 +1,142 @@
+#!/usr/bin/env python3
+"""rostest node: /navigation from the start through the corridor to the pick poses and the
+delivery approaches, against the simulator's ground truth and contact log; bad goals aborted
+with their reason; ObstaclesDetector's circles against the delivery tables' true centres."""
+
+import math
+import time
+import unittest
+
+import actionlib
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
+from nav_msgs.msg import Odometry
+from std_msgs.msg import String
+
+from tiago_routine.msg import NavigationAction, NavigationGoal
+from tiago_routine.srv import GetContacts, GetModelState
+
+TIMEOUT = 60.0
+GOAL_TIMEOUT = 400.0  # wall s per goal
+XY_TOLERANCE, YAW_TOLERANCE = 0.05, math.radians(3.0)
+# Map frame (x, y, yaw deg): facts/world.md §5 for the default scene.
+ROUTE = (
+    ("pick red", (7.55, -2.0, -90.0)),
+    ("pick green, round the table", (7.72, -4.0, 90.0)),
+    ("pick blue", (8.1, -2.0, -90.0)),
+    ("deliver red, south side", (10.587, -1.1, 90.0)),
+    ("deliver green, north side", (11.587, 0.45, -90.0)),
+    ("deliver blue, south side", (12.587, -1.1, 90.0)),
+)
+TABLES = ("delivery_table_red", "delivery_table_green", "delivery_table_blue")
+OBSTACLE_TOLERANCE = 0.03
+
+
+def goal_of(x, y, yaw_deg, frame="map"):
+    goal = NavigationGoal()
+    goal.header.frame_id = frame
+    goal.target_pose.position.x, goal.target_pose.position.y = x, y
+    goal.target_pose.orientation.z = math.sin(math.radians(yaw_deg) / 2)
+    goal.target_pose.orientation.w = math.cos(math.radians(yaw_deg) / 2)
+    return goal
+
+
+class NavigationTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("navigation_client_test")
+        rospy.wait_for_service("/sim/get_model_state", timeout=TIMEOUT)
+        cls.truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
+        cls.contacts = rospy.ServiceProxy("/sim/get_contacts", GetContacts)
+        cls.client = actionlib.SimpleActionClient("/navigation", NavigationAction)
+        assert cls.client.wait_for_server(rospy.Duration(TIMEOUT)), "no /navigation"
+        status = rospy.wait_for_message("/localization/status", String, timeout=TIMEOUT)
+        assert status.data == "tracking", status.data
+
+    def robot(self):
+        pose = self.truth(model_name="tiago", relative_entity_name="world").pose
+        q = pose.orientation
+        return pose.position.x, pose.position.y, math.atan2(2 * q.w * q.z, 1 - 2 * q.z * q.z)
+
+    def navigate(self, goal):
+        self.client.send_goal(goal)
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)), "no result")
+        return self.client.get_state(), self.client.get_goal_status_text(), self.client.get_result()
+
+    def test_1_route_through_the_corridor_to_every_pick_and_delivery_pose(self):
+        self.contacts(clear=True)
+        for name, (x, y, yaw) in ROUTE:
+            state, text, _ = self.navigate(goal_of(x, y, yaw))
+            self.assertEqual(state, GoalStatus.SUCCEEDED, f"{name}: {text}")
+            tx, ty, tyaw = self.robot()
+            error = math.hypot(tx - x, ty - y)
+            yaw_error = abs(math.remainder(tyaw - math.radians(yaw), math.tau))
+            rospy.loginfo(
+                "navigation test: %s: %.1f mm, %.1f deg",
+                name,
+                error * 1000,
+                math.degrees(yaw_error),
+            )
+            self.assertLess(error, XY_TOLERANCE, f"{name}: {error * 1000:.0f} mm off")
+            self.assertLess(yaw_error, YAW_TOLERANCE, f"{name}: {math.degrees(yaw_error):.1f} deg")
+            log = self.contacts(clear=True)
+            touches = list(zip(log.robot_bodies, log.other_bodies, strict=True))
+            self.assertEqual(touches, [], f"{name}: the robot touched {touches}")
+
+    def test_2_obstacles_detector_finds_the_delivery_tables(self):
+        state, text, result = self.navigate(goal_of(11.587, 0.45, -90.0))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, text)
+        found = [(p.position.x, p.position.y) for p in result.obstacle_positions]
+        for table in TABLES:
+            p = self.truth(model_name=table, relative_entity_name="world").pose.position
+            nearest = min((math.hypot(x - p.x, y - p.y) for x, y in found), default=math.inf)
+            self.assertLess(
+                nearest,
+                OBSTACLE_TOLERANCE,
+                f"{table}: nearest circle {nearest:.3f} m; circles {found}",
+            )
+
+    def test_3_bad_goals_abort_at_once_with_their_reason(self):
+        for goal, reason in (
+            (goal_of(9.69, -1.0, 0.0), "inside a wall"),
+            (goal_of(40.0, 0.0, 0.0), "outside the map"),
+            (goal_of(float("nan"), 0.0, 0.0), "non-finite"),
+            (goal_of(1.0, 0.0, 0.0, frame="odom"), "only 'map'"),
+        ):
+            start = time.monotonic()
+            state, text, _ = self.navigate(goal)
+            self.assertEqual(state, GoalStatus.ABORTED, text)
+            self.assertIn(reason, text)
+            self.assertLess(time.monotonic() - start, 2.0, f"{reason}: answered too late")
+
+    def test_4_preemption_stops_the_robot_within_half_a_second(self):
+        move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
+        self.assertTrue(move_base.wait_for_server(rospy.Duration(TIMEOUT)))
+        goal = MoveBaseGoal()
+        goal.target_pose.header.frame_id = "map"
+        goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = 8.1, -2.0
+        goal.target_pose.pose.orientation.w = 1.0
+        move_base.send_goal(goal)
+        deadline = time.monotonic() + TIMEOUT
+        while time.monotonic() < deadline:  # until it drives
+            odom = rospy.wait_for_message("/mobile_base_controller/odom", Odometry, timeout=5.0)
+            if abs(odom.twist.twist.linear.x) > 0.2:
+                break
+        cancelled = rospy.Time.now()
+        move_base.cancel_goal()
+        stopped = None
+        while time.monotonic() < deadline:
+            odom = rospy.wait_for_message("/mobile_base_controller/odom", Odometry, timeout=5.0)
+            if abs(odom.twist.twist.linear.x) < 0.01 and abs(odom.twist.twist.angular.z) < 0.01:
+                stopped = odom.header.stamp
+                break
+        self.assertIsNotNone(stopped)
+        self.assertLess((stopped - cancelled).to_sec(), 0.5)
+        self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
+        self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("tiago_routine", "navigation_client", NavigationTest)
