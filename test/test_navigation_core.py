@@ -249,3 +249,9 @@ def test_local_clearance_sees_marks_made_since_the_last_update():
     fresh = costmap.local_clearance(1.5, 1.5)
     assert fresh(np.array([2.0]), np.array([1.2]))[0] == pytest.approx(0.3, abs=0.06)
     assert costmap.clearance(np.array([2.0]), np.array([1.2]))[0] > 1.0
+
+
+def test_a_start_inside_the_lethal_margin_still_plans_out():
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 3.0)]))
+    path = plan(costmap, (1.55, 1.5), (0.5, 1.5))  # 0.35 m from the wall's face: margin zone
+    assert path[-1].tolist() == [0.5, 1.5]

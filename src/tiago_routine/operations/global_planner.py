@@ -15,6 +15,7 @@ from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.costmap import Costmap
 
 NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected edge once
+ESCAPE_RADIUS = 0.3  # m around the start where only the footprint itself must be free
 
 
 class PlanningError(TiagoRoutineError):
@@ -47,7 +48,14 @@ def plan(
             f"{costmap.settings.robot_radius} m"
         )
     passable = ~lethal
-    passable[start_row, start_col] = True  # a start in collision may still leave
+    # A start inside the lethal margin may still leave: near it, cells where the footprint
+    # itself is free are passable.
+    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
+    near_start = (rows - start_row) ** 2 + (cols - start_col) ** 2 <= (
+        ESCAPE_RADIUS / grid.resolution
+    ) ** 2
+    passable |= near_start & (costmap.distance >= costmap.settings.robot_radius)
+    passable[start_row, start_col] = True
     weight = 1.0 + cost_scale * costmap.cost()
     height, width = passable.shape
     index = np.arange(height * width).reshape(height, width)
