@@ -15,7 +15,7 @@ import math
 import statistics
 import time
 
-from ros_launch import launched
+from ros_launch import launched, report
 
 TOUR = (
     (7.55, -2.0, -90.0),
@@ -136,11 +136,7 @@ def main() -> None:
         "global_planning_s_median": statistics.median(planning),
         "global_planning_s_max": max(planning),
     }
-    for key, value in summary.items():
-        print(f"{key:32s} {value:.3f}" if isinstance(value, float) else f"{key:32s} {value}")
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"summary": summary, "runs": runs}, handle, indent=2)
+    report(summary, runs, args.json)
 
 
 if __name__ == "__main__":

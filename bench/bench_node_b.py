@@ -18,7 +18,7 @@ import sys
 import tempfile
 import time
 
-from ros_launch import launched
+from ros_launch import launched, report
 
 LAUNCH = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "launch")
 
@@ -125,11 +125,7 @@ def main() -> None:
             )
             runs.append(json.load(out))
     summary = summarize(runs)
-    for key, value in summary.items():
-        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
-    if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"summary": summary, "runs": runs}, handle, indent=2)
+    report(summary, runs, args.json)
 
 
 if __name__ == "__main__":

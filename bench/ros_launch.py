@@ -1,8 +1,10 @@
-"""Shared by the ROS benchmarks: roslaunch on a private master port, and a rospy node on it."""
+"""Shared by the ROS benchmarks: roslaunch on a private master port (a rospy node then joins
+it), and printing the figures."""
 
 from __future__ import annotations
 
 import contextlib
+import json
 import os
 import socket
 import subprocess
@@ -34,3 +36,15 @@ def launched(*launch_args: str, startup: float = 3.0) -> Iterator[subprocess.Pop
     finally:
         launch.terminate()
         launch.wait(timeout=30)
+
+
+def report(summary: dict, runs: list, json_path: str | None) -> None:
+    """Print a benchmark's summary, one figure a line; with ``json_path`` also write it and
+    the per-run details there."""
+    width = max(len(key) for key in summary) + 2
+    for key, value in summary.items():
+        shown = f"{value:.3f}" if isinstance(value, float) else value
+        print(f"{key:{width}s} {shown}")
+    if json_path:
+        with open(json_path, "w") as handle:
+            json.dump({"summary": summary, "runs": runs}, handle, indent=2)

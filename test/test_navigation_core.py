@@ -10,7 +10,7 @@ import pytest
 
 from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid, load_map
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
-from tiago_routine.operations.global_planner import PlanningError, plan
+from tiago_routine.operations.global_planner import PlanningError, densify, plan
 from tiago_routine.operations.local_planner import LocalPlanner
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
@@ -65,7 +65,7 @@ def test_the_plan_goes_through_the_gap():
     costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 2.0)]))
     path = plan(costmap, (0.5, 0.5), (3.5, 0.5))
     assert path[0].tolist() == [0.5, 0.5] and path[-1].tolist() == [3.5, 0.5]
-    dense = np.concatenate([np.linspace(a, b, 20) for a, b in itertools.pairwise(path)])
+    dense = densify(path, 0.02)
     assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all()
     assert dense[:, 1].max() > 2.2  # through the gap
 
@@ -89,7 +89,7 @@ def test_plans_on_the_room_map_from_the_start_to_the_pick_and_delivery_halves(ro
         path = plan(costmap, (0.0, 0.0), goal)
         elapsed = time.perf_counter() - start
         assert elapsed < 1.0, f"planning took {elapsed:.2f} s"
-        dense = np.concatenate([np.linspace(a, b, 30) for a, b in itertools.pairwise(path)])
+        dense = densify(path, 0.02)
         assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all(), goal
 
 

@@ -21,7 +21,14 @@ from std_msgs.msg import String
 
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
-from tiago_routine.util.planar import compose, from_transform, inverse, transform_points, yaw_of
+from tiago_routine.util.planar import (
+    compose,
+    from_transform,
+    inverse,
+    set_pose,
+    transform_points,
+    yaw_of,
+)
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
@@ -110,10 +117,7 @@ class Localization:
     def publish_pose(self, fit, stamp: rospy.Time) -> None:
         message = PoseWithCovarianceStamped()
         message.header.frame_id, message.header.stamp = MAP_FRAME, stamp
-        x, y, yaw = fit.pose
-        pose = message.pose.pose
-        pose.position.x, pose.position.y = x, y
-        pose.orientation.z, pose.orientation.w = np.sin(yaw / 2), np.cos(yaw / 2)
+        set_pose(message.pose.pose, fit.pose)
         covariance = np.zeros((6, 6))
         index = [0, 1, 5]
         covariance[np.ix_(index, index)] = fit.covariance

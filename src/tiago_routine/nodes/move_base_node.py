@@ -32,7 +32,13 @@ from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import PlanningError, plan
 from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings, wrap
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
-from tiago_routine.util.planar import from_transform, set_pose, transform_points, yaw_of
+from tiago_routine.util.planar import (
+    from_transform,
+    scan_points,
+    set_pose,
+    transform_points,
+    yaw_of,
+)
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
@@ -93,12 +99,9 @@ class MoveBase:
         if laser is None:
             return
         ranges = np.asarray(scan.ranges, float)
-        angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
         no_hit = ~np.isfinite(ranges)
         ranges = np.where(no_hit, self.costmap_settings.laser_clear_range + 1.0, ranges)
-        points = transform_points(
-            laser, np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
-        )
+        points = transform_points(laser, scan_points(ranges, scan.angle_min, scan.angle_increment))
         with self.lock:
             self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
 
@@ -221,7 +224,6 @@ class MoveBase:
             now = rospy.Time.now()
             pose = self._pose(BASE_FRAME, rospy.Time(0))
             if pose is None:
-                self._stop()
                 return self._refuse("lost the transform map -> base_footprint")
             if (now - started).to_sec() > float(self.recovery["goal_timeout"]):
                 return self._refuse(f"goal not reached within {self.recovery['goal_timeout']} s")

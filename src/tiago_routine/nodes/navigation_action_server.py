@@ -19,7 +19,7 @@ from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationRe
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
-from tiago_routine.util.planar import from_transform, transform_points
+from tiago_routine.util.planar import from_transform, scan_points, transform_points
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME = "map"
@@ -118,13 +118,9 @@ class NavigationActionServer:
                     f"no transform map -> {scan.header.frame_id}: {error}"
                 ) from error
             ranges = np.asarray(scan.ranges, float)
-            angles = scan.angle_min + scan.angle_increment * np.arange(len(ranges))
             valid = np.isfinite(ranges) & (ranges < self.settings.max_range)
             points = transform_points(
-                laser,
-                np.column_stack(
-                    [ranges[valid] * np.cos(angles[valid]), ranges[valid] * np.sin(angles[valid])]
-                ),
+                laser, scan_points(ranges, scan.angle_min, scan.angle_increment)[valid]
             )
             per_scan.append(circles_in_scan(points, self.walls.distance, self.settings))
         return merge(per_scan)

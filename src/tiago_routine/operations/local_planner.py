@@ -157,9 +157,9 @@ class LocalPlanner:
 
     def _limited(self, v: float, w: float, dt: float, state: str, hard_stop=False) -> Command:
         s = self.settings
-        if hard_stop:
-            self._last = (0.0, 0.0) if v == 0.0 and w == 0.0 else (v, w)
-            return Command(*self._last, state)
+        if hard_stop:  # no ramp down: stop (or hold) at once
+            self._last = (v, w)
+            return Command(v, w, state)
         last_v, last_w = self._last
         dv, dw = s.linear_acceleration * dt, s.angular_acceleration * dt
         v = float(np.clip(v, last_v - dv, last_v + dv))

@@ -23,8 +23,10 @@ from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 BASE_FRAME = "base_footprint"
+TF_TIMEOUT = 1.0  # wall s for the transform at an image's stamp
 DETECTIONS_TOPIC = "/tag_detections"
 
 
@@ -143,14 +145,10 @@ class ObjectsDetector:
         """The frame's tags in base_footprint, with tf at the image's stamp (None if tf has
         no transform for that instant)."""
         try:
-            transform = self.tf.lookup_transform(
-                BASE_FRAME, array.header.frame_id, array.header.stamp, rospy.Duration(1.0)
+            transform = lookup(
+                self.tf, BASE_FRAME, array.header.frame_id, array.header.stamp, TF_TIMEOUT
             )
-        except (
-            tf2_ros.LookupException,
-            tf2_ros.ExtrapolationException,
-            tf2_ros.ConnectivityException,
-        ) as error:
+        except TF_ERRORS as error:
             rospy.logwarn_throttle(
                 5.0,
                 "ObjectsDetector: no transform %s -> %s at %.3f: %s",

@@ -16,6 +16,7 @@ from scipy import ndimage
 from scipy.optimize import least_squares
 
 from tiago_routine.models.occupancy_grid import OccupancyGrid
+from tiago_routine.util.planar import scan_points
 
 PRIOR_SIGMA = (0.2, 0.2, 0.1)  # m, m, rad: the prediction's weight in the fit
 FIELD_UPSAMPLE = 5  # likelihood field cells per map cell (1 cm at a 5 cm map)
@@ -70,13 +71,11 @@ class ScanMatcher:
     ) -> np.ndarray:
         """(N, 2) beam ends in the laser frame, subsampled, valid ranges only."""
         ranges = np.asarray(ranges, float)
-        angles = angle_min + angle_increment * np.arange(len(ranges))
         step = max(1, len(ranges) // self.settings.beams)
-        ranges, angles = ranges[::step], angles[::step]
+        points = scan_points(ranges, angle_min, angle_increment)[::step]
+        ranges = ranges[::step]
         valid = np.isfinite(ranges) & (ranges > 0.05) & (ranges < self.settings.max_range)
-        return np.column_stack(
-            [ranges[valid] * np.cos(angles[valid]), ranges[valid] * np.sin(angles[valid])]
-        )
+        return points[valid]
 
     def fit(
         self,

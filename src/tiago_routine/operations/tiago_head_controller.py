@@ -21,6 +21,7 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.head_pointing import PAN, PARENT_FRAME, TILT, HeadPointing
+from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"
@@ -95,11 +96,7 @@ class TiagoHeadController:
             raise HeadControllerError("look_at needs a tf buffer")
         try:
             local = self._tf.transform(point, PARENT_FRAME, rospy.Duration(1.0))
-        except (
-            tf2_ros.LookupException,
-            tf2_ros.ExtrapolationException,
-            tf2_ros.ConnectivityException,
-        ) as error:
+        except TF_ERRORS as error:
             raise HeadControllerError(
                 f"cannot express the target in {PARENT_FRAME}: {error}"
             ) from error

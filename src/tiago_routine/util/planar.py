@@ -34,6 +34,13 @@ def transform_points(pose: tuple, points: np.ndarray) -> np.ndarray:
     )
 
 
+def scan_points(ranges, angle_min: float, angle_increment: float) -> np.ndarray:
+    """(N, 2) beam ends of a LaserScan's ranges in the laser frame (inf ranges stay inf)."""
+    ranges = np.asarray(ranges, float)
+    angles = angle_min + angle_increment * np.arange(len(ranges))
+    return np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
+
+
 def yaw_of(q) -> float:
     """Yaw of a geometry_msgs Quaternion (x, y, z, w attributes)."""
     return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
