@@ -2,6 +2,9 @@
 # and the original's ObstaclesDetector. Units: m, rad, s (sim).
 map:
   resolution: 0.05
+  # /localization_map: the same walls finer, for scan matching (at 5 cm the cells' edges put a
+  # wall's surface up to 2.5 cm off, and the fit inherited that bias: 1-2.7 cm at the stops).
+  localization_resolution: 0.01
   padding: 0.5  # free margin around the walls' bounding box
 
 robot:

@@ -329,6 +329,9 @@ LINK_MASSES = {
     "arm_4_link": 1.43, "arm_5_link": 0.94, "arm_6_link": 0.30, "arm_7_link": 0.10,
     "gripper_link": 0.60, "gripper_right_finger_link": 0.11, "gripper_left_finger_link": 0.11,
 }  # fmt: skip
+# Joint user data (URDF's <limit velocity=...>): jnt_user[:, VELOCITY_USER_INDEX] holds each moving
+# joint's velocity limit, rad/s or m/s, so that planners read it from the robot description.
+VELOCITY_USER_INDEX = 0
 # Bodies whose weight the real controllers carry (their servos hold a pose, not fight gravity).
 GRAVITY_COMPENSATED_ROOT = "torso_lift_link"
 
@@ -376,6 +379,7 @@ def _add_shape(body: mujoco.MjsBody, shape: Shape, name: str, mass: float) -> No
 def add_tiago(spec: mujoco.MjSpec, parent: mujoco.MjsBody) -> RobotHandles:
     """Add TIAGo under ``parent`` (its pose lives in the base joints); returns what was made."""
     handles = RobotHandles()
+    spec.nuser_jnt = max(spec.nuser_jnt, VELOCITY_USER_INDEX + 1)
     footprint = parent.add_body(name="base_footprint", pos=[0, 0, 0])
     handles.frames.append("base_footprint")
     # The planar base: slides along world x and y, turns about world z.
@@ -408,6 +412,7 @@ def add_tiago(spec: mujoco.MjSpec, parent: mujoco.MjsBody) -> RobotHandles:
             armature=joint.armature,
             damping=0.0,
         )
+        mj_joint.userdata = [joint.velocity]
         mj_joint.actfrclimited = mujoco.mjtLimited.mjLIMITED_TRUE
         mj_joint.actfrcrange = [-joint.effort, joint.effort]
         handles.joints.append(joint.name)

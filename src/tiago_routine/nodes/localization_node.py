@@ -1,5 +1,6 @@
 """localization: map -> odom on /tf (AMCL's role) by matching each scan to the map's walls
-(operations.scan_matcher), with the pose estimate and its covariance on ``/amcl_pose``.
+(``/localization_map``, the walls finer than ``/map``; operations.scan_matcher), with the
+pose estimate and its covariance on ``/amcl_pose``.
 
 The initial pose comes from ``~initial_pose`` [x, y, yaw] (config default) or
 ``/initialpose``. A scan whose fit has too few beams on walls does not move the estimate
@@ -54,7 +55,7 @@ class Localization:
         self.laser_in_base: tuple | None = None
         self.matcher: ScanMatcher | None = None
         self.last_sent = rospy.Time(0)
-        rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
+        rospy.Subscriber("/localization_map", OccupancyGrid, self.on_map, queue_size=1)
         rospy.Subscriber("/initialpose", PoseWithCovarianceStamped, self.on_initial_pose)
         rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
         rospy.Timer(rospy.Duration(1.0 / TF_RATE), self.publish_transform)
@@ -78,7 +79,7 @@ class Localization:
 
     def on_scan(self, scan: LaserScan) -> None:
         if self.matcher is None:
-            rospy.logwarn_throttle(5.0, "localization: waiting for /map")
+            rospy.logwarn_throttle(5.0, "localization: waiting for /localization_map")
             return
         if self.laser_in_base is None:
             self.laser_in_base = self._lookup(BASE_FRAME, scan.header.frame_id, rospy.Time(0))
@@ -145,5 +146,5 @@ class Localization:
 def main() -> None:
     rospy.init_node("localization")
     Localization()
-    rospy.loginfo("localization: ready (scan matching on /map)")
+    rospy.loginfo("localization: ready (scan matching on /localization_map)")
     rospy.spin()

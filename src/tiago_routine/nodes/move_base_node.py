@@ -189,7 +189,17 @@ class MoveBase:
         try:
             path = self._plan(start, goal_pose)
         except PlanningError as error:
-            return self._refuse(str(error))
+            if error.static:
+                return self._refuse(str(error))
+            # As move_base's conservative reset: marks may be stale (a person who walked away,
+            # a table seen from a bad pose); the goal is refused only if the map alone blocks it.
+            rospy.logwarn("move_base: %s; clearing the obstacle layers and replanning", error)
+            with self.lock:
+                self.costmap.clear_obstacles()
+            try:
+                path = self._plan(start, goal_pose)
+            except PlanningError as error:
+                return self._refuse(str(error))
         rospy.loginfo(
             "move_base: goal (%.2f, %.2f, %.0f deg), plan of %d waypoints",
             goal_pose[0],

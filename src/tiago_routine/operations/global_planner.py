@@ -19,7 +19,12 @@ ESCAPE_RADIUS = 0.3  # m around the start where only the footprint itself must b
 
 
 class PlanningError(TiagoRoutineError):
-    """No path: the reason is the message."""
+    """No path: the reason is the message. ``static`` is true when the map alone forbids the
+    goal (outside it, inside a wall): clearing the obstacle layers cannot help."""
+
+    def __init__(self, message: str, static: bool = False) -> None:
+        super().__init__(message)
+        self.static = static
 
 
 def plan(
@@ -35,12 +40,12 @@ def plan(
         tuple(int(v) for v in grid.to_cell(*goal)),
     )
     if not grid.inside(goal_row, goal_col):
-        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is outside the map")
+        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is outside the map", static=True)
     if not grid.inside(start_row, start_col):
-        raise PlanningError(f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map")
+        raise PlanningError(f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map", static=True)
     lethal = costmap.lethal
     if costmap.static[goal_row, goal_col]:
-        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall")
+        raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall", static=True)
     if lethal[goal_row, goal_col]:
         raise PlanningError(
             f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
@@ -78,9 +83,12 @@ def plan(
         graph, directed=False, indices=goal_index, return_predecessors=True
     )
     if not np.isfinite(distances[start_index]):
+        # The goal's component (what Dijkstra reached) tells which end is boxed in.
+        reached = np.count_nonzero(np.isfinite(distances)) * grid.resolution**2
+        enclosed = "the goal" if reached < passable.sum() * grid.resolution**2 / 2 else "the start"
         raise PlanningError(
             f"no path from ({start[0]:.2f}, {start[1]:.2f}) to ({goal[0]:.2f}, {goal[1]:.2f}): "
-            "the goal is enclosed by obstacles"
+            f"{enclosed} is enclosed by obstacles (the goal's free region is {reached:.1f} m2)"
         )
     cells = [start_index]
     while cells[-1] != goal_index:

@@ -19,7 +19,7 @@ from tiago_routine.models.occupancy_grid import OccupancyGrid
 from tiago_routine.util.planar import scan_points
 
 PRIOR_SIGMA = (0.2, 0.2, 0.1)  # m, m, rad: the prediction's weight in the fit
-FIELD_UPSAMPLE = 5  # likelihood field cells per map cell (1 cm at a 5 cm map)
+FIELD_STEP = 0.01  # m: the likelihood field's cell (the map is upsampled to about this)
 DISTANCE_CAP = 0.5  # m: the field saturates here (far-off beams pull no harder)
 
 
@@ -52,8 +52,9 @@ class ScanMatcher:
         # Distance to the walls' surfaces from either side (a beam end inside a wall is as
         # wrong as one in front of it), on an upsampled grid so that it is measured to the
         # occupied cells' edges rather than their centres.
-        fine = np.kron(grid.occupied, np.ones((FIELD_UPSAMPLE, FIELD_UPSAMPLE), bool))
-        step = grid.resolution / FIELD_UPSAMPLE
+        upsample = max(1, round(grid.resolution / FIELD_STEP))
+        fine = np.kron(grid.occupied, np.ones((upsample, upsample), bool))
+        step = grid.resolution / upsample
         outside = ndimage.distance_transform_edt(~fine)
         inside = ndimage.distance_transform_edt(fine)
         distance = np.where(fine, inside, outside) * step - step / 2
