@@ -282,6 +282,7 @@ class Simulation:
                     self.data.qvel[self._dof[joint]] = 0.0
                 self.drive.stop()
                 self.odometry.follow_teleport(before, self.base_pose())
+                self._carry_attached(before, self.base_pose())
             elif name in self.world.object_bodies.values():
                 joint = self.model.joint(f"{name}_joint")
                 self.data.qpos[joint.qposadr[0] : joint.qposadr[0] + 7] = [*position, *quaternion]
@@ -289,6 +290,25 @@ class Simulation:
             else:
                 raise KeyError(f"unknown model {name!r}; models: {self.model_names()}")
             mujoco.mj_forward(self.model, self.data)
+
+    def _carry_attached(self, before, after) -> None:
+        """Objects welded to the gripper move with a teleported robot (as if carried)."""
+        turn = after[2] - before[2]
+        c, s = math.cos(turn), math.sin(turn)
+        rotation = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        spin = np.array([math.cos(turn / 2), 0.0, 0.0, math.sin(turn / 2)])
+        for body, weld in self.world.welds.items():
+            if not self.data.eq_active[self.model.equality(weld).id]:
+                continue
+            joint = self.model.joint(f"{body}_joint")
+            address = joint.qposadr[0]
+            position = self.data.qpos[address : address + 3].copy()
+            position[:2] -= before[:2]
+            self.data.qpos[address : address + 3] = rotation @ position + [*after[:2], 0.0]
+            quaternion = np.zeros(4)
+            mujoco.mju_mulQuat(quaternion, spin, self.data.qpos[address + 3 : address + 7].copy())
+            self.data.qpos[address + 3 : address + 7] = quaternion
+            self.data.qvel[joint.dofadr[0] : joint.dofadr[0] + 6] = 0.0
 
     def reset(self) -> None:
         """Back to the scenario's start; sim time keeps running (tf and actionlib stay sane)."""

@@ -1,0 +1,71 @@
+# Node C's manipulation settings: the planning group, the planning scene, grasps, IK, OMPL and
+# timing. Joint names, limits, velocities and geometry come from the robot description
+# (/robot_description_mjcf); only what the description cannot say lives here. Units: m, rad, s.
+group:
+  name: arm_torso  # the original MoveIt group
+  joints: [torso_lift_joint, arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint, arm_5_joint,
+           arm_6_joint, arm_7_joint]
+  tool_frame: gripper_grasping_frame  # x: approach axis, y: the fingers' opening axis
+  base_frame: base_footprint
+  controllers:  # the controller that moves each joint (the bridge's FollowJointTrajectory servers)
+    torso_controller: [torso_lift_joint]
+    arm_controller: [arm_1_joint, arm_2_joint, arm_3_joint, arm_4_joint, arm_5_joint,
+                     arm_6_joint, arm_7_joint]
+  limit_margin: 0.02  # plans keep this far inside the joints' limits
+
+gripper:
+  controller: gripper_controller
+  joints: [gripper_right_finger_joint, gripper_left_finger_joint]
+  open: 0.044  # per finger (robot.md §8)
+  closed: 0.0
+  # A grasp holds when the fingers stall this close to half the object's width.
+  width_tolerance: 0.006
+  attach_link: arm_7_link  # as the original's attacher call
+
+named_poses:  # torso, arm_1 ... arm_7 (robot.md §3)
+  home: [0.15, 0.20, -1.34, -0.20, 1.94, -1.57, 1.37, 0.0]
+
+# The safe poses of the original, as tool poses in base_footprint (the tool pointing down):
+# above the pick-up table's near edge, and above a delivery table.
+safe_pick: [0.45, 0.0, 1.0]
+safe_place: [0.40, 0.0, 0.95]
+
+scene:
+  padding: 0.01  # collision objects are this much larger than the objects
+  table_thickness: 0.06  # the pick-up table's top as a slab this thick (the arm passes beneath)
+  # The table top is known to extend at least this far beyond the outermost detections.
+  table_margin: 0.3
+  delivery_padding: 0.03
+  delivery_search: [0.3, 1.5]  # m: laser range band in front where the delivery table is sought
+
+grasp:
+  fingertip_clearance: 0.015  # the pads' tips stop this far above the table top
+  approach_distance: 0.10  # pre-grasp: this far back along the approach axis
+  lift: 0.12  # the linear retreat lifts the object this much
+  place_clearance: 0.01  # the object's bottom this far above the delivery table when released
+  place_height: 0.12  # above-place: the object's bottom this far above the table
+  place_yaws: 12  # orientations about the vertical tried for the place pose
+  side_grasp_height: 0.5  # side grasps hold the hexagon at this fraction of its height
+
+ik:
+  seeds: 12
+  position_tolerance: 0.002
+  orientation_tolerance: 0.0175  # 1 degree
+  max_iterations: 60
+
+planning:
+  planner: RRTConnect
+  timeout: 3.0  # s per plan
+  attempts: 2
+  resolution: 0.02  # rad: collision checks along a motion at this joint-space step
+  simplify_time: 0.5
+  cartesian_step: 0.005  # m between IK points of a straight line
+  cartesian_max_jump: 0.2  # rad: a larger joint step between IK points breaks the line
+  cartesian_min_fraction: 0.95
+
+timing:
+  velocity_scale: 0.6  # of each joint's velocity limit
+  acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
+  sample_period: 0.05
+  goal_time_margin: 2.0  # s beyond the trajectory's end before the execution is judged
+  joint_tolerance: 0.03  # rad or m: the arm "got there" when every joint is this close

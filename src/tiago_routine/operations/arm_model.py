@@ -1,0 +1,113 @@
+"""ArmModel: forward kinematics, Jacobians and collision checks of a planning group on a
+compiled planning scene (models.planning_scene), plus the group's limits from the robot
+description (ranges, and velocities from the joints' user data). No ROS."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from tiago_routine.models.planning_scene import ATTACHED_PREFIX, SCENE_PREFIX
+
+VELOCITY_USER_INDEX = 0  # jnt_user column of the velocity limit (the description's convention)
+# Penetrations up to this depth (m) do not count: the tucked home pose grazes the torso shell,
+# and the executed pose differs from the planned one by the controllers' tolerance.
+TOUCH_TOLERANCE = 0.002
+
+
+@dataclass(frozen=True)
+class Collision:
+    first: str
+    second: str
+    depth: float  # m of penetration
+
+    def __str__(self) -> str:
+        return f"{self.first} touches {self.second} ({self.depth * 1000:.0f} mm)"
+
+
+def _body_or_object(model: mujoco.MjModel, geom: int) -> str:
+    name = model.geom(geom).name
+    if name.startswith((SCENE_PREFIX, ATTACHED_PREFIX)):
+        return name.split("/", 1)[1]
+    return model.body(model.geom_bodyid[geom]).name
+
+
+class ArmModel:
+    """One group's kinematics on one compiled planning model; other joints hold ``fixed``."""
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        joints: list[str] | tuple[str, ...],
+        tool_frame: str,
+        fixed: dict[str, float] | None = None,
+    ) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.joints = tuple(joints)
+        self.qpos_index = np.array([model.joint(j).qposadr[0] for j in self.joints])
+        self.dof_index = np.array([model.joint(j).dofadr[0] for j in self.joints])
+        ranges = np.array([model.joint(j).range for j in self.joints])
+        self.lower, self.upper = ranges[:, 0].copy(), ranges[:, 1].copy()
+        self.velocity = np.array(
+            [model.jnt_user[model.joint(j).id][VELOCITY_USER_INDEX] for j in self.joints]
+        )
+        self.prismatic = np.array(
+            [model.jnt_type[model.joint(j).id] == mujoco.mjtJoint.mjJNT_SLIDE for j in self.joints]
+        )
+        self.tool = model.body(tool_frame).id
+        self._jacp = np.zeros((3, model.nv))
+        self._jacr = np.zeros((3, model.nv))
+        self.set_fixed(fixed or {})
+
+    def set_fixed(self, values: dict[str, float]) -> None:
+        """Joints outside the group (fingers, head) at these positions."""
+        for name, value in values.items():
+            self.data.qpos[self.model.joint(name).qposadr[0]] = value
+
+    def _set(self, q: np.ndarray) -> None:
+        self.data.qpos[self.qpos_index] = q
+        mujoco.mj_kinematics(self.model, self.data)
+
+    def forward(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tool frame in base_footprint: position and rotation matrix."""
+        self._set(q)
+        return self.data.xpos[self.tool].copy(), self.data.xmat[self.tool].reshape(3, 3).copy()
+
+    def frame(self, q: np.ndarray, body: str) -> tuple[np.ndarray, np.ndarray]:
+        """Any body's frame in base_footprint at ``q``."""
+        self._set(q)
+        index = self.model.body(body).id
+        return self.data.xpos[index].copy(), self.data.xmat[index].reshape(3, 3).copy()
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """(6, n): the tool's linear then angular velocity per joint velocity."""
+        self._set(q)
+        mujoco.mj_comPos(self.model, self.data)
+        mujoco.mj_jacBody(self.model, self.data, self._jacp, self._jacr, self.tool)
+        return np.vstack([self._jacp[:, self.dof_index], self._jacr[:, self.dof_index]])
+
+    def collisions(self, q: np.ndarray, allowed: frozenset[str] = frozenset()) -> list[Collision]:
+        """Every penetrating contact at ``q`` except those involving a name in ``allowed``."""
+        self._set(q)
+        mujoco.mj_collision(self.model, self.data)
+        count = self.data.ncon
+        if count == 0:
+            return []
+        contacts = self.data.contact
+        depth = -contacts.dist[:count]
+        found = []
+        for index in np.flatnonzero(depth > TOUCH_TOLERANCE):
+            first = _body_or_object(self.model, contacts.geom1[index])
+            second = _body_or_object(self.model, contacts.geom2[index])
+            if first in allowed or second in allowed:
+                continue
+            found.append(Collision(first, second, float(depth[index])))
+        return found
+
+    def valid(self, q: np.ndarray, allowed: frozenset[str] = frozenset()) -> bool:
+        return bool(np.all(q >= self.lower) and np.all(q <= self.upper)) and not self.collisions(
+            q, allowed
+        )

@@ -1,0 +1,104 @@
+"""Inverse kinematics of the planning group: bounded least squares (scipy, trust region
+reflective) on MuJoCo's Jacobians, from several seeds, joint limits respected, colliding
+solutions rejected. No ROS."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+from scipy.spatial.transform import Rotation
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.operations.arm_model import ArmModel
+
+ORIENTATION_WEIGHT = 0.2  # m of position error worth one radian of orientation error
+
+
+class IkError(TiagoRoutineError):
+    """No collision-free solution within the tolerances from any seed."""
+
+
+@dataclass(frozen=True)
+class IkSettings:
+    seeds: int = 12
+    position_tolerance: float = 0.002
+    orientation_tolerance: float = 0.0175
+    max_iterations: int = 60
+
+    @classmethod
+    def from_config(cls, config: dict) -> IkSettings:
+        return cls(**{k: type(getattr(cls(), k))(v) for k, v in config.items()})
+
+
+def pose_error(arm: ArmModel, q: np.ndarray, position, rotation) -> tuple[float, float]:
+    """(m, rad) between the tool at ``q`` and the target."""
+    p, r = arm.forward(q)
+    angle = np.linalg.norm(Rotation.from_matrix(r @ np.asarray(rotation).T).as_rotvec())
+    return float(np.linalg.norm(p - position)), float(angle)
+
+
+def solve_ik(
+    arm: ArmModel,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    seeds: list[np.ndarray],
+    settings: IkSettings,
+    rng: np.random.Generator,
+    allowed: frozenset[str] = frozenset(),
+    lower: np.ndarray | None = None,
+    upper: np.ndarray | None = None,
+) -> np.ndarray:
+    """A collision-free joint vector putting the tool at ``position``/``rotation``
+    (base_footprint): the given seeds first, then random ones, up to ``settings.seeds``.
+
+    Raises IkError with the best pose error and the collisions met."""
+    position = np.asarray(position, float)
+    target = Rotation.from_matrix(np.asarray(rotation, float))
+    lower = arm.lower if lower is None else lower
+    upper = arm.upper if upper is None else upper
+
+    def residual(q: np.ndarray) -> np.ndarray:
+        p, r = arm.forward(q)
+        error = (Rotation.from_matrix(r) * target.inv()).as_rotvec()
+        return np.concatenate([p - position, ORIENTATION_WEIGHT * error])
+
+    def jacobian(q: np.ndarray) -> np.ndarray:
+        jac = arm.jacobian(q)
+        jac[3:] *= ORIENTATION_WEIGHT
+        return jac
+
+    candidates = [np.clip(np.asarray(s, float), lower, upper) for s in seeds]
+    while len(candidates) < max(settings.seeds, len(seeds)):
+        candidates.append(rng.uniform(lower, upper))
+    best, collisions = (np.inf, np.inf), set()
+    for seed in candidates:
+        result = least_squares(
+            residual,
+            seed,
+            jac=jacobian,
+            bounds=(lower, upper),
+            method="trf",
+            max_nfev=settings.max_iterations,
+            xtol=1e-10,
+            ftol=1e-10,
+        )
+        q = result.x
+        error = pose_error(arm, q, position, target.as_matrix())
+        if error[0] > settings.position_tolerance or error[1] > settings.orientation_tolerance:
+            best = min(best, error)
+            continue
+        hits = arm.collisions(q, allowed)
+        if not hits:
+            return q
+        collisions.update(str(h) for h in hits[:2])
+    if collisions:
+        raise IkError(
+            f"every solution for the tool at {np.round(position, 3).tolist()} collides: "
+            + "; ".join(sorted(collisions)[:4])
+        )
+    raise IkError(
+        f"no IK solution for the tool at {np.round(position, 3).tolist()} from "
+        f"{len(candidates)} seeds: best {best[0] * 1000:.0f} mm / {np.degrees(best[1]):.1f} deg off"
+    )

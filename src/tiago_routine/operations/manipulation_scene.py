@@ -1,0 +1,132 @@
+"""Collision objects from what the sensors found (the original's planning-scene building):
+each detection as its shape slightly enlarged, the pick-up table's top as a slab under them,
+the delivery table as a cylinder found in the laser scan. All in base_footprint. No ROS."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
+from tiago_routine.models.planning_scene import CollisionObject
+from tiago_routine.operations.grasps import Pose
+from tiago_routine.operations.obstacles_detector import clusters
+from tiago_routine.util.circle import Circle, fit_circle
+
+PICK_TABLE, DELIVERY_TABLE = "pick_table", "delivery_table"
+RADIUS_TOLERANCE = 0.05  # m: a delivery table's fitted radius may differ this much
+
+
+class SceneError(TiagoRoutineError):
+    """The scene cannot be built (no detections, no table in the scan)."""
+
+
+@dataclass(frozen=True)
+class SceneSettings:
+    padding: float = 0.01
+    table_thickness: float = 0.06
+    table_margin: float = 0.3
+    delivery_padding: float = 0.03
+    delivery_search: tuple[float, float] = (0.3, 1.5)
+
+    @classmethod
+    def from_config(cls, config: dict) -> SceneSettings:
+        values = dict(config)
+        values["delivery_search"] = tuple(values.get("delivery_search", (0.3, 1.5)))
+        return cls(**values)
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A detected object or obstacle: tag id and its centre's pose in base_footprint."""
+
+    id: int
+    pose: Pose
+
+
+def object_name(spec: ObjectSpec) -> str:
+    return spec.name
+
+
+def collision_object(spec: ObjectSpec, pose: Pose, padding: float) -> CollisionObject:
+    """The shape as MoveIt users model it: hexagons as cylinders, the cube and the triangle as
+    boxes (the triangle's bounding box), ``padding`` larger."""
+    quaternion = _wxyz(pose.rotation)
+    dims = spec.dimensions
+    if spec.shape == "hexagonal_prism":
+        shape, size = "cylinder", (float(dims["circumradius"]), spec.height / 2)
+    elif spec.shape == "box":
+        shape, size = "box", tuple(float(v) / 2 for v in dims["size"])
+    elif spec.shape == "triangular_prism":
+        shape = "box"
+        size = (float(dims["length"]) / 2, float(dims["base"]) / 2, float(dims["height"]) / 2)
+    else:
+        raise SceneError(f"{spec.name}: no collision shape for {spec.shape!r}")
+    return CollisionObject(object_name(spec), shape, size, tuple(pose.position), quaternion).padded(
+        padding
+    )
+
+
+def table_top_height(detections: list[Detection], catalog: ObjectCatalog) -> float:
+    """The table top under the detections: the median of their bottoms."""
+    if not detections:
+        raise SceneError("no detections: the pick-up table cannot be placed")
+    return float(np.median([d.pose.position[2] - catalog[d.id].height / 2 for d in detections]))
+
+
+def pick_scene(
+    detections: list[Detection], catalog: ObjectCatalog, settings: SceneSettings
+) -> list[CollisionObject]:
+    """Every detection's collision object and the table's top as a slab: its top at the
+    detections' bottoms, ``table_margin`` beyond the outermost detections, ``table_thickness``
+    thick (the arm may pass beneath it)."""
+    top = table_top_height(detections, catalog)
+    objects = [collision_object(catalog[d.id], d.pose, settings.padding) for d in detections]
+    xy = np.array([d.pose.position[:2] for d in detections])
+    low, high = xy.min(axis=0) - settings.table_margin, xy.max(axis=0) + settings.table_margin
+    centre = np.concatenate([(low + high) / 2, [top - settings.table_thickness / 2]])
+    half = np.concatenate([(high - low) / 2, [settings.table_thickness / 2]])
+    objects.append(CollisionObject(PICK_TABLE, "box", tuple(half), tuple(centre)))
+    return objects
+
+
+def find_delivery_table(
+    points: np.ndarray, radius: float, settings: SceneSettings, gap: float = 0.1
+) -> Circle:
+    """The nearest circle of about ``radius`` among the laser points (base_footprint, scan
+    order) within the search band in front of the robot."""
+    points = np.asarray(points, float)
+    distance = np.linalg.norm(points, axis=1)
+    near, far = settings.delivery_search
+    inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
+    best = None
+    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
+        cluster = cluster[np.isfinite(cluster).all(axis=1)]
+        if len(cluster) < 5:
+            continue
+        circle = fit_circle(cluster)
+        if abs(circle.radius - radius) > RADIUS_TOLERANCE or circle.rms > 0.02:
+            continue
+        if best is None or np.hypot(circle.x, circle.y) < np.hypot(best.x, best.y):
+            best = circle
+    if best is None:
+        raise SceneError(
+            f"no delivery table (r {radius:.2f} m) in the scan between {near} and {far} m ahead"
+        )
+    return best
+
+
+def delivery_scene(circle: Circle, radius: float, height: float, padding: float) -> CollisionObject:
+    """The delivery table as a cylinder from the floor to its top (its known radius, at the
+    centre the laser found)."""
+    return CollisionObject(
+        DELIVERY_TABLE, "cylinder", (radius + padding, height / 2), (circle.x, circle.y, height / 2)
+    )
+
+
+def _wxyz(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    x, y, z, w = Rotation.from_matrix(rotation).as_quat()
+    return (float(w), float(x), float(y), float(z))

@@ -1,0 +1,465 @@
+"""ObjectsManipulator (the original's): pick up a detected object and place it on a delivery
+table, with our planning stack in MoveIt's role.
+
+Pick: home -> safe -> above the target (pre-grasp) -> the target's collision object removed ->
+linear approach -> close the gripper -> attach -> linear retreat (lift) -> safe -> home. Grasp
+candidates are tried in order; each is planned in full (every motion, with the held object on
+the arm for the way back) before anything moves, so a candidate that cannot be finished is
+never started. A pick succeeds only when the fingers stall near the object's width, and
+still hold it after the lift.
+
+Place: safe_place -> above the table's centre -> linear descent until the object is just above
+the top -> open -> detach -> linear retreat -> home.
+
+The robot is reached through an ``ArmInterface`` (the ROS side lives in operations.arm_controller),
+so this sequence is testable against the simulator without a master.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
+from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.operations.arm_model import ArmModel
+from tiago_routine.operations.grasps import (
+    FingerGeometry,
+    Grasp,
+    GraspSettings,
+    Pose,
+    grasp_candidates,
+    place_candidates,
+)
+from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, solve_ik
+from tiago_routine.operations.manipulation_scene import (
+    PICK_TABLE,
+    Detection,
+    SceneSettings,
+    collision_object,
+    delivery_scene,
+    find_delivery_table,
+    object_name,
+    pick_scene,
+)
+from tiago_routine.operations.motion_planning import (
+    JointPlanner,
+    MotionPlanningError,
+    PlannerSettings,
+    cartesian_path,
+)
+from tiago_routine.operations.trajectory_timing import TimedTrajectory, time_parameterize
+
+DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
+
+
+class ManipulationError(TiagoRoutineError):
+    """A pick or place that cannot be done, or did not verifiably happen; says why."""
+
+
+class Preempted(TiagoRoutineError):
+    """The client asked to stop."""
+
+
+class ArmInterface(Protocol):
+    """What the manipulator needs from the robot (ROS or a bare simulator)."""
+
+    def joint_positions(self, names: tuple[str, ...]) -> np.ndarray: ...
+    def execute(self, joints: tuple[str, ...], trajectory: TimedTrajectory) -> None: ...
+    def move_gripper(self, position: float) -> np.ndarray: ...
+    def attach(self, object_name: str) -> None: ...
+    def detach(self, object_name: str) -> None: ...
+    def scan_points(self) -> np.ndarray: ...
+    def preempted(self) -> bool: ...
+
+
+@dataclass(frozen=True)
+class ManipulationConfig:
+    joints: tuple[str, ...]
+    tool_frame: str
+    finger_joints: tuple[str, ...]
+    gripper_open: float
+    gripper_closed: float
+    width_tolerance: float
+    limit_margin: float
+    home: np.ndarray
+    safe_pick: np.ndarray
+    safe_place: np.ndarray
+    scene: SceneSettings
+    grasp: GraspSettings
+    ik: IkSettings
+    planner: PlannerSettings
+    velocity_scale: float
+    acceleration: dict
+    sample_period: float
+    delivery_radius: float
+    delivery_height: float
+
+    @classmethod
+    def from_config(cls, config: dict, room: dict) -> ManipulationConfig:
+        timing = config["timing"]
+        return cls(
+            joints=tuple(config["group"]["joints"]),
+            tool_frame=config["group"]["tool_frame"],
+            finger_joints=tuple(config["gripper"]["joints"]),
+            gripper_open=float(config["gripper"]["open"]),
+            gripper_closed=float(config["gripper"]["closed"]),
+            width_tolerance=float(config["gripper"]["width_tolerance"]),
+            limit_margin=float(config["group"]["limit_margin"]),
+            home=np.array(config["named_poses"]["home"], float),
+            safe_pick=np.array(config["safe_pick"], float),
+            safe_place=np.array(config["safe_place"], float),
+            scene=SceneSettings.from_config(config["scene"]),
+            grasp=GraspSettings.from_config(config["grasp"]),
+            ik=IkSettings.from_config(config["ik"]),
+            planner=PlannerSettings.from_config(config["planning"]),
+            velocity_scale=float(timing["velocity_scale"]),
+            acceleration=dict(timing["acceleration"]),
+            sample_period=float(timing["sample_period"]),
+            delivery_radius=float(room["delivery_table"]["radius"]),
+            delivery_height=float(room["delivery_table"]["height"]),
+        )
+
+
+@dataclass
+class Held:
+    """The object in the gripper and how it sits there."""
+
+    spec: ObjectSpec
+    object_in_tool: Pose
+    grasp: str
+
+
+@dataclass
+class Motion:
+    """One planned step of a sequence: a feedback status and its trajectory."""
+
+    status: str
+    waypoints: np.ndarray
+    dense: bool = False  # a Cartesian line (timed through its points)
+
+
+@dataclass
+class Figures:
+    """What the last pick or place cost, for the log and the benchmark."""
+
+    planning_times: list[float] = field(default_factory=list)
+    arm_time: float = 0.0
+    grasp: str = ""
+
+
+class ObjectsManipulator:
+    def __init__(
+        self,
+        robot_xml: str,
+        catalog: ObjectCatalog,
+        config: ManipulationConfig,
+        arm: ArmInterface,
+        feedback: Callable[[str], None] = lambda status: None,
+        seed: int = 0,
+    ) -> None:
+        self.robot_xml = robot_xml
+        self.catalog = catalog
+        self.config = config
+        self.arm = arm
+        self.feedback = feedback
+        self.rng = np.random.default_rng(seed)
+        self.held: Held | None = None
+        self.figures = Figures()
+        fingers = self._arm_model(PlanningScene(), config.gripper_open)
+        self.fingers = _finger_geometry(fingers, config.home)
+
+    # --- planning helpers --------------------------------------------------------------------
+    def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
+        return ArmModel(
+            scene.compile(self.robot_xml),
+            self.config.joints,
+            self.config.tool_frame,
+            dict.fromkeys(self.config.finger_joints, finger),
+        )
+
+    def _planner(self, scene: PlanningScene, finger: float) -> JointPlanner:
+        return JointPlanner(
+            self._arm_model(scene, finger), self.config.planner, self.config.limit_margin
+        )
+
+    def _ik(self, planner: JointPlanner, pose: Pose, seeds, allowed=frozenset()) -> np.ndarray:
+        return solve_ik(
+            planner.arm, pose.position, pose.rotation, list(seeds), self.config.ik, self.rng,
+            allowed, planner.lower, planner.upper,
+        )  # fmt: skip
+
+    def _plan(self, planner: JointPlanner, start, goal, status, allowed=frozenset()) -> Motion:
+        result = planner.plan(start, goal, allowed)
+        self.figures.planning_times.append(result.planning_time)
+        return Motion(status, result.waypoints)
+
+    def _line(self, planner: JointPlanner, start, pose: Pose, status, allowed) -> Motion:
+        began = time.monotonic()
+        line = cartesian_path(
+            planner, start, pose.position, pose.rotation, self.config.ik, self.rng, allowed
+        )
+        self.figures.planning_times.append(time.monotonic() - began)
+        if line.fraction < self.config.planner.cartesian_min_fraction:
+            raise MotionPlanningError(
+                f"{status}: only {line.fraction:.0%} of the straight line is feasible "
+                f"({line.reason})"
+            )
+        return Motion(status, line.waypoints, dense=True)
+
+    def _safe(self, planner: JointPlanner, position: np.ndarray, seeds) -> np.ndarray:
+        return self._ik(planner, Pose(position, DOWN), seeds)
+
+    # --- execution helpers -------------------------------------------------------------------
+    def _check_preempt(self) -> None:
+        if self.arm.preempted():
+            raise Preempted("preempted by the client")
+
+    def _run(self, motion: Motion) -> None:
+        self._check_preempt()
+        self.feedback(motion.status)
+        c = self.config
+        planner_velocity = self._velocity_limits()
+        acceleration = np.array(
+            [
+                c.acceleration["prismatic" if j == "torso_lift_joint" else "revolute"]
+                for j in c.joints
+            ]
+        )
+        trajectory = time_parameterize(
+            motion.waypoints,
+            planner_velocity,
+            acceleration,
+            c.sample_period,
+            stop_at_waypoints=not motion.dense,
+        )
+        self.arm.execute(c.joints, trajectory)
+        self.figures.arm_time += trajectory.duration
+
+    def _velocity_limits(self) -> np.ndarray:
+        if not hasattr(self, "_velocity"):
+            model = self._arm_model(PlanningScene(), self.config.gripper_open)
+            self._velocity = model.velocity * self.config.velocity_scale
+        return self._velocity
+
+    def _current(self) -> np.ndarray:
+        return np.asarray(self.arm.joint_positions(self.config.joints), float)
+
+    # --- pick --------------------------------------------------------------------------------
+    def pick(self, target_id: int, detections: list[Detection]) -> Held:
+        """Pick ``target_id`` among ``detections`` (base_footprint); returns what is held.
+
+        Raises ManipulationError (why), Preempted."""
+        self.figures = Figures()
+        if self.held is not None:
+            raise ManipulationError(f"already holding {self.held.spec.name}; place it first")
+        by_id = {d.id: d for d in detections}
+        if target_id not in by_id:
+            raise ManipulationError(
+                f"target id {target_id} is not among the detected objects {sorted(by_id)}"
+            )
+        if target_id not in self.catalog.pickable_ids:
+            raise ManipulationError(f"id {target_id} is not a pickable object")
+        spec = self.catalog[target_id]
+        target = by_id[target_id]
+        self.feedback("planning")
+        scene = PlanningScene()
+        for obj in pick_scene(detections, self.catalog, self.config.scene):
+            scene.add(obj)
+        start = self._current()
+        reasons = []
+        for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
+            self._check_preempt()
+            try:
+                motions = self._plan_pick(scene, spec, grasp, start)
+            except (IkError, MotionPlanningError) as error:
+                reasons.append(f"{grasp.name}: {error}")
+                continue
+            self.figures.grasp = grasp.name
+            return self._execute_pick(spec, grasp, motions)
+        raise ManipulationError(
+            f"no grasp of {spec.name} can be planned: " + " | ".join(reasons[:4])
+        )
+
+    def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, start):
+        c = self.config
+        name = object_name(spec)
+        open_planner = self._planner(scene, c.gripper_open)
+        safe = self._safe(open_planner, c.safe_pick, [start, c.home])
+        pre = self._ik(open_planner, grasp.pre_grasp, [safe, start])
+        free_scene = PlanningScene(dict(scene.objects))
+        free_scene.remove(name)
+        free = self._planner(free_scene, c.gripper_open)
+        motions = [
+            self._plan(open_planner, start, safe, "moving to the safe pose"),
+            self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
+        ]
+        approach = self._line(free, pre, grasp.tool, "approaching", frozenset())
+        motions.append(approach)
+        grasped = approach.waypoints[-1]
+        # The way back with the object on the arm (its geometry in gripper_link).
+        held_scene = PlanningScene(dict(free_scene.objects))
+        finger = max(c.gripper_closed, grasp.width / 2)
+        held_model = self._arm_model(PlanningScene(), finger)
+        held_scene.attach(
+            _in_link(held_model, grasped, grasp.object_in_tool, spec, c.scene.padding),
+            "gripper_link",
+        )
+        held = JointPlanner(self._arm_model(held_scene, finger), c.planner, c.limit_margin)
+        # Lifting, the object leaves the table it rests on: that contact does not count.
+        lift = self._line(held, grasped, grasp.lifted, "lifting", frozenset({PICK_TABLE}))
+        lifted = lift.waypoints[-1]
+        safe_back = self._safe(held, c.safe_pick, [lifted, safe])
+        motions += [
+            lift,
+            self._plan(held, lifted, safe_back, "moving to the safe pose"),
+            self._plan(held, safe_back, c.home, "moving home"),
+        ]
+        return motions
+
+    def _execute_pick(self, spec: ObjectSpec, grasp: Grasp, motions: list[Motion]) -> Held:
+        c = self.config
+        name = object_name(spec)
+        self.feedback("opening the gripper")
+        self.arm.move_gripper(c.gripper_open)
+        for motion in motions[:3]:
+            self._run(motion)
+        self._check_preempt()
+        self.feedback("grasping")
+        fingers = self.arm.move_gripper(c.gripper_closed)
+        expected = grasp.width / 2
+        if np.any(np.abs(fingers - expected) > c.width_tolerance):
+            self.arm.move_gripper(c.gripper_open)
+            raise ManipulationError(
+                f"grasp of {spec.name} failed: fingers at {np.round(fingers, 4).tolist()} m, "
+                f"expected about {expected:.4f} (the object is not between them)"
+            )
+        self.arm.attach(name)
+        self.held = Held(spec, grasp.object_in_tool, grasp.name)
+        try:
+            self._run(motions[3])  # lifting
+            fingers = self.arm.move_gripper(c.gripper_closed)
+            if np.any(np.abs(fingers - expected) > c.width_tolerance):
+                raise ManipulationError(
+                    f"{spec.name} slipped out while lifting: fingers at "
+                    f"{np.round(fingers, 4).tolist()} m"
+                )
+            for motion in motions[4:]:
+                self._run(motion)
+        except BaseException:
+            self.release_held()
+            raise
+        self.feedback(f"picked {spec.name}")
+        return self.held
+
+    def release_held(self) -> None:
+        """Nothing stays attached after a failure (the original left objects stuck)."""
+        if self.held is None:
+            return
+        name = object_name(self.held.spec)
+        self.held = None
+        try:
+            self.arm.detach(name)
+        finally:
+            self.arm.move_gripper(self.config.gripper_open)
+
+    # --- place -------------------------------------------------------------------------------
+    def place(self) -> None:
+        """Put the held object upright on the centre of the delivery table ahead (found in the
+        laser scan). Raises ManipulationError, Preempted."""
+        self.figures = Figures()
+        if self.held is None:
+            raise ManipulationError("nothing is held: pick an object first")
+        c = self.config
+        spec = self.held.spec
+        name = object_name(spec)
+        self.feedback("planning")
+        circle = find_delivery_table(self.arm.scan_points(), c.delivery_radius, c.scene)
+        table = delivery_scene(circle, c.delivery_radius, c.delivery_height, c.scene.delivery_padding)
+        start = self._current()
+        finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
+        scene = PlanningScene({table.name: table})
+        held_model = self._arm_model(PlanningScene(), finger)
+        scene.attach(
+            _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
+            "gripper_link",
+        )
+        planner = JointPlanner(self._arm_model(scene, finger), c.planner, c.limit_margin)
+        reasons = []
+        candidates = place_candidates(
+            spec, self.held.object_in_tool, np.array([circle.x, circle.y]),
+            c.delivery_height, c.grasp,
+        )  # fmt: skip
+        for above, release in candidates:
+            self._check_preempt()
+            try:
+                safe = self._safe(planner, c.safe_place, [start, c.home])
+                above_q = self._ik(planner, above, [safe, start])
+                motions = [
+                    self._plan(planner, start, safe, "moving to the safe place pose"),
+                    self._plan(planner, safe, above_q, "moving above the delivery table"),
+                ]
+                # Touching down is the point of the descent.
+                lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
+                released = lower.waypoints[-1]
+                placed = PlanningScene({table.name: table})
+                placed.add(collision_object(spec, Pose(*_object_pose(self.held, release)), 0.0))
+                open_planner = self._planner(placed, c.gripper_open)
+                retreat_pose = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])
+                retreat = self._line(
+                    open_planner, released, retreat_pose, "retreating", frozenset({name})
+                )
+                home = self._plan(open_planner, retreat.waypoints[-1], c.home, "moving home")
+            except (IkError, MotionPlanningError) as error:
+                reasons.append(str(error))
+                continue
+            for motion in [*motions, lower]:
+                self._run(motion)
+            self.feedback("releasing")
+            self.arm.move_gripper(c.gripper_open)
+            self.arm.detach(name)
+            self.held = None
+            self._run(retreat)
+            self._run(home)
+            self.feedback(f"placed {spec.name}")
+            return
+        raise ManipulationError(
+            f"no place pose for {spec.name} on the table at ({circle.x:.2f}, {circle.y:.2f}) "
+            "can be planned: " + " | ".join(reasons[:3])
+        )
+
+
+def _object_pose(held: Held, tool: Pose) -> tuple[np.ndarray, np.ndarray]:
+    pose = tool.compose(held.object_in_tool)
+    return pose.position, pose.rotation
+
+
+def _in_link(
+    model: ArmModel, q: np.ndarray, object_in_tool: Pose, spec: ObjectSpec, padding: float
+) -> CollisionObject:
+    """The held object's collision object in gripper_link's frame, the arm at ``q``."""
+    link = Pose(*model.frame(q, "gripper_link"))
+    held = Pose(*model.forward(q)).compose(object_in_tool)
+    return collision_object(spec, link.inverse().compose(held), padding)
+
+
+def _finger_geometry(arm: ArmModel, q: np.ndarray) -> FingerGeometry:
+    """The pads' reach along the tool's x axis, measured on the model."""
+    position, rotation = arm.forward(q)
+    reach = []
+    model, data = arm.model, arm.data
+    for body in ("gripper_right_finger_link", "gripper_left_finger_link"):
+        for geom in range(model.ngeom):
+            if model.geom_bodyid[geom] != model.body(body).id:
+                continue
+            half = model.geom_size[geom]
+            corners = np.array(np.meshgrid(*[[-h, h] for h in half])).T.reshape(-1, 3)
+            world = data.geom_xpos[geom] + corners @ data.geom_xmat[geom].reshape(3, 3).T
+            reach.extend((world - position) @ rotation[:, 0])
+    reach = np.array(reach)
+    return FingerGeometry(tip=float(reach.max()), middle=float((reach.max() + reach.min()) / 2))

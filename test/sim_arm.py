@@ -1,0 +1,81 @@
+"""ArmInterface on a bare sim_bridge Simulation (no ROS): the manipulator's sequence runs
+against real MuJoCo physics and the bridge's own trajectory controllers."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim_bridge.constants import ROBOT_NAME
+from sim_bridge.trajectory import TrajectoryPoint
+from tiago_routine.operations.trajectory_timing import TimedTrajectory
+from tiago_routine.util.planar import scan_points
+
+CONTROLLERS = {
+    "torso_controller": ("torso_lift_joint",),
+    "arm_controller": tuple(f"arm_{i}_joint" for i in range(1, 8)),
+}
+GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
+LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
+
+
+class SimArm:
+    def __init__(self, sim) -> None:
+        self.sim = sim
+        self.attached: list[str] = []
+
+    def joint_positions(self, names) -> np.ndarray:
+        joint_names, positions, _, _ = self.sim.joint_state()
+        return np.array([positions[joint_names.index(n)] for n in names])
+
+    def _wait(self, handles, limit: float) -> None:
+        end = self.sim.time + limit
+        while any(not h.done.is_set() for h in handles) and self.sim.time < end:
+            self.sim.step(10)
+        for h in handles:
+            assert h.done.is_set() and h.outcome.ok, f"trajectory failed: {h.outcome}"
+
+    def execute(self, joints, trajectory: TimedTrajectory) -> None:
+        handles = []
+        for controller, names in CONTROLLERS.items():
+            index = [joints.index(n) for n in names]
+            points = [
+                TrajectoryPoint(tuple(p[index]), tuple(v[index]), float(t))
+                for t, p, v in zip(
+                    trajectory.times[1:], trajectory.positions[1:], trajectory.velocities[1:],
+                    strict=True,
+                )
+            ]
+            handle = self.sim.start_trajectory(controller, list(names), points)
+            assert hasattr(handle, "done"), handle
+            handles.append(handle)
+        self._wait(handles, trajectory.duration + 3.0)
+
+    def move_gripper(self, position: float) -> np.ndarray:
+        handle = self.sim.start_trajectory(
+            "gripper_controller", list(GRIPPER),
+            [TrajectoryPoint((position, position), (0.0, 0.0), 1.0)],
+        )
+        end = self.sim.time + 3.0
+        while not handle.done.is_set() and self.sim.time < end:
+            self.sim.step(10)
+        self.sim.step(100)
+        return self.joint_positions(GRIPPER)
+
+    def attach(self, name: str) -> None:
+        ok, reason = self.sim.attach(ROBOT_NAME, "arm_7_link", name, "link")
+        assert ok, reason
+        self.attached.append(name)
+
+    def detach(self, name: str) -> None:
+        ok, reason = self.sim.detach(ROBOT_NAME, "arm_7_link", name, "link")
+        assert ok, reason
+        self.attached.remove(name)
+
+    def scan_points(self) -> np.ndarray:
+        ranges = self.sim.scan()
+        spec = self.sim.laser.spec
+        points = scan_points(ranges, spec.angle_min, spec.angle_increment)
+        return points + np.array([LASER_X, 0.0])
+
+    def preempted(self) -> bool:
+        return False
