@@ -14,6 +14,7 @@ from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.arm_model import ArmModel
 
 ORIENTATION_WEIGHT = 0.2  # m of position error worth one radian of orientation error
+DLS_DAMPING = 1e-3  # damped least squares' lambda (m): keeps steps bounded near singularities
 
 
 class IkError(TiagoRoutineError):
@@ -37,6 +38,40 @@ def pose_error(arm: ArmModel, q: np.ndarray, position, rotation) -> tuple[float,
     p, r = arm.forward(q)
     angle = np.linalg.norm(Rotation.from_matrix(r @ np.asarray(rotation).T).as_rotvec())
     return float(np.linalg.norm(p - position)), float(angle)
+
+
+def refine(
+    arm: ArmModel,
+    seed: np.ndarray,
+    position: np.ndarray,
+    rotation: np.ndarray,
+    settings: IkSettings,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    iterations: int = 10,
+) -> np.ndarray | None:
+    """Damped least squares from a nearby ``seed`` (a Cartesian line's previous point): a few
+    Newton steps on MuJoCo's Jacobian, clamped to the bounds; None if it does not converge
+    within the tolerances (the caller falls back to ``solve_ik``)."""
+    target = Rotation.from_matrix(np.asarray(rotation, float))
+    q = np.clip(np.asarray(seed, float), lower, upper)
+    weight = np.array([1.0, 1.0, 1.0, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT])
+    for _ in range(iterations):
+        p, r = arm.forward(q)
+        rotation_error = (target * Rotation.from_matrix(r).inv()).as_rotvec()
+        if (
+            np.linalg.norm(p - position) <= settings.position_tolerance / 4
+            and np.linalg.norm(rotation_error) <= settings.orientation_tolerance / 4
+        ):
+            return q
+        error = np.concatenate([position - p, rotation_error]) * weight
+        jac = arm.jacobian(q) * weight[:, None]
+        step = jac.T @ np.linalg.solve(jac @ jac.T + DLS_DAMPING**2 * np.eye(6), error)
+        q = np.clip(q + step, lower, upper)
+    distance, angle = pose_error(arm, q, position, rotation)
+    if distance <= settings.position_tolerance and angle <= settings.orientation_tolerance:
+        return q
+    return None
 
 
 def solve_ik(

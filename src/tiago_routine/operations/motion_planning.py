@@ -16,7 +16,7 @@ from scipy.spatial.transform import Rotation, Slerp
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.arm_model import ArmModel
-from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, solve_ik
+from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, refine, solve_ik
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 
@@ -174,7 +174,8 @@ def cartesian_path(
     is at ``start`` to ``position``/``rotation``; stops where IK fails, jumps or collides."""
     arm, settings = planner.arm, planner.settings
     planner.allowed = frozenset(allowed)
-    start = np.asarray(start, float)
+    # The measured start may sit a hair outside the planning bounds (tracking error).
+    start = np.clip(np.asarray(start, float), planner.lower, planner.upper)
     p0, r0 = arm.forward(start)
     length = float(np.linalg.norm(np.asarray(position) - p0))
     steps = max(1, int(np.ceil(length / settings.cartesian_step)))
@@ -191,13 +192,15 @@ def cartesian_path(
         s = i / steps
         target_p = p0 + (np.asarray(position) - p0) * s
         target_r = slerp([s]).as_matrix()[0]
-        try:
-            q = solve_ik(
-                arm, target_p, target_r, [previous], step_settings, rng, allowed,
-                planner.lower, planner.upper,
-            )  # fmt: skip
-        except IkError as error:
-            return CartesianResult(np.array(waypoints), (i - 1) / steps, str(error))
+        q = refine(arm, previous, target_p, target_r, step_settings, planner.lower, planner.upper)
+        if q is None:
+            try:
+                q = solve_ik(
+                    arm, target_p, target_r, [previous], step_settings, rng, allowed,
+                    planner.lower, planner.upper,
+                )  # fmt: skip
+            except IkError as error:
+                return CartesianResult(np.array(waypoints), (i - 1) / steps, str(error))
         jump = float(np.max(np.abs(q - previous)))
         if jump > settings.cartesian_max_jump:
             return CartesianResult(

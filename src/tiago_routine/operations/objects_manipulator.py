@@ -339,6 +339,7 @@ class ObjectsManipulator:
                 f"grasp of {spec.name} failed: fingers at {np.round(fingers, 4).tolist()} m, "
                 f"expected about {expected:.4f} (the object is not between them)"
             )
+        self.feedback(f"holding {spec.name}: fingers at {np.round(fingers, 4).tolist()} m")
         self.arm.attach(name)
         self.held = Held(spec, grasp.object_in_tool, grasp.name)
         try:

@@ -1,0 +1,209 @@
+"""ArmController: the ObjectsManipulator's ArmInterface over ROS — the bridge's (or the real
+robot's) FollowJointTrajectory controllers, ``/joint_states``, the link attacher and ``/scan``.
+
+Every wait is bounded: a trajectory by its duration plus a margin, the gripper by its move
+time, services by a timeout; each failure raises ArmControllerError with the reason. After a
+trajectory the joints are checked against its last point ("the arm got there")."""
+
+from __future__ import annotations
+
+import threading
+
+import actionlib
+import numpy as np
+import rospy
+import tf2_ros
+from sensor_msgs.msg import JointState, LaserScan
+from trajectory_msgs.msg import JointTrajectoryPoint
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
+from tiago_routine.operations.trajectory_timing import TimedTrajectory
+from tiago_routine.srv import Attach, AttachRequest
+from tiago_routine.util.planar import from_transform, scan_points, transform_points
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+
+ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
+SERVICE_TIMEOUT = 5.0  # wall s
+STATE_TIMEOUT = 2.0  # wall s for a fresh /joint_states or /scan
+
+
+class ArmControllerError(TiagoRoutineError):
+    """A controller, service or topic failed or did not answer in time."""
+
+
+class ArmController:
+    def __init__(
+        self,
+        controllers: dict[str, list[str]],
+        gripper_controller: str,
+        gripper_joints: list[str],
+        attach_link: str,
+        base_frame: str = "base_footprint",
+        goal_time_margin: float = 2.0,
+        joint_tolerance: float = 0.03,
+        gripper_time: float = 1.5,
+        server_timeout: float = 30.0,
+    ) -> None:
+        self.controllers = {name: tuple(joints) for name, joints in controllers.items()}
+        self.gripper_controller = gripper_controller
+        self.gripper_joints = tuple(gripper_joints)
+        self.attach_link = attach_link
+        self.base_frame = base_frame
+        self.goal_time_margin = goal_time_margin
+        self.joint_tolerance = joint_tolerance
+        self.gripper_time = gripper_time
+        self._clients = {}
+        for name in [*self.controllers, gripper_controller]:
+            client = actionlib.SimpleActionClient(
+                f"/{name}/follow_joint_trajectory", FollowJointTrajectoryAction
+            )
+            if not client.wait_for_server(rospy.Duration(server_timeout)):
+                raise ArmControllerError(f"no controller at /{name}/follow_joint_trajectory")
+            self._clients[name] = client
+        self._attach = rospy.ServiceProxy("/link_attacher_node/attach", Attach)
+        self._detach = rospy.ServiceProxy("/link_attacher_node/detach", Attach)
+        self._lock = threading.Lock()
+        self._state: dict[str, float] = {}
+        self._state_event = threading.Event()
+        self._scan: LaserScan | None = None
+        self._scan_event = threading.Event()
+        self._preempt = lambda: False
+        self.tf_buffer = tf2_ros.Buffer()
+        self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
+        rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
+        rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+
+    def set_preempt_check(self, check) -> None:
+        self._preempt = check
+
+    def preempted(self) -> bool:
+        return bool(self._preempt())
+
+    # --- topics ------------------------------------------------------------------------------
+    def _on_state(self, message: JointState) -> None:
+        with self._lock:
+            self._state.update(zip(message.name, message.position, strict=False))
+        self._state_event.set()
+
+    def _on_scan(self, message: LaserScan) -> None:
+        self._scan = message
+        self._scan_event.set()
+
+    def joint_positions(self, names) -> np.ndarray:
+        self._state_event.clear()
+        if not self._state_event.wait(STATE_TIMEOUT):
+            raise ArmControllerError(f"no /joint_states within {STATE_TIMEOUT} s")
+        with self._lock:
+            missing = [n for n in names if n not in self._state]
+            if missing:
+                raise ArmControllerError(f"/joint_states lacks {missing}")
+            return np.array([self._state[n] for n in names])
+
+    def scan_points(self) -> np.ndarray:
+        """The latest scan's points in the base frame (scan order; misses dropped)."""
+        self._scan_event.clear()
+        if not self._scan_event.wait(STATE_TIMEOUT):
+            raise ArmControllerError(f"no /scan within {STATE_TIMEOUT} s")
+        scan = self._scan
+        try:
+            laser = from_transform(
+                lookup(self.tf_buffer, self.base_frame, scan.header.frame_id, rospy.Time(0), 1.0)
+            )
+        except TF_ERRORS as error:
+            raise ArmControllerError(f"no {self.base_frame} -> {scan.header.frame_id}: {error}")
+        points = scan_points(scan.ranges, scan.angle_min, scan.angle_increment)
+        points = points[np.isfinite(points).all(axis=1)]
+        return transform_points(laser, points)
+
+    # --- controllers -------------------------------------------------------------------------
+    def _send(self, controller: str, names, times, positions, velocities) -> None:
+        goal = FollowJointTrajectoryGoal()
+        goal.trajectory.joint_names = list(names)
+        goal.trajectory.points = [
+            JointTrajectoryPoint(
+                positions=p.tolist(),
+                velocities=v.tolist(),
+                time_from_start=rospy.Duration.from_sec(float(t)),
+            )
+            for t, p, v in zip(times, positions, velocities, strict=True)
+        ]
+        self._clients[controller].send_goal(goal)
+
+    def _wait(self, controllers, duration: float) -> None:
+        deadline = rospy.Time.now() + rospy.Duration.from_sec(duration + self.goal_time_margin)
+        for name in controllers:
+            client = self._clients[name]
+            while not client.wait_for_result(rospy.Duration(0.05)):
+                if self.preempted() or rospy.Time.now() > deadline or rospy.is_shutdown():
+                    for other in controllers:
+                        self._clients[other].cancel_goal()
+                    if self.preempted():
+                        raise ArmControllerError("preempted: the arm stopped where it was")
+                    raise ArmControllerError(
+                        f"{name} did not finish within {duration + self.goal_time_margin:.1f} s"
+                    )
+            result = client.get_result()
+            if result is None or result.error_code != 0:
+                reason = result.error_string if result else client.get_goal_status_text()
+                raise ArmControllerError(f"{name} failed: {reason}")
+
+    def execute(self, joints, trajectory: TimedTrajectory) -> None:
+        """Run ``trajectory`` on the controllers that own ``joints`` together, then check
+        that every joint is within ``joint_tolerance`` of the last point."""
+        joints = tuple(joints)
+        used = []
+        for name, owned in self.controllers.items():
+            index = [joints.index(j) for j in owned if j in joints]
+            if not index:
+                continue
+            names = [joints[i] for i in index]
+            # The controller starts from where the joints are: the t = 0 point is dropped.
+            self._send(
+                name,
+                names,
+                trajectory.times[1:],
+                trajectory.positions[1:, index],
+                trajectory.velocities[1:, index],
+            )
+            used.append(name)
+        self._wait(used, trajectory.duration)
+        reached = self.joint_positions(joints)
+        error = np.abs(reached - trajectory.positions[-1])
+        if np.any(error > self.joint_tolerance):
+            worst = int(np.argmax(error))
+            raise ArmControllerError(
+                f"the arm did not get there: {joints[worst]} is {error[worst]:.3f} off"
+            )
+
+    def move_gripper(self, position: float) -> np.ndarray:
+        """Both fingers to ``position`` (m each); returns where they stopped (a closing
+        gripper stalls on what it holds)."""
+        count = len(self.gripper_joints)
+        self._send(
+            self.gripper_controller,
+            self.gripper_joints,
+            [self.gripper_time],
+            np.full((1, count), position),
+            np.zeros((1, count)),
+        )
+        self._wait([self.gripper_controller], self.gripper_time)
+        rospy.sleep(0.2)  # the fingers settle on the object
+        return self.joint_positions(self.gripper_joints)
+
+    # --- attacher ----------------------------------------------------------------------------
+    def _call(self, proxy, verb: str, object_name: str) -> None:
+        request = AttachRequest(ROBOT_MODEL, self.attach_link, object_name, "link")
+        try:
+            proxy.wait_for_service(SERVICE_TIMEOUT)
+            response = proxy(request)
+        except (rospy.ROSException, rospy.ServiceException) as error:
+            raise ArmControllerError(f"{verb} {object_name}: {error}") from error
+        if not response.ok:
+            raise ArmControllerError(f"{verb} {object_name} refused")
+
+    def attach(self, object_name: str) -> None:
+        self._call(self._attach, "attach", object_name)
+
+    def detach(self, object_name: str) -> None:
+        self._call(self._detach, "detach", object_name)

@@ -1,0 +1,210 @@
+#!/usr/bin/env python3
+"""rostest node: Node C with Node B, the tag detector and the bridge. For each object: the
+robot teleported to a pick pose, Node B's detections, a pick (lifted, nothing else moved
+> 5 mm, no contact with the table or the obstacles); then teleported in front of the delivery
+table of its colour, a place (upright, within 5 cm of the table's centre). Bad goals abort
+with their reason at once.
+
+Private params: ``~seed`` (the scenario's; "" = default), ``~objects`` (ids, in order).
+"""
+
+import math
+import time
+import unittest
+
+import actionlib
+import numpy as np
+import rospy
+import rostest
+from std_srvs.srv import Trigger
+
+from sim_bridge.scenario import _nearest_edge, load_room, load_scenario
+from tiago_routine.msg import (
+    ModelState,
+    ObjectManipulationAction,
+    ObjectManipulationGoal,
+    PickUpObject,
+)
+from tiago_routine.srv import DetectedObjects, GetContacts, GetModelState, SetModelState
+
+TIMEOUT = 60.0
+GOAL_TIMEOUT = 300.0  # wall s per pick or place
+STAND_OFF = 0.53  # m from the table's edge to the robot's centre at a pick pose
+DELIVERY_STAND_OFF = 0.75  # m from a delivery table's centre
+MOVED_TOLERANCE = 0.005
+PLACE_TOLERANCE = 0.05
+TILT_TOLERANCE = math.radians(5.0)
+NAMES = {1: "blue_hexagon", 2: "green_triangle", 3: "red_cube"}
+COLOURS = {1: "blue", 2: "green", 3: "red"}
+BODIES = (*NAMES.values(), "gold_obstacle_4", "gold_obstacle_5", "gold_obstacle_6",
+          "gold_obstacle_7")  # fmt: skip
+
+
+def quaternion_yaw(yaw):
+    return math.cos(yaw / 2), math.sin(yaw / 2)
+
+
+class ManipulationTest(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("manipulation_client_test")
+        for service in ("/detected_objects", "/sim/set_model_state", "/sim/get_model_state"):
+            rospy.wait_for_service(service, timeout=TIMEOUT)
+        cls.detect = rospy.ServiceProxy("/detected_objects", DetectedObjects)
+        cls.truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
+        cls.set_state = rospy.ServiceProxy("/sim/set_model_state", SetModelState)
+        cls.contacts = rospy.ServiceProxy("/sim/get_contacts", GetContacts)
+        cls.client = actionlib.SimpleActionClient("/object_manipulation", ObjectManipulationAction)
+        assert cls.client.wait_for_server(rospy.Duration(TIMEOUT)), "no /object_manipulation"
+        seed = rospy.get_param("~seed", "")
+        cls.scenario = load_scenario(seed=None if seed in ("", None) else int(seed))
+        cls.room = load_room()
+        cls.order = [int(i) for i in rospy.get_param("~objects", [3, 1, 2])]
+        rospy.ServiceProxy("/sim/reset", Trigger)()
+
+    # --- helpers ------------------------------------------------------------------------------
+    def teleport(self, x, y, yaw):
+        state = ModelState(model_name="tiago")
+        state.pose.position.x, state.pose.position.y = x, y
+        state.pose.orientation.w, state.pose.orientation.z = quaternion_yaw(yaw)
+        self.assertTrue(self.set_state(state).success)
+        rospy.sleep(0.5)
+
+    def pose(self, name):
+        pose = self.truth(model_name=name, relative_entity_name="world").pose
+        return pose
+
+    def position(self, name):
+        p = self.pose(name).position
+        return np.array([p.x, p.y, p.z])
+
+    def pick_pose(self, tag_id):
+        """Outside the table edge nearest the object, facing it (the scenario keeps every
+        pickable object within reach of its nearest edge, with a free lane to it)."""
+        table_x, table_y = self.scenario.pick_table
+        placed = next(o for o in self.scenario.objects if o.id == tag_id)
+        half = self.room.table_half
+        nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
+        if nx:
+            x, y = table_x + nx * (half + STAND_OFF), placed.y
+        else:
+            x, y = placed.x, table_y + ny * (half + STAND_OFF)
+        return x, y, math.atan2(-ny, -nx)
+
+    def delivery_pose(self, colour):
+        table = next(t for t in self.scenario.delivery_tables if t.colour == colour)
+        others = [(t.x, t.y) for t in self.scenario.delivery_tables if t is not table]
+        others += list(self.scenario.cones)
+        best = None
+        for k in range(8):
+            angle = k * math.pi / 4
+            x = table.x + DELIVERY_STAND_OFF * math.cos(angle)
+            y = table.y + DELIVERY_STAND_OFF * math.sin(angle)
+            clearance = min(
+                [self.room.wall_clearance(x, y)] + [math.hypot(x - ox, y - oy) - 0.25 for ox, oy in others]
+            )
+            if best is None or clearance > best[0]:
+                best = (clearance, x, y, angle + math.pi)
+        return (table.x, table.y), best[1:]
+
+    def run_goal(self, goal):
+        self.client.send_goal(goal)
+        finished = self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT))
+        if not finished:
+            self.client.cancel_goal()
+        self.assertTrue(finished, "no result in time")
+        return self.client.get_result(), self.client.get_goal_status_text()
+
+    def log_detection_errors(self, response):
+        """Node B's error per body (for a failure's diagnosis; Node B's own test bounds it)."""
+        robot = self.pose("tiago")
+        yaw = 2 * math.atan2(robot.orientation.z, robot.orientation.w)
+        origin = np.array([robot.position.x, robot.position.y])
+        rotation = np.array([[math.cos(yaw), -math.sin(yaw)], [math.sin(yaw), math.cos(yaw)]])
+        bodies = [(o.object_id, o.object_position) for o in response.objects]
+        bodies += [(o.obstacle_id, o.obstacle_position) for o in response.obstacles]
+        errors = {}
+        for tag_id, pose in bodies:
+            seen = origin + rotation @ np.array([pose.position.x, pose.position.y])
+            name = NAMES.get(tag_id, f"gold_obstacle_{tag_id}")
+            errors[tag_id] = round(float(np.linalg.norm(seen - self.position(name)[:2])) * 1000, 1)
+        rospy.loginfo("manipulation test: Node B xy errors (mm) %s", errors)
+
+    def touches(self):
+        response = self.contacts(clear=True)
+        return sorted(set(zip(response.robot_bodies, response.other_bodies, strict=True)))
+
+    # --- tests --------------------------------------------------------------------------------
+    def test_1_bad_goals_abort_with_their_reason(self):
+        goal = ObjectManipulationGoal(modality=True)
+        goal.target_object = PickUpObject(object_id=3)
+        goal.target_object.object_position.orientation.w = 1.0
+        began = time.monotonic()
+        result, text = self.run_goal(goal)  # the target is not among the goal's objects
+        self.assertFalse(result.is_succeeded)
+        self.assertIn("not among the goal's objects", text)
+        goal.objects = [PickUpObject(object_id=9)]
+        result, text = self.run_goal(goal)
+        self.assertIn("unknown id 9", text)
+        goal.objects = [PickUpObject(object_id=3)]  # zero quaternion
+        result, text = self.run_goal(goal)
+        self.assertIn("unit quaternion", text)
+        result, text = self.run_goal(ObjectManipulationGoal(modality=False))
+        self.assertFalse(result.is_succeeded)
+        self.assertIn("nothing is held", text)
+        self.assertLess(time.monotonic() - began, 5.0)
+
+    def test_2_pick_and_place_every_object(self):
+        for tag_id in self.order:
+            name = NAMES[tag_id]
+            self.teleport(*self.pick_pose(tag_id))
+            response = self.detect(is_ready=True)
+            ids = [o.object_id for o in response.objects]
+            self.assertIn(tag_id, ids, f"Node B did not find {name}: {response.message}")
+            self.log_detection_errors(response)
+            before = {b: self.position(b) for b in BODIES}
+            self.touches()
+            goal = ObjectManipulationGoal(modality=True, objects=response.objects)
+            goal.header.frame_id = "base_footprint"
+            goal.obstacles = response.obstacles
+            goal.target_object = next(o for o in response.objects if o.object_id == tag_id)
+            result, text = self.run_goal(goal)
+            self.assertTrue(result.is_succeeded, f"pick {name}: {text}")
+            after = {b: self.position(b) for b in BODIES}
+            # Carried at home: off its spot, beside the robot, above the floor (at home the
+            # hexagon happens to ride at its resting height, so height alone cannot tell).
+            robot = self.position("tiago")
+            self.assertGreater(np.linalg.norm(after[name] - before[name]), 0.1, f"{name} not taken")
+            carried = float(np.hypot(*(after[name][:2] - robot[:2])))
+            self.assertLess(carried, 0.45, f"{name} is {carried:.2f} m from the robot: dropped")
+            self.assertGreater(after[name][2], 0.6, f"{name} fell")
+            for body in BODIES:
+                if body != name:
+                    moved = float(np.linalg.norm(after[body] - before[body]))
+                    self.assertLess(moved, MOVED_TOLERANCE, f"picking {name} moved {body} {moved * 1000:.1f} mm")
+            touched = [(r, o) for r, o in self.touches() if o != name]
+            self.assertEqual(touched, [], f"picking {name} the robot touched {touched}")
+
+            centre, stand = self.delivery_pose(COLOURS[tag_id])
+            self.teleport(*stand)
+            self.touches()
+            goal = ObjectManipulationGoal(modality=False)
+            goal.target_object.object_id = tag_id
+            result, text = self.run_goal(goal)
+            self.assertTrue(result.is_succeeded, f"place {name}: {text}")
+            rospy.sleep(1.0)
+            pose = self.pose(name)
+            q = pose.orientation
+            tilt = math.acos(min(1.0, abs(1 - 2 * (q.x**2 + q.y**2))))
+            offset = math.hypot(pose.position.x - centre[0], pose.position.y - centre[1])
+            rospy.loginfo("manipulation test: %s placed %.1f mm from the centre, tilt %.1f deg",
+                          name, offset * 1000, math.degrees(tilt))  # fmt: skip
+            self.assertLess(offset, PLACE_TOLERANCE, f"{name} placed {offset:.3f} m off")
+            self.assertLess(tilt, TILT_TOLERANCE, f"{name} tilted {math.degrees(tilt):.1f} deg")
+            self.assertGreater(pose.position.z, self.room.delivery_table["height"], f"{name} fell")
+            touched = [(r, o) for r, o in self.touches() if o != name]
+            self.assertEqual(touched, [], f"placing {name} the robot touched {touched}")
+
+
+if __name__ == "__main__":
+    rostest.rosrun("tiago_routine", "manipulation_client", ManipulationTest)

@@ -1,0 +1,319 @@
+"""Manipulation cores without ROS: planning scene, IK, OMPL planning, Cartesian lines, timing,
+grasp candidates, scene building, and the pick/place sequence on the bare simulator."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from scipy.spatial.transform import Rotation
+
+from sim_bridge.tiago import robot_description_xml
+from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.operations.arm_model import ArmModel
+from tiago_routine.operations.grasps import (
+    FingerGeometry,
+    GraspSettings,
+    Pose,
+    grasp_candidates,
+    place_candidates,
+)
+from tiago_routine.operations.inverse_kinematics import IkSettings, pose_error, solve_ik
+from tiago_routine.operations.manipulation_scene import (
+    PICK_TABLE,
+    Detection,
+    SceneError,
+    SceneSettings,
+    find_delivery_table,
+    pick_scene,
+)
+from tiago_routine.operations.motion_planning import JointPlanner, PlannerSettings, cartesian_path
+from tiago_routine.operations.objects_manipulator import (
+    ManipulationConfig,
+    ManipulationError,
+    ObjectsManipulator,
+)
+from tiago_routine.operations.trajectory_timing import time_parameterize
+from tiago_routine.util.paths import config_file
+
+CONFIG = yaml.safe_load(config_file("manipulation.yaml").read_text())
+JOINTS = CONFIG["group"]["joints"]
+HOME = np.array(CONFIG["named_poses"]["home"])
+OPEN = dict.fromkeys(CONFIG["gripper"]["joints"], CONFIG["gripper"]["open"])
+TOOL = CONFIG["group"]["tool_frame"]
+
+
+@pytest.fixture(scope="module")
+def xml():
+    return robot_description_xml()
+
+
+@pytest.fixture(scope="module")
+def arm(xml):
+    return ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN)
+
+
+@pytest.fixture(scope="module")
+def catalog():
+    return load_catalog()
+
+
+def down(yaw: float) -> np.ndarray:
+    return Rotation.from_euler("z", yaw).as_matrix() @ np.array(
+        [[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]
+    )
+
+
+def test_limits_and_velocities_come_from_the_description(arm):
+    assert arm.joints == tuple(JOINTS)
+    assert arm.upper[0] == pytest.approx(0.35) and arm.velocity[0] == pytest.approx(0.07)
+    assert arm.velocity[1] == pytest.approx(1.95) and arm.velocity[7] == pytest.approx(1.76)
+    assert arm.collisions(HOME) == []
+
+
+def test_ik_solves_random_reachable_poses_within_2_mm_and_1_degree(arm):
+    rng = np.random.default_rng(1)
+    settings = IkSettings.from_config(CONFIG["ik"])
+    solved = tried = 0
+    while tried < 100:
+        q = rng.uniform(arm.lower, arm.upper)
+        if arm.collisions(q):
+            continue
+        tried += 1
+        position, rotation = arm.forward(q)
+        try:
+            solution = solve_ik(arm, position, rotation, [HOME], settings, rng)
+        except Exception:  # noqa: BLE001 - counted as a miss
+            continue
+        distance, angle = pose_error(arm, solution, position, rotation)
+        assert distance <= 0.002 and angle <= math.radians(1.0)
+        assert np.all(solution >= arm.lower) and np.all(solution <= arm.upper)
+        assert arm.collisions(solution) == []
+        solved += 1
+    assert solved >= 99, f"{solved} of {tried} solved"
+
+
+def test_ik_rejects_colliding_solutions_and_says_so(xml):
+    scene = PlanningScene()
+    scene.add(CollisionObject("wall", "box", (0.02, 0.5, 0.5), (0.55, 0.0, 1.0)))
+    blocked = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    with pytest.raises(Exception, match="collides|no IK solution"):
+        solve_ik(
+            blocked, np.array([0.55, 0.0, 1.0]), down(0.0), [HOME], IkSettings(seeds=4),
+            np.random.default_rng(0),
+        )  # fmt: skip
+
+
+def test_attached_object_moves_with_the_arm_and_collides(xml):
+    scene = PlanningScene()
+    scene.add(CollisionObject("slab", "box", (0.3, 0.3, 0.02), (0.6, 0.0, 0.70)))
+    # Hanging below the fingertips (gripper_link's -z): it meets the slab before they do.
+    cube = CollisionObject("cube", "box", (0.03, 0.03, 0.03), (0.0, 0.0, -0.26))
+    scene.attach(cube, "gripper_link")
+    model = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    rng = np.random.default_rng(0)
+    above = solve_ik(model, np.array([0.6, 0.0, 0.95]), down(0.0), [HOME], IkSettings(), rng)
+    assert model.collisions(above) == []
+    # The tool 8 cm lower puts the held cube (not the fingers) into the slab.
+    lower = solve_ik(ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN),
+                     np.array([0.6, 0.0, 0.87]), down(0.0), [above], IkSettings(), rng)  # fmt: skip
+    hits = {(c.first, c.second) for c in model.collisions(lower)}
+    assert hits == {("slab", "cube")} or hits == {("cube", "slab")}, hits
+
+
+def test_ompl_plans_around_an_obstacle_and_every_step_is_free(xml):
+    scene = PlanningScene()
+    scene.add(CollisionObject("post", "box", (0.05, 0.05, 0.4), (0.55, -0.05, 0.75)))
+    arm = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    rng = np.random.default_rng(2)
+    settings = PlannerSettings.from_config(CONFIG["planning"])
+    planner = JointPlanner(arm, settings, 0.02)
+    bounds = planner.lower, planner.upper
+    right = solve_ik(arm, np.array([0.55, -0.35, 0.95]), down(0.0), [HOME], IkSettings(), rng,
+                     frozenset(), *bounds)  # fmt: skip
+    left = solve_ik(arm, np.array([0.55, 0.25, 0.95]), down(0.0), [right], IkSettings(), rng,
+                    frozenset(), *bounds)  # fmt: skip
+    result = planner.plan(right, left)
+    assert np.allclose(result.waypoints[0], right) and np.allclose(result.waypoints[-1], left)
+    for a, b in zip(result.waypoints[:-1], result.waypoints[1:], strict=True):
+        for s in np.linspace(0, 1, 50):
+            assert arm.collisions(a + (b - a) * s) == []
+    assert result.planning_time < settings.timeout
+
+
+def test_planner_refuses_an_invalid_goal_with_the_reason(xml):
+    scene = PlanningScene()
+    scene.add(CollisionObject("block", "box", (0.1, 0.1, 0.1), (0.55, 0.0, 0.95)))
+    arm = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    free = ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN)
+    inside = solve_ik(free, np.array([0.55, 0.0, 0.95]), down(0.0), [HOME], IkSettings(),
+                      np.random.default_rng(0))  # fmt: skip
+    with pytest.raises(Exception, match="goal configuration is invalid: .*block"):
+        JointPlanner(arm, PlannerSettings(), 0.02).plan(HOME, inside)
+
+
+def test_cartesian_line_is_straight(arm):
+    rng = np.random.default_rng(3)
+    planner = JointPlanner(arm, PlannerSettings.from_config(CONFIG["planning"]), 0.02)
+    start = solve_ik(arm, np.array([0.6, 0.0, 0.95]), down(0.0), [HOME], IkSettings(), rng)
+    line = cartesian_path(planner, start, np.array([0.6, 0.0, 0.85]), down(0.0), IkSettings(), rng)
+    assert line.fraction == 1.0, line.reason
+    for q in line.waypoints:
+        position, _ = arm.forward(q)
+        assert abs(position[0] - 0.6) < 0.003 and abs(position[1]) < 0.003
+    assert arm.forward(line.waypoints[-1])[0][2] == pytest.approx(0.85, abs=0.002)
+
+
+@pytest.mark.parametrize("stop", [True, False])
+def test_time_parameterization_respects_limits_and_ends_at_rest(stop):
+    rng = np.random.default_rng(4)
+    waypoints = rng.uniform(-1, 1, size=(6, 3))
+    if not stop:
+        # A Cartesian line's IK points: dense and nearly collinear in joint space.
+        waypoints = np.linspace(waypoints[0], waypoints[1], 40) + rng.normal(0, 1e-5, (40, 3))
+    v_max, a_max = np.array([1.0, 0.5, 2.0]), np.array([2.0, 1.0, 3.0])
+    timed = time_parameterize(waypoints, v_max, a_max, 0.01, stop_at_waypoints=stop)
+    assert np.allclose(timed.positions[0], waypoints[0])
+    assert np.allclose(timed.positions[-1], waypoints[-1])
+    assert np.allclose(timed.velocities[[0, -1]], 0.0)
+    assert np.all(np.diff(timed.times) > 0)
+    assert np.all(np.abs(timed.velocities) <= v_max * (1 + 1e-6))
+    acceleration = np.diff(timed.velocities, axis=0) / np.diff(timed.times)[:, None]
+    assert np.all(np.abs(acceleration) <= a_max * 1.05 + 1e-6)
+    if stop:  # every waypoint is passed exactly, at rest
+        for point in waypoints:
+            assert np.min(np.linalg.norm(timed.positions - point, axis=1)) < 1e-9
+    with pytest.raises(ValueError):
+        time_parameterize(np.array([[0.0, np.nan]]), v_max[:2], a_max[:2])
+
+
+def test_grasp_candidates_per_shape(catalog):
+    fingers = FingerGeometry(tip=0.10, middle=0.045)
+    settings = GraspSettings()
+    centre = Pose(np.array([0.65, 0.0, 0.80]), np.eye(3))
+    expected = {"red_cube": (4, 0), "green_triangle": (2, 0), "blue_hexagon": (6, 1)}
+    for name, (tops, min_sides) in expected.items():
+        spec = catalog.by_name(name)
+        grasps = grasp_candidates(spec, centre, fingers, settings)
+        top = [g for g in grasps if g.name.startswith("top")]
+        side = [g for g in grasps if g.name.startswith("side")]
+        assert len(top) == tops and len(side) >= min_sides
+        for grasp in top:
+            assert np.allclose(grasp.tool.rotation[:, 0], [0, 0, -1])  # approach down
+            tip = grasp.tool.position[2] - fingers.tip
+            assert tip == pytest.approx(centre.position[2] - spec.height / 2 + 0.015)
+            assert grasp.pre_grasp.position[2] == pytest.approx(grasp.tool.position[2] + 0.10)
+            # The closing axis lies across a pair of faces: its width fits the open gripper.
+            assert 0.04 < grasp.width < 0.088
+        # The object's pose in the tool frame recovers the object.
+        recovered = grasps[0].tool.compose(grasps[0].object_in_tool)
+        assert np.allclose(recovered.position, centre.position)
+    # Places: the object upright on the table centre, just above its top.
+    spec = catalog.by_name("red_cube")
+    grasp = grasp_candidates(spec, centre, fingers, settings)[0]
+    for above, release in place_candidates(spec, grasp.object_in_tool, np.array([0.7, 0.1]),
+                                           0.69, settings)[:3]:  # fmt: skip
+        placed = release.compose(grasp.object_in_tool)
+        assert np.allclose(placed.position, [0.7, 0.1, 0.69 + 0.01 + 0.025])
+        assert np.allclose(placed.rotation[:, 2], [0, 0, 1])
+        assert above.position[2] == pytest.approx(release.position[2] + settings.place_height)
+
+
+def test_scene_from_detections(catalog):
+    detections = [
+        Detection(3, Pose(np.array([0.66, 0.03, 0.80]), np.eye(3))),
+        Detection(1, Pose(np.array([0.65, -0.55, 0.825]), np.eye(3))),
+        Detection(4, Pose(np.array([0.66, -0.16, 0.875]), np.eye(3))),
+        Detection(2, Pose(np.array([1.3, 0.2, 0.79125]), np.eye(3))),
+    ]
+    settings = SceneSettings(padding=0.01, table_thickness=0.06, table_margin=0.3)
+    objects = {o.name: o for o in pick_scene(detections, catalog, settings)}
+    assert objects["blue_hexagon"].shape == "cylinder"
+    assert objects["blue_hexagon"].size == pytest.approx((0.035, 0.06))
+    assert objects["gold_obstacle_4"].size == pytest.approx((0.06, 0.11))
+    assert objects["red_cube"].shape == "box"
+    assert objects["red_cube"].size == pytest.approx((0.035, 0.035, 0.035))
+    assert objects["green_triangle"].size == pytest.approx((0.035, 0.0425, 0.02625))
+    table = objects[PICK_TABLE]
+    assert table.position[2] + table.size[2] == pytest.approx(0.775)  # top at the bottoms
+    for d in detections:
+        below = d.pose.position.copy()
+        below[2] = 0.76
+        assert table.contains(below)
+    with pytest.raises(SceneError):
+        pick_scene([], catalog, settings)
+
+
+def test_delivery_table_found_in_a_noisy_arc():
+    rng = np.random.default_rng(5)
+    angles = np.linspace(math.pi * 0.65, math.pi * 1.35, 60)
+    arc = np.column_stack([0.75 + 0.21 * np.cos(angles), 0.02 + 0.21 * np.sin(angles)])
+    wall = np.column_stack([np.full(40, 3.0), np.linspace(-1, 1, 40)])
+    points = np.vstack([arc + rng.normal(0, 0.005, arc.shape), wall])
+    circle = find_delivery_table(points, 0.21, SceneSettings())
+    assert math.hypot(circle.x - 0.75, circle.y - 0.02) < 0.01
+    with pytest.raises(SceneError, match="no delivery table"):
+        find_delivery_table(wall, 0.21, SceneSettings())
+
+
+# --- the sequence against the simulator ---------------------------------------------------------
+@pytest.fixture
+def simulation():
+    from sim_bridge.scenario import load_scenario
+    from sim_bridge.simulation import Simulation
+    from sim_bridge.world import build_world
+
+    world = build_world(load_scenario("default"))
+    return Simulation(world, seed=0)
+
+
+def _teleport(sim, x, y, yaw_deg):
+    yaw = math.radians(yaw_deg)
+    sim.set_model_pose("tiago", [x, y, 0.0], [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    sim.step(300)
+
+
+def _detections(sim) -> list[Detection]:
+    """Ground truth in base_footprint (this test is about manipulation, not perception)."""
+
+    def pose(name):
+        p, q, _, _ = sim.model_pose(name)
+        return Pose(p, Rotation.from_quat([q[1], q[2], q[3], q[0]]).as_matrix())
+
+    base = pose("tiago").inverse()
+    return [Detection(i, base.compose(pose(b))) for i, b in sim.world.object_bodies.items()]
+
+
+def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
+    from sim_arm import SimArm
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    statuses = []
+    manipulator = ObjectsManipulator(xml, catalog, config, SimArm(sim), statuses.append)
+    with pytest.raises(ManipulationError, match="nothing is held"):
+        manipulator.place()
+    _teleport(sim, 7.55, -2.0, -90)
+    with pytest.raises(ManipulationError, match="not among the detected"):
+        manipulator.pick(3, [d for d in _detections(sim) if d.id != 3])
+    others = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values() if b != "red_cube"}
+    resting = sim.model_pose("red_cube")[0]
+    held = manipulator.pick(3, _detections(sim))
+    assert held.spec.name == "red_cube"
+    assert sim.model_pose("red_cube")[0][2] > resting[2] + 0.03
+    for body, position in others.items():
+        assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
+    assert {"approaching", "grasping", "lifting"} <= set(statuses)
+    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+    _teleport(sim, 10.587, -1.1, 90)
+    manipulator.place()
+    sim.step(500)
+    position, quaternion, _, _ = sim.model_pose("red_cube")
+    assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
+    assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
+    assert manipulator.held is None and not sim.data.eq_active.any()
