@@ -36,10 +36,13 @@ scene:
   # The table top is known to extend at least this far beyond the outermost detections.
   table_margin: 0.3
   delivery_padding: 0.03
-  delivery_search: [0.3, 1.5]  # m: laser range band in front where the delivery table is sought
+  # m: the range band in front where the laser scan is searched for the tables (the pick-up
+  # table's column, a delivery table)
+  laser_search: [0.3, 1.5]
 
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top
+  finger_clearance: 0.015  # each pad opens this far beyond the object's face before a grasp
   approach_distance: 0.10  # pre-grasp: this far back along the approach axis
   lift: 0.12  # the linear retreat lifts the object this much
   place_clearance: 0.01  # the object's bottom this far above the delivery table when released

@@ -56,6 +56,12 @@ localization:
   rate_divisor: 1  # use every scan
   transform_tolerance: 0.1  # map->odom stamped this far ahead (as amcl)
 
+navigation_server:
+  # While a goal runs the head looks this far down (head_2, rad) so that the depth layer sees
+  # what stands above the laser's plane near the robot: level, the pick-up table's near edge
+  # leaves the camera's view 0.94 m away; at -0.35, 0.44 m away (the tucked arm reaches 0.28).
+  head_tilt_while_driving: -0.35
+
 obstacles_detector:
   cluster_gap: 0.1  # neighbouring points further apart start a new cluster
   min_points: 5

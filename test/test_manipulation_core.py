@@ -288,14 +288,14 @@ def _detections(sim) -> list[Detection]:
 
 
 def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
-    from sim_arm import SimArm
+    from sim_bridge.direct_arm import DirectArm
 
     sim = simulation
     config = ManipulationConfig.from_config(
         CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
     )
     statuses = []
-    manipulator = ObjectsManipulator(xml, catalog, config, SimArm(sim), statuses.append)
+    manipulator = ObjectsManipulator(xml, catalog, config, DirectArm(sim), statuses.append)
     with pytest.raises(ManipulationError, match="nothing is held"):
         manipulator.place()
     _teleport(sim, 7.55, -2.0, -90)

@@ -127,8 +127,14 @@ class ManipulationTest(unittest.TestCase):
         for tag_id, pose in bodies:
             seen = origin + rotation @ np.array([pose.position.x, pose.position.y])
             name = NAMES.get(tag_id, f"gold_obstacle_{tag_id}")
-            errors[tag_id] = round(float(np.linalg.norm(seen - self.position(name)[:2])) * 1000, 1)
-        rospy.loginfo("manipulation test: Node B xy errors (mm) %s", errors)
+            truth = self.pose(name)
+            q, t = pose.orientation, truth.orientation
+            seen_yaw = yaw + math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y**2 + q.z**2))
+            true_yaw = math.atan2(2 * (t.w * t.z + t.x * t.y), 1 - 2 * (t.y**2 + t.z**2))
+            yaw_error = math.degrees(math.remainder(seen_yaw - true_yaw, math.tau))
+            xy = float(np.linalg.norm(seen - self.position(name)[:2])) * 1000
+            errors[tag_id] = (round(xy, 1), round(yaw_error, 1))
+        rospy.loginfo("manipulation test: Node B errors (mm, yaw deg) %s", errors)
 
     def touches(self):
         response = self.contacts(clear=True)
@@ -169,7 +175,7 @@ class ManipulationTest(unittest.TestCase):
             goal.obstacles = response.obstacles
             goal.target_object = next(o for o in response.objects if o.object_id == tag_id)
             result, text = self.run_goal(goal)
-            self.assertTrue(result.is_succeeded, f"pick {name}: {text}")
+            self.assertTrue(result.is_succeeded, f"pick {name}: {text}; contacts {self.touches()}")
             after = {b: self.position(b) for b in BODIES}
             # Carried at home: off its spot, beside the robot, above the floor (at home the
             # hexagon happens to ride at its resting height, so height alone cannot tell).

@@ -1,7 +1,9 @@
 """NavigationActionServer (the original's): ``/navigation`` (Navigation.action) drives to the
 goal through ``/move_base``, then runs ObstaclesDetector on ``/scan`` and returns the centres
 (map frame) of the movable obstacles it sees. Feedback statuses as the original's: "moving",
-"arrived", "detection started", "detection finished", "failed: <why>"."""
+"arrived", "detection started", "detection finished", "failed: <why>". While driving it tilts
+the head down (``navigation_server.head_tilt_while_driving``) so that move_base's depth layer
+sees the pick-up table's top near the robot."""
 
 from __future__ import annotations
 
@@ -15,9 +17,11 @@ from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 
+from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
@@ -32,6 +36,8 @@ class NavigationActionServer:
         config = load_navigation_config()
         self.settings = ObstaclesSettings.from_config(config)
         self.goal_timeout = float(config["recovery"]["goal_timeout"]) + 10.0
+        self.drive_tilt = float(config["navigation_server"]["head_tilt_while_driving"])
+        self.head: TiagoHeadController | None = None
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.walls: ScanMatcher | None = None
@@ -65,6 +71,7 @@ class NavigationActionServer:
         move.target_pose.header.stamp = rospy.Time.now()
         move.target_pose.pose = goal.target_pose
         self._feedback("moving")
+        self._look_down()
         self.move_base.send_goal(move)
         while not self.move_base.wait_for_result(rospy.Duration(0.1)):
             if self.server.is_preempt_requested():
@@ -97,6 +104,15 @@ class NavigationActionServer:
             [(round(c.x, 2), round(c.y, 2), round(c.radius, 2)) for c in circles],
         )
         self.server.set_succeeded(result, f"arrived; {len(circles)} obstacles")
+
+    def _look_down(self) -> None:
+        """Head to the driving tilt; navigation goes on (warned) if the head cannot move."""
+        try:
+            if self.head is None:
+                self.head = TiagoHeadController(self.tf_buffer, server_timeout=5.0)
+            self.head.move(0.0, self.drive_tilt, timeout=5.0)
+        except TiagoRoutineError as error:
+            rospy.logwarn("navigation: the head stays where it is: %s", error)
 
     def detect(self) -> list:
         """ObstaclesDetector: circles over ``scans`` scans, merged."""

@@ -12,9 +12,9 @@ import numpy as np
 from tiago_routine.models.planning_scene import ATTACHED_PREFIX, SCENE_PREFIX
 
 VELOCITY_USER_INDEX = 0  # jnt_user column of the velocity limit (the description's convention)
-# Penetrations up to this depth (m) do not count: the tucked home pose grazes the torso shell,
-# and the executed pose differs from the planned one by the controllers' tolerance.
-TOUCH_TOLERANCE = 0.002
+# Penetrations up to this depth (m) do not count (numerical contact noise). Grazes must not be
+# planned through: in the simulator a wrist of 3 N m stalls against the torso shell.
+TOUCH_TOLERANCE = 1e-4
 
 
 @dataclass(frozen=True)

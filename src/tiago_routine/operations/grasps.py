@@ -24,6 +24,7 @@ UP = np.array([0.0, 0.0, 1.0])
 @dataclass(frozen=True)
 class GraspSettings:
     fingertip_clearance: float = 0.015
+    finger_clearance: float = 0.015
     approach_distance: float = 0.10
     lift: float = 0.12
     place_clearance: float = 0.01

@@ -1,9 +1,12 @@
 """Collision objects from what the sensors found (the original's planning-scene building):
-each detection as its shape slightly enlarged, the pick-up table's top as a slab under them,
-the delivery table as a cylinder found in the laser scan. All in base_footprint. No ROS."""
+each detection as its shape slightly enlarged, the pick-up table's top as a slab under them
+(centred on the table's column the laser sees), the delivery table as a cylinder found in the
+laser scan. Furniture sizes are known (config/room.yaml), not where it stands. All in
+base_footprint. No ROS."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +21,7 @@ from tiago_routine.util.circle import Circle, fit_circle
 
 PICK_TABLE, DELIVERY_TABLE = "pick_table", "delivery_table"
 RADIUS_TOLERANCE = 0.05  # m: a delivery table's fitted radius may differ this much
+COLUMN_WIDTH_TOLERANCE = 0.03  # m: a cluster this much wider than the column's diagonal is not it
 
 
 class SceneError(TiagoRoutineError):
@@ -30,12 +34,12 @@ class SceneSettings:
     table_thickness: float = 0.06
     table_margin: float = 0.3
     delivery_padding: float = 0.03
-    delivery_search: tuple[float, float] = (0.3, 1.5)
+    laser_search: tuple[float, float] = (0.3, 1.5)
 
     @classmethod
     def from_config(cls, config: dict) -> SceneSettings:
         values = dict(config)
-        values["delivery_search"] = tuple(values.get("delivery_search", (0.3, 1.5)))
+        values["laser_search"] = tuple(values.get("laser_search", (0.3, 1.5)))
         return cls(**values)
 
 
@@ -77,17 +81,60 @@ def table_top_height(detections: list[Detection], catalog: ObjectCatalog) -> flo
     return float(np.median([d.pose.position[2] - catalog[d.id].height / 2 for d in detections]))
 
 
+def find_table_column(
+    points: np.ndarray, column_size: float, settings: SceneSettings, gap: float = 0.05
+) -> np.ndarray | None:
+    """The pick-up table's centre (x, y) from its single column in the laser scan (base
+    frame, scan order): the nearest cluster no wider than the column, in front, within the
+    search band; None if there is none."""
+    points = np.asarray(points, float)
+    distance = np.linalg.norm(points, axis=1)
+    near, far = settings.laser_search
+    inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
+    best = None
+    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
+        cluster = cluster[np.isfinite(cluster).all(axis=1)]
+        if len(cluster) < 2:
+            continue
+        width = float(np.max(np.linalg.norm(cluster[:, None] - cluster[None], axis=2)))
+        if width > column_size * math.sqrt(2) + COLUMN_WIDTH_TOLERANCE:
+            continue
+        seen = cluster.mean(axis=0)
+        # The laser sees the column's near faces: its centre lies half a side further on.
+        centre = seen + seen / np.linalg.norm(seen) * column_size / 2
+        if best is None or np.linalg.norm(centre) < np.linalg.norm(best):
+            best = centre
+    return best
+
+
 def pick_scene(
-    detections: list[Detection], catalog: ObjectCatalog, settings: SceneSettings
+    detections: list[Detection],
+    catalog: ObjectCatalog,
+    settings: SceneSettings,
+    table_centre: np.ndarray | None = None,
+    table_size: float = 0.913,
 ) -> list[CollisionObject]:
-    """Every detection's collision object and the table's top as a slab: its top at the
-    detections' bottoms, ``table_margin`` beyond the outermost detections, ``table_thickness``
-    thick (the arm may pass beneath it)."""
+    """Every detection's collision object and the table's top as a slab ``table_thickness``
+    thick under their bottoms (the arm may pass beneath it).
+
+    With the table's centre (its column, seen by the laser) the slab is the disc that holds
+    the square top at any yaw (the robot need not face the table squarely). Without it, a box
+    ``table_margin`` beyond the outermost detections."""
     top = table_top_height(detections, catalog)
     objects = [collision_object(catalog[d.id], d.pose, settings.padding) for d in detections]
+    z = top - settings.table_thickness / 2
+    if table_centre is not None:
+        radius = table_size / math.sqrt(2) + settings.padding
+        objects.append(
+            CollisionObject(
+                PICK_TABLE, "cylinder", (radius, settings.table_thickness / 2),
+                (float(table_centre[0]), float(table_centre[1]), z),
+            )  # fmt: skip
+        )
+        return objects
     xy = np.array([d.pose.position[:2] for d in detections])
     low, high = xy.min(axis=0) - settings.table_margin, xy.max(axis=0) + settings.table_margin
-    centre = np.concatenate([(low + high) / 2, [top - settings.table_thickness / 2]])
+    centre = np.concatenate([(low + high) / 2, [z]])
     half = np.concatenate([(high - low) / 2, [settings.table_thickness / 2]])
     objects.append(CollisionObject(PICK_TABLE, "box", tuple(half), tuple(centre)))
     return objects
@@ -100,7 +147,7 @@ def find_delivery_table(
     order) within the search band in front of the robot."""
     points = np.asarray(points, float)
     distance = np.linalg.norm(points, axis=1)
-    near, far = settings.delivery_search
+    near, far = settings.laser_search
     inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
     best = None
     for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):

@@ -19,6 +19,8 @@ from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, refine, solve_ik
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
+JIGGLE_ATTEMPTS = 100  # tries to move an invalid start out of collision
+JIGGLE_MAX = 0.05  # rad: the largest jiggle (the controllers' goal tolerance is 0.02)
 
 
 class MotionPlanningError(TiagoRoutineError):
@@ -76,7 +78,9 @@ class JointPlanner:
         q = np.asarray(q, float)
         outside = [
             f"{name} {value:.3f} outside [{low:.3f}, {high:.3f}]"
-            for name, value, low, high in zip(self.arm.joints, q, self.lower, self.upper, strict=True)
+            for name, value, low, high in zip(
+                self.arm.joints, q, self.lower, self.upper, strict=True
+            )
             if value < low - 1e-9 or value > high + 1e-9
         ]
         hits = [str(c) for c in self.arm.collisions(q, self.allowed)]
@@ -100,10 +104,16 @@ class JointPlanner:
         goal = np.asarray(goal, float)
         if not self.valid(goal):
             raise MotionPlanningError(f"the goal configuration is invalid: {self.explain(goal)}")
+        prefix = []
         if not self.valid(start):
-            raise MotionPlanningError(f"the start configuration is invalid: {self.explain(start)}")
+            fixed = self.fix_start(start)
+            if fixed is None:
+                raise MotionPlanningError(
+                    f"the start configuration is invalid: {self.explain(start)}"
+                )
+            prefix, start = [start], fixed
         if self.motion_valid(start, goal):
-            return PlanResult(np.array([start, goal]), time.monotonic() - began)
+            return PlanResult(np.array([*prefix, start, goal]), time.monotonic() - began)
         dimension = len(start)
         space = ob.RealVectorStateSpace(dimension)
         bounds = ob.RealVectorBounds(dimension)
@@ -144,7 +154,25 @@ class JointPlanner:
             [[path.getState(i)[j] for j in range(dimension)] for i in range(path.getStateCount())]
         )
         waypoints[0], waypoints[-1] = start, goal
-        return PlanResult(self._shortcut(waypoints), time.monotonic() - began)
+        waypoints = self._shortcut(waypoints)
+        return PlanResult(np.array([*prefix, *waypoints]), time.monotonic() - began)
+
+    def fix_start(self, start: np.ndarray) -> np.ndarray | None:
+        """A valid state near an invalid start (MoveIt's FixStartStateCollision): the arm
+        stopped a hair inside a contact, or just past a planning bound. Random jiggles grow to
+        ``JIGGLE_MAX`` rad; the first valid one wins. None if there is none."""
+        rng = np.random.default_rng(0)
+        clipped = np.clip(start, self.lower, self.upper)
+        if self.valid(clipped):
+            return clipped
+        for attempt in range(JIGGLE_ATTEMPTS):
+            scale = JIGGLE_MAX * (attempt + 1) / JIGGLE_ATTEMPTS
+            candidate = np.clip(
+                clipped + rng.uniform(-scale, scale, len(start)), self.lower, self.upper
+            )
+            if self.valid(candidate):
+                return candidate
+        return None
 
     def _shortcut(self, waypoints: np.ndarray) -> np.ndarray:
         """Drop every waypoint whose neighbours see each other (greedy, from the start)."""

@@ -44,6 +44,7 @@ from tiago_routine.operations.manipulation_scene import (
     collision_object,
     delivery_scene,
     find_delivery_table,
+    find_table_column,
     object_name,
     pick_scene,
 )
@@ -99,6 +100,8 @@ class ManipulationConfig:
     sample_period: float
     delivery_radius: float
     delivery_height: float
+    table_size: float
+    column_size: float
 
     @classmethod
     def from_config(cls, config: dict, room: dict) -> ManipulationConfig:
@@ -123,6 +126,8 @@ class ManipulationConfig:
             sample_period=float(timing["sample_period"]),
             delivery_radius=float(room["delivery_table"]["radius"]),
             delivery_height=float(room["delivery_table"]["height"]),
+            table_size=float(room["pick_table"]["top_size"][0]),
+            column_size=float(room["pick_table"]["column_size"][0]),
         )
 
 
@@ -238,7 +243,10 @@ class ObjectsManipulator:
             c.sample_period,
             stop_at_waypoints=not motion.dense,
         )
-        self.arm.execute(c.joints, trajectory)
+        try:
+            self.arm.execute(c.joints, trajectory)
+        except TiagoRoutineError as error:
+            raise ManipulationError(f"{motion.status}: {error}") from error
         self.figures.arm_time += trajectory.duration
 
     def _velocity_limits(self) -> np.ndarray:
@@ -267,9 +275,13 @@ class ObjectsManipulator:
             raise ManipulationError(f"id {target_id} is not a pickable object")
         spec = self.catalog[target_id]
         target = by_id[target_id]
+        c = self.config
         self.feedback("planning")
         scene = PlanningScene()
-        for obj in pick_scene(detections, self.catalog, self.config.scene):
+        column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
+        if column is None:
+            self.feedback("the table's column is not in the scan: the slab covers the detections")
+        for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size):
             scene.add(obj)
         start = self._current()
         reasons = []
@@ -289,12 +301,13 @@ class ObjectsManipulator:
     def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, start):
         c = self.config
         name = object_name(spec)
-        open_planner = self._planner(scene, c.gripper_open)
+        opening = self._opening(grasp)
+        open_planner = self._planner(scene, opening)
         safe = self._safe(open_planner, c.safe_pick, [start, c.home])
         pre = self._ik(open_planner, grasp.pre_grasp, [safe, start])
         free_scene = PlanningScene(dict(scene.objects))
         free_scene.remove(name)
-        free = self._planner(free_scene, c.gripper_open)
+        free = self._planner(free_scene, opening)
         motions = [
             self._plan(open_planner, start, safe, "moving to the safe pose"),
             self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
@@ -322,11 +335,15 @@ class ObjectsManipulator:
         ]
         return motions
 
+    def _opening(self, grasp: Grasp) -> float:
+        """Fingers open just wider than the object (less to hit among its neighbours)."""
+        return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
+
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp, motions: list[Motion]) -> Held:
         c = self.config
         name = object_name(spec)
         self.feedback("opening the gripper")
-        self.arm.move_gripper(c.gripper_open)
+        self.arm.move_gripper(self._opening(grasp))
         for motion in motions[:3]:
             self._run(motion)
         self._check_preempt()

@@ -1,4 +1,4 @@
-"""ArmInterface on a bare sim_bridge Simulation (no ROS): the manipulator's sequence runs
+"""The manipulator's ArmInterface on a bare Simulation (no ROS): its pick and place run
 against real MuJoCo physics and the bridge's own trajectory controllers."""
 
 from __future__ import annotations
@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from sim_bridge.constants import ROBOT_NAME
+from tiago_routine.errors import TiagoRoutineError
 from sim_bridge.trajectory import TrajectoryPoint
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.util.planar import scan_points
@@ -18,7 +19,11 @@ GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
 LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
 
 
-class SimArm:
+class DirectArmError(TiagoRoutineError):
+    """A trajectory or an attach the simulator refused or did not finish."""
+
+
+class DirectArm:
     def __init__(self, sim) -> None:
         self.sim = sim
         self.attached: list[str] = []
@@ -32,7 +37,8 @@ class SimArm:
         while any(not h.done.is_set() for h in handles) and self.sim.time < end:
             self.sim.step(10)
         for h in handles:
-            assert h.done.is_set() and h.outcome.ok, f"trajectory failed: {h.outcome}"
+            if not h.done.is_set() or not h.outcome.ok:
+                raise DirectArmError(f"trajectory failed: {h.outcome}")
 
     def execute(self, joints, trajectory: TimedTrajectory) -> None:
         handles = []
@@ -46,7 +52,8 @@ class SimArm:
                 )
             ]
             handle = self.sim.start_trajectory(controller, list(names), points)
-            assert hasattr(handle, "done"), handle
+            if not hasattr(handle, "done"):
+                raise DirectArmError(f"{controller} refused the trajectory: {handle.message}")
             handles.append(handle)
         self._wait(handles, trajectory.duration + 3.0)
 
@@ -63,12 +70,14 @@ class SimArm:
 
     def attach(self, name: str) -> None:
         ok, reason = self.sim.attach(ROBOT_NAME, "arm_7_link", name, "link")
-        assert ok, reason
+        if not ok:
+            raise DirectArmError(reason)
         self.attached.append(name)
 
     def detach(self, name: str) -> None:
         ok, reason = self.sim.detach(ROBOT_NAME, "arm_7_link", name, "link")
-        assert ok, reason
+        if not ok:
+            raise DirectArmError(reason)
         self.attached.remove(name)
 
     def scan_points(self) -> np.ndarray:
