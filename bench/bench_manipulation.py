@@ -27,7 +27,7 @@ import numpy as np
 import yaml
 
 from sim_bridge.direct_arm import DirectArm
-from sim_bridge.scenario import _nearest_edge, load_room, load_scenario
+from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from sim_bridge.sensors import CameraRenderer
 from sim_bridge.simulation import Simulation
 from sim_bridge.snapshot import place_robot
@@ -41,34 +41,9 @@ from tiago_routine.operations.objects_manipulator import ManipulationConfig, Obj
 from tiago_routine.operations.tag_detection import TagDetector
 from tiago_routine.util.paths import config_file
 
-STAND_OFF = 0.53  # m from the table edge (as the rostest)
-DELIVERY_STAND_OFF = 0.75
 HEAD = (0.0, -0.65)  # Node B's detection pose of the head
 SWEEP_PANS = (-0.5, 0.5)  # and its sweep
 COLOUR = {1: "blue", 2: "green", 3: "red"}
-
-
-def pick_pose(scenario, room, tag_id):
-    table_x, table_y = scenario.pick_table
-    placed = next(o for o in scenario.objects if o.id == tag_id)
-    half = room.table_half
-    nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
-    if nx:
-        return table_x + nx * (half + STAND_OFF), placed.y, math.atan2(-ny, -nx)
-    return placed.x, table_y + ny * (half + STAND_OFF), math.atan2(-ny, -nx)
-
-
-def delivery_pose(scenario, room, colour):
-    table = next(t for t in scenario.delivery_tables if t.colour == colour)
-    others = [(t.x, t.y) for t in scenario.delivery_tables if t is not table] + list(scenario.cones)
-    best = None
-    for k in range(8):
-        angle = k * math.pi / 4
-        x, y = table.x + DELIVERY_STAND_OFF * math.cos(angle), table.y + DELIVERY_STAND_OFF * math.sin(angle)
-        clearance = min([room.wall_clearance(x, y)] + [math.hypot(x - a, y - b) - 0.25 for a, b in others])
-        if best is None or clearance > best[0]:
-            best = (clearance, x, y, angle + math.pi)
-    return (table.x, table.y), best[1:]
 
 
 def detect(world, sim, camera, detector) -> list[Detection]:
@@ -139,9 +114,15 @@ def main() -> None:
         manipulator = ObjectsManipulator(xml, world.catalog, config, DirectArm(sim), seed=seed or 0)
         for tag_id in (3, 1, 2):
             name = world.object_bodies[tag_id]
-            run = {"seed": seed, "object": name, "detected": False, "picked": False, "placed": False}
+            run = {
+                "seed": seed,
+                "object": name,
+                "detected": False,
+                "picked": False,
+                "placed": False,
+            }
             runs.append(run)
-            teleport(world, sim, *pick_pose(world.scenario, room, tag_id))
+            teleport(world, sim, *pick_approach(world.scenario, room, tag_id))
             detections = detect(world, sim, camera, detector)
             run["seen"] = sorted(d.id for d in detections)
             run["detected"] = tag_id in run["seen"]
@@ -159,13 +140,17 @@ def main() -> None:
             planning += manipulator.figures.planning_times
             pick_times.append(manipulator.figures.arm_time)
             moved = max(
-                float(np.linalg.norm(sim.model_pose(b)[0] - p)) for b, p in rest.items() if b != name
+                float(np.linalg.norm(sim.model_pose(b)[0] - p))
+                for b, p in rest.items()
+                if b != name
             )
             run["others_moved_mm"] = round(moved * 1000, 2)
             run["pick_contacts"] = sorted({f"{a}-{b}" for a, b in sim.contacts if b != name})
             run["picked"] = moved < 0.005 and not run["pick_contacts"]
-            centre, stand = delivery_pose(world.scenario, room, COLOUR[tag_id])
-            teleport(world, sim, *stand)
+            colour = COLOUR[tag_id]
+            table = next(t for t in world.scenario.delivery_tables if t.colour == colour)
+            centre = (table.x, table.y)
+            teleport(world, sim, *delivery_approach(world.scenario, room, colour))
             sim.contacts.clear()
             try:
                 manipulator.place()
@@ -178,7 +163,9 @@ def main() -> None:
             sim.step(500)
             position, quaternion, _, _ = sim.model_pose(name)
             error = math.hypot(position[0] - centre[0], position[1] - centre[1])
-            upright = abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(5))
+            upright = abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(
+                math.radians(5)
+            )
             run["place_error_mm"] = round(error * 1000, 1)
             run["place_contacts"] = sorted({f"{a}-{b}" for a, b in sim.contacts if b != name})
             run["placed"] = error < 0.05 and upright and not run["place_contacts"]
@@ -191,12 +178,18 @@ def main() -> None:
         "pick_success": round(sum(r["picked"] for r in detected) / max(1, len(detected)), 3),
         "place_success": round(sum(r["placed"] for r in detected) / max(1, len(detected)), 3),
         "planning_ms_median": round(1000 * statistics.median(planning), 1) if planning else None,
-        "planning_ms_p95": round(1000 * float(np.percentile(planning, 95)), 1) if planning else None,
+        "planning_ms_p95": round(1000 * float(np.percentile(planning, 95)), 1)
+        if planning
+        else None,
         "pick_arm_s_mean": round(statistics.mean(pick_times), 1) if pick_times else None,
         "place_arm_s_mean": round(statistics.mean(place_times), 1) if place_times else None,
-        "place_error_mm_mean": round(1000 * statistics.mean(place_errors), 1) if place_errors else None,
+        "place_error_mm_mean": round(1000 * statistics.mean(place_errors), 1)
+        if place_errors
+        else None,
         "place_error_mm_max": round(1000 * max(place_errors), 1) if place_errors else None,
-        "contacts": sum(len(r.get("pick_contacts", [])) + len(r.get("place_contacts", [])) for r in runs),
+        "contacts": sum(
+            len(r.get("pick_contacts", [])) + len(r.get("place_contacts", [])) for r in runs
+        ),
         "wall_s": round(time.monotonic() - began, 1),
     }
     for key, value in figures.items():

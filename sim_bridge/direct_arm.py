@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 
 from sim_bridge.constants import ROBOT_NAME
-from tiago_routine.errors import TiagoRoutineError
 from sim_bridge.trajectory import TrajectoryPoint
+from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.util.planar import scan_points
 
@@ -47,7 +47,9 @@ class DirectArm:
             points = [
                 TrajectoryPoint(tuple(p[index]), tuple(v[index]), float(t))
                 for t, p, v in zip(
-                    trajectory.times[1:], trajectory.positions[1:], trajectory.velocities[1:],
+                    trajectory.times[1:],
+                    trajectory.positions[1:],
+                    trajectory.velocities[1:],
                     strict=True,
                 )
             ]
@@ -59,7 +61,8 @@ class DirectArm:
 
     def move_gripper(self, position: float) -> np.ndarray:
         handle = self.sim.start_trajectory(
-            "gripper_controller", list(GRIPPER),
+            "gripper_controller",
+            list(GRIPPER),
             [TrajectoryPoint((position, position), (0.0, 0.0), 1.0)],
         )
         end = self.sim.time + 3.0

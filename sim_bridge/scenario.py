@@ -387,3 +387,44 @@ def _draw_delivery_tables(
             if len(tables) == len(base.delivery_tables):
                 return tables
     raise ScenarioError("could not place the delivery tables in the delivery area")
+
+
+# --- approach poses from the ground truth (tests and benchmarks; the routine finds its own) --
+PICK_STAND_OFF = 0.53  # m from the pick-up table's edge to the robot's centre
+DELIVERY_STAND_OFF = 0.75  # m from a delivery table's centre to the robot's centre
+
+
+def pick_approach(
+    scenario: Scenario, room: Room, tag_id: int, stand_off: float = PICK_STAND_OFF
+) -> tuple[float, float, float]:
+    """(x, y, yaw) outside the table edge nearest object ``tag_id``, facing it: randomized
+    scenes keep every pickable object within reach of that edge, with a free lane to it."""
+    table_x, table_y = scenario.pick_table
+    placed = next(o for o in scenario.objects if o.id == tag_id)
+    half = room.table_half
+    nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
+    if nx:
+        x, y = table_x + nx * (half + stand_off), placed.y
+    else:
+        x, y = placed.x, table_y + ny * (half + stand_off)
+    return x, y, math.atan2(-ny, -nx)
+
+
+def delivery_approach(
+    scenario: Scenario, room: Room, colour: str, stand_off: float = DELIVERY_STAND_OFF
+) -> tuple[float, float, float]:
+    """(x, y, yaw) ``stand_off`` from the delivery table of ``colour``, facing it, on the side
+    (of eight) farthest from walls, the other tables and the cones."""
+    table = next(t for t in scenario.delivery_tables if t.colour == colour)
+    table_radius, cone_radius = room.delivery_table["radius"], room.cone["radius"]
+    others = [(t.x, t.y, table_radius) for t in scenario.delivery_tables if t is not table]
+    others += [(x, y, cone_radius) for x, y in scenario.cones]
+    best = None
+    for k in range(8):
+        angle = k * math.pi / 4
+        x, y = table.x + stand_off * math.cos(angle), table.y + stand_off * math.sin(angle)
+        surfaces = [math.hypot(x - a, y - b) - r for a, b, r in others]
+        clearance = min([room.wall_clearance(x, y), *surfaces])
+        if best is None or clearance > best[0]:
+            best = (clearance, (x, y, math.remainder(angle + math.pi, math.tau)))
+    return best[1]

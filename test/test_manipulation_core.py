@@ -21,16 +21,22 @@ from tiago_routine.operations.grasps import (
     grasp_candidates,
     place_candidates,
 )
-from tiago_routine.operations.inverse_kinematics import IkSettings, pose_error, solve_ik
+from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, pose_error, solve_ik
 from tiago_routine.operations.manipulation_scene import (
     PICK_TABLE,
     Detection,
     SceneError,
     SceneSettings,
     find_delivery_table,
+    find_table_column,
     pick_scene,
 )
-from tiago_routine.operations.motion_planning import JointPlanner, PlannerSettings, cartesian_path
+from tiago_routine.operations.motion_planning import (
+    JointPlanner,
+    MotionPlanningError,
+    PlannerSettings,
+    cartesian_path,
+)
 from tiago_routine.operations.objects_manipulator import (
     ManipulationConfig,
     ManipulationError,
@@ -86,7 +92,7 @@ def test_ik_solves_random_reachable_poses_within_2_mm_and_1_degree(arm):
         position, rotation = arm.forward(q)
         try:
             solution = solve_ik(arm, position, rotation, [HOME], settings, rng)
-        except Exception:  # noqa: BLE001 - counted as a miss
+        except IkError:  # counted as a miss
             continue
         distance, angle = pose_error(arm, solution, position, rotation)
         assert distance <= 0.002 and angle <= math.radians(1.0)
@@ -100,7 +106,7 @@ def test_ik_rejects_colliding_solutions_and_says_so(xml):
     scene = PlanningScene()
     scene.add(CollisionObject("wall", "box", (0.02, 0.5, 0.5), (0.55, 0.0, 1.0)))
     blocked = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
-    with pytest.raises(Exception, match="collides|no IK solution"):
+    with pytest.raises(IkError, match=r"collides|no IK solution"):
         solve_ik(
             blocked, np.array([0.55, 0.0, 1.0]), down(0.0), [HOME], IkSettings(seeds=4),
             np.random.default_rng(0),
@@ -151,7 +157,7 @@ def test_planner_refuses_an_invalid_goal_with_the_reason(xml):
     free = ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN)
     inside = solve_ik(free, np.array([0.55, 0.0, 0.95]), down(0.0), [HOME], IkSettings(),
                       np.random.default_rng(0))  # fmt: skip
-    with pytest.raises(Exception, match="goal configuration is invalid: .*block"):
+    with pytest.raises(MotionPlanningError, match=r"goal configuration is invalid: .*block"):
         JointPlanner(arm, PlannerSettings(), 0.02).plan(HOME, inside)
 
 
@@ -257,6 +263,24 @@ def test_delivery_table_found_in_a_noisy_arc():
     assert math.hypot(circle.x - 0.75, circle.y - 0.02) < 0.01
     with pytest.raises(SceneError, match="no delivery table"):
         find_delivery_table(wall, 0.21, SceneSettings())
+
+
+def test_table_column_found_among_walls_and_round_tables():
+    # The 4.2 cm column's face toward the laser, 0.98 m ahead.
+    column = np.column_stack([np.full(4, 0.98 - 0.021), -0.27 + np.linspace(-0.021, 0.021, 4)])
+    angles = np.linspace(math.pi * 0.7, math.pi * 1.3, 40)
+    table = np.column_stack([1.2 + 0.21 * np.cos(angles), 0.6 + 0.21 * np.sin(angles)])
+    wall = np.column_stack([np.full(60, 3.0), np.linspace(-2, 2, 60)])
+    points = np.vstack([table, column, wall])
+    centre = find_table_column(points, 0.042, SceneSettings())
+    assert centre is not None and np.linalg.norm(centre - [0.98, -0.27]) < 0.01
+    assert find_table_column(np.vstack([table, wall]), 0.042, SceneSettings()) is None
+    # With the column the slab is a disc around it holding the whole top at any yaw.
+    detections = [Detection(3, Pose(np.array([0.55, -0.3, 0.80]), np.eye(3)))]
+    slab = {o.name: o for o in pick_scene(detections, load_catalog(), SceneSettings(), centre)}
+    disc = slab[PICK_TABLE]
+    assert disc.shape == "cylinder" and disc.size[0] >= 0.913 / math.sqrt(2)
+    assert disc.position[2] + disc.size[1] == pytest.approx(0.775)
 
 
 # --- the sequence against the simulator ---------------------------------------------------------

@@ -255,3 +255,31 @@ def test_a_start_inside_the_lethal_margin_still_plans_out():
     costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 3.0)]))
     path = plan(costmap, (1.55, 1.5), (0.5, 1.5))  # 0.35 m from the wall's face: margin zone
     assert path[-1].tolist() == [0.5, 1.5]
+
+
+def test_localization_map_fits_the_true_walls_within_5_mm():
+    """Scans ray-cast on the simulated walls (not on the grid): on /localization_map's 1 cm
+    grid the fit lands on the truth; on the 5 cm planning map the cells' edges bias it 1-3 cm."""
+    import mujoco
+
+    from sim_bridge.scenario import load_scenario
+    from sim_bridge.sensors import LaserScanner
+    from sim_bridge.snapshot import place_robot
+    from sim_bridge.world import build_world
+    from tiago_routine.util.navigation_config import load_navigation_config
+    from tiago_routine.util.planar import transform_points
+
+    world = build_world(load_scenario("default"))
+    data = world.make_data()
+    scanner = LaserScanner(world.model)
+    config = load_navigation_config()["map"]
+    matcher = ScanMatcher(load_map(config["localization_resolution"], config["padding"]))
+    laser_in_base = (0.202, 0.0, 0.0)  # robot.md §5
+    for pose in ((7.55, -2.0, -math.pi / 2), (11.587, 0.45, -math.pi / 2), (3.0, 0.0, 0.0)):
+        place_robot(world, data, *pose)
+        mujoco.mj_forward(world.model, data)
+        ranges = scanner.scan(data)
+        points = matcher.beam_points(ranges, scanner.spec.angle_min, scanner.spec.angle_increment)
+        fit = matcher.fit(transform_points(laser_in_base, points), pose)
+        assert math.hypot(fit.pose[0] - pose[0], fit.pose[1] - pose[1]) < 0.005, (pose, fit.pose)
+        assert abs(math.remainder(fit.pose[2] - pose[2], math.tau)) < math.radians(0.3)

@@ -15,3 +15,7 @@ class ConfigError(TiagoRoutineError):
 
 class InvalidOrderError(ConfigError):
     """An order of object ids is not a permutation of the known ids."""
+
+
+class Preempted(TiagoRoutineError):  # noqa: N818 - actionlib's word for the state
+    """The client of an action asked it to stop."""

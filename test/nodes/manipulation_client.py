@@ -16,9 +16,11 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from actionlib_msgs.msg import GoalStatus
+from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from sim_bridge.scenario import _nearest_edge, load_room, load_scenario
+from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from tiago_routine.msg import (
     ModelState,
     ObjectManipulationAction,
@@ -29,8 +31,6 @@ from tiago_routine.srv import DetectedObjects, GetContacts, GetModelState, SetMo
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 300.0  # wall s per pick or place
-STAND_OFF = 0.53  # m from the table's edge to the robot's centre at a pick pose
-DELIVERY_STAND_OFF = 0.75  # m from a delivery table's centre
 MOVED_TOLERANCE = 0.005
 PLACE_TOLERANCE = 0.05
 TILT_TOLERANCE = math.radians(5.0)
@@ -79,33 +79,11 @@ class ManipulationTest(unittest.TestCase):
         return np.array([p.x, p.y, p.z])
 
     def pick_pose(self, tag_id):
-        """Outside the table edge nearest the object, facing it (the scenario keeps every
-        pickable object within reach of its nearest edge, with a free lane to it)."""
-        table_x, table_y = self.scenario.pick_table
-        placed = next(o for o in self.scenario.objects if o.id == tag_id)
-        half = self.room.table_half
-        nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
-        if nx:
-            x, y = table_x + nx * (half + STAND_OFF), placed.y
-        else:
-            x, y = placed.x, table_y + ny * (half + STAND_OFF)
-        return x, y, math.atan2(-ny, -nx)
+        return pick_approach(self.scenario, self.room, tag_id)
 
     def delivery_pose(self, colour):
         table = next(t for t in self.scenario.delivery_tables if t.colour == colour)
-        others = [(t.x, t.y) for t in self.scenario.delivery_tables if t is not table]
-        others += list(self.scenario.cones)
-        best = None
-        for k in range(8):
-            angle = k * math.pi / 4
-            x = table.x + DELIVERY_STAND_OFF * math.cos(angle)
-            y = table.y + DELIVERY_STAND_OFF * math.sin(angle)
-            clearance = min(
-                [self.room.wall_clearance(x, y)] + [math.hypot(x - ox, y - oy) - 0.25 for ox, oy in others]
-            )
-            if best is None or clearance > best[0]:
-                best = (clearance, x, y, angle + math.pi)
-        return (table.x, table.y), best[1:]
+        return (table.x, table.y), delivery_approach(self.scenario, self.room, colour)
 
     def run_goal(self, goal):
         self.client.send_goal(goal)
@@ -187,7 +165,9 @@ class ManipulationTest(unittest.TestCase):
             for body in BODIES:
                 if body != name:
                     moved = float(np.linalg.norm(after[body] - before[body]))
-                    self.assertLess(moved, MOVED_TOLERANCE, f"picking {name} moved {body} {moved * 1000:.1f} mm")
+                    self.assertLess(
+                        moved, MOVED_TOLERANCE, f"picking {name} moved {body} {moved * 1000:.1f} mm"
+                    )
             touched = [(r, o) for r, o in self.touches() if o != name]
             self.assertEqual(touched, [], f"picking {name} the robot touched {touched}")
 
@@ -210,6 +190,36 @@ class ManipulationTest(unittest.TestCase):
             self.assertGreater(pose.position.z, self.room.delivery_table["height"], f"{name} fell")
             touched = [(r, o) for r, o in self.touches() if o != name]
             self.assertEqual(touched, [], f"placing {name} the robot touched {touched}")
+
+    def test_3_preemption_stops_the_arm_and_releases(self):
+        rospy.ServiceProxy("/sim/reset", Trigger)()
+        tag_id = self.order[0]
+        self.teleport(*self.pick_pose(tag_id))
+        response = self.detect(is_ready=True)
+        target = [o for o in response.objects if o.object_id == tag_id]
+        self.assertTrue(target, response.message)
+        goal = ObjectManipulationGoal(modality=True, objects=response.objects)
+        goal.obstacles, goal.target_object = response.obstacles, target[0]
+        moving = []
+        self.client.send_goal(goal, feedback_cb=lambda f: moving.append(f.status))
+        deadline = time.monotonic() + GOAL_TIMEOUT
+        while not any(s.startswith("moving above") for s in moving):
+            self.assertLess(time.monotonic(), deadline, f"never moved: {moving}")
+            rospy.sleep(0.05)
+        rospy.sleep(0.5)
+        self.client.cancel_goal()
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(10.0)))
+        self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
+        stopped = rospy.Time.now()
+        rospy.sleep(0.5)
+        state = rospy.wait_for_message("/joint_states", JointState, timeout=5.0)
+        speeds = dict(zip(state.name, state.velocity, strict=True))
+        arm = [abs(speeds[f"arm_{i}_joint"]) for i in range(1, 8)]
+        self.assertLess(max(arm), 0.05, f"the arm still moves 0.5 s after the preemption: {arm}")
+        rospy.loginfo("manipulation test: preempted at %.2f s sim", stopped.to_sec())
+        # Nothing was attached: a new place has nothing to put down.
+        _, text = self.run_goal(ObjectManipulationGoal(modality=False))
+        self.assertIn("nothing is held", text)
 
 
 if __name__ == "__main__":

@@ -10,38 +10,34 @@ import unittest
 import actionlib
 import rospy
 import rostest
-import yaml
 from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import PoseWithCovarianceStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
 
+from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.srv import GetContacts, GetModelState
-from tiago_routine.util.paths import config_file
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 400.0  # wall s per goal
 YAW_TOLERANCE = math.radians(3.0)
-# Known gap (the issue asks 5 cm): the localization drifts 1-7 cm from ground truth on this
-# route (most in the delivery half, where the walls are far and the tables fill the scan);
-# held to this until fixed.
-XY_TOLERANCE = 0.1
-# Map frame (x, y, yaw deg): facts/world.md §5 for the default scene.
-ROUTE = (
-    ("pick red", (7.55, -2.0, -90.0)),
-    ("pick green, round the table", (7.72, -4.0, 90.0)),
-    ("pick blue", (8.1, -2.0, -90.0)),
-    ("deliver red, south side", (10.587, -1.1, 90.0)),
-    ("deliver green, north side", (11.587, 0.45, -90.0)),
-    ("deliver blue, south side", (12.587, -1.1, 90.0)),
-)
+XY_TOLERANCE = 0.05
+COLOURS = {1: "blue", 2: "green", 3: "red"}
 
 
-def delivery_tables():
-    """The default scene's delivery tables (static bodies: the scenario is their truth)."""
-    scenario = yaml.safe_load(config_file("scenarios/default.yaml").read_text())
-    return {t["colour"]: (t["x"], t["y"]) for t in scenario["delivery_tables"]}
+def route(scenario, room):
+    """The pick approach of each object (red, green, blue: the default scene's green lies on
+    the far side, round the table), then each delivery approach (map frame, yaw in deg)."""
+    stops = []
+    for tag_id in (3, 2, 1):
+        x, y, yaw = pick_approach(scenario, room, tag_id)
+        stops.append((f"pick {COLOURS[tag_id]}", (x, y, math.degrees(yaw))))
+    for colour in ("red", "green", "blue"):
+        x, y, yaw = delivery_approach(scenario, room, colour)
+        stops.append((f"deliver {colour}", (x, y, math.degrees(yaw))))
+    return stops
 
 
 OBSTACLE_TOLERANCE = 0.03
@@ -67,6 +63,21 @@ class NavigationTest(unittest.TestCase):
         assert cls.client.wait_for_server(rospy.Duration(TIMEOUT)), "no /navigation"
         status = rospy.wait_for_message("/localization/status", String, timeout=TIMEOUT)
         assert status.data == "tracking", status.data
+        seed = rospy.get_param("~seed", "")
+        cls.scenario = load_scenario(seed=None if seed in ("", None) else int(seed))
+        cls.room = load_room()
+        if seed not in ("", None):  # the start is jittered: give it, as an operator would
+            start = cls.scenario.robot
+            initial = PoseWithCovarianceStamped()
+            initial.header.frame_id = "map"
+            initial.pose.pose.position.x, initial.pose.pose.position.y = start.x, start.y
+            initial.pose.pose.orientation.z = math.sin(start.yaw / 2)
+            initial.pose.pose.orientation.w = math.cos(start.yaw / 2)
+            publisher = rospy.Publisher(
+                "/initialpose", PoseWithCovarianceStamped, queue_size=1, latch=True
+            )
+            publisher.publish(initial)
+            rospy.sleep(1.0)
 
     def robot(self):
         pose = self.truth(model_name="tiago", relative_entity_name="world").pose
@@ -80,7 +91,7 @@ class NavigationTest(unittest.TestCase):
 
     def test_1_route_through_the_corridor_to_every_pick_and_delivery_pose(self):
         self.contacts(clear=True)
-        for name, (x, y, yaw) in ROUTE:
+        for name, (x, y, yaw) in route(self.scenario, self.room):
             state, text, _ = self.navigate(goal_of(x, y, yaw))
             self.assertEqual(state, GoalStatus.SUCCEEDED, f"{name}: {text}")
             tx, ty, tyaw = self.robot()
@@ -99,14 +110,22 @@ class NavigationTest(unittest.TestCase):
             self.assertEqual(touches, [], f"{name}: the robot touched {touches}")
 
     def test_2_obstacles_detector_finds_the_delivery_tables(self):
-        state, text, result = self.navigate(goal_of(11.587, 0.45, -90.0))
+        x, y, yaw = delivery_approach(self.scenario, self.room, "green")
+        state, text, result = self.navigate(goal_of(x, y, math.degrees(yaw)))
         self.assertEqual(state, GoalStatus.SUCCEEDED, text)
         found = [(p.position.x, p.position.y) for p in result.obstacle_positions]
-        for colour, (x0, y0) in delivery_tables().items():
-            nearest = min((math.hypot(x - x0, y - y0) for x, y in found), default=math.inf)
+        green = next(t for t in self.scenario.delivery_tables if t.colour == "green")
+        truths = [(t.x, t.y) for t in self.scenario.delivery_tables] + list(self.scenario.cones)
+        ahead = min((math.hypot(x - green.x, y - green.y) for x, y in found), default=math.inf)
+        self.assertLess(ahead, OBSTACLE_TOLERANCE, f"the green table: {ahead:.3f} m; {found}")
+        # Every circle is a table or a cone (the others may be hidden behind one another) and
+        # lies within the tolerance of it.
+        for x, y in found:
+            nearest = min(math.hypot(x - x0, y - y0) for x0, y0 in truths)
             self.assertLess(
-                nearest, OBSTACLE_TOLERANCE, f"{colour} table: {nearest:.3f} m; circles {found}"
+                nearest, OBSTACLE_TOLERANCE, f"circle ({x:.2f}, {y:.2f}): {nearest:.3f} m"
             )
+        rospy.loginfo("navigation test: circles %s", [(round(x, 3), round(y, 3)) for x, y in found])
 
     def test_3_bad_goals_abort_at_once_with_their_reason(self):
         for goal, reason in (

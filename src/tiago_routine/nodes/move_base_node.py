@@ -75,6 +75,8 @@ class MoveBase:
         self.server = actionlib.SimpleActionServer(
             "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False
         )
+        # Brake the moment a cancel arrives, not at the control loop's next turn.
+        self.server.register_preempt_callback(self._stop)
         self.server.start()
 
     # --- sensors -----------------------------------------------------------------------------

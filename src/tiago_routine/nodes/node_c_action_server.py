@@ -18,7 +18,7 @@ import actionlib
 import rospy
 import yaml
 
-from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
     ObjectManipulationAction,
@@ -28,11 +28,7 @@ from tiago_routine.msg import (
 from tiago_routine.operations.arm_controller import ArmController
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
-from tiago_routine.operations.objects_manipulator import (
-    ManipulationConfig,
-    ObjectsManipulator,
-    Preempted,
-)
+from tiago_routine.operations.objects_manipulator import ManipulationConfig, ObjectsManipulator
 from tiago_routine.util.paths import config_file
 
 ACTION = "/object_manipulation"

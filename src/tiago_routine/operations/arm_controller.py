@@ -16,7 +16,7 @@ import tf2_ros
 from sensor_msgs.msg import JointState, LaserScan
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
@@ -111,7 +111,9 @@ class ArmController:
                 lookup(self.tf_buffer, self.base_frame, scan.header.frame_id, rospy.Time(0), 1.0)
             )
         except TF_ERRORS as error:
-            raise ArmControllerError(f"no {self.base_frame} -> {scan.header.frame_id}: {error}")
+            raise ArmControllerError(
+                f"no {self.base_frame} -> {scan.header.frame_id}: {error}"
+            ) from error
         points = scan_points(scan.ranges, scan.angle_min, scan.angle_increment)
         points = points[np.isfinite(points).all(axis=1)]
         return transform_points(laser, points)
@@ -139,7 +141,7 @@ class ArmController:
                     for other in controllers:
                         self._clients[other].cancel_goal()
                     if self.preempted():
-                        raise ArmControllerError("preempted: the arm stopped where it was")
+                        raise Preempted("preempted: the arm stopped where it was")
                     raise ArmControllerError(
                         f"{name} did not finish within {duration + self.goal_time_margin:.1f} s"
                     )

@@ -42,7 +42,9 @@ def plan(
     if not grid.inside(goal_row, goal_col):
         raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is outside the map", static=True)
     if not grid.inside(start_row, start_col):
-        raise PlanningError(f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map", static=True)
+        raise PlanningError(
+            f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map", static=True
+        )
     lethal = costmap.lethal
     if costmap.static[goal_row, goal_col]:
         raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall", static=True)

@@ -92,7 +92,10 @@ def closing_directions(spec: ObjectSpec) -> list[tuple[float, float]]:
         flats = 2.0 * float(spec.dimensions["circumradius"]) * math.cos(math.pi / 6)
         return [(math.pi / 6 + k * math.pi / 3, flats) for k in range(6)]
     if spec.shape == "triangular_prism":
-        return [(0.0, float(spec.dimensions["length"])), (math.pi, float(spec.dimensions["length"]))]
+        return [
+            (0.0, float(spec.dimensions["length"])),
+            (math.pi, float(spec.dimensions["length"])),
+        ]
     raise ValueError(f"no grasps for shape {spec.shape!r}")
 
 
@@ -127,7 +130,9 @@ def grasp_candidates(
             point = centre.copy()
             point[2] = bottom + settings.side_grasp_height * spec.height
             tool = Pose(point - fingers.middle * rotation[:, 0], rotation)
-            candidates.append((2.0 - approach @ reach, f"side {math.degrees(angle):.0f} deg", tool, width))
+            candidates.append(
+                (2.0 - approach @ reach, f"side {math.degrees(angle):.0f} deg", tool, width)
+            )
     grasps = []
     for _score, name, tool, width in sorted(candidates, key=lambda c: c[0]):
         approach = tool.rotation[:, 0]

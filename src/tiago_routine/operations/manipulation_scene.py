@@ -127,9 +127,11 @@ def pick_scene(
         radius = table_size / math.sqrt(2) + settings.padding
         objects.append(
             CollisionObject(
-                PICK_TABLE, "cylinder", (radius, settings.table_thickness / 2),
+                PICK_TABLE,
+                "cylinder",
+                (radius, settings.table_thickness / 2),
                 (float(table_centre[0]), float(table_centre[1]), z),
-            )  # fmt: skip
+            )
         )
         return objects
     xy = np.array([d.pose.position[:2] for d in detections])

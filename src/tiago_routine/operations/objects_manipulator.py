@@ -24,7 +24,7 @@ from typing import Protocol
 
 import numpy as np
 
-from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
 from tiago_routine.operations.arm_model import ArmModel
@@ -61,10 +61,6 @@ DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x 
 
 class ManipulationError(TiagoRoutineError):
     """A pick or place that cannot be done, or did not verifiably happen; says why."""
-
-
-class Preempted(TiagoRoutineError):
-    """The client asked to stop."""
 
 
 class ArmInterface(Protocol):
@@ -245,6 +241,8 @@ class ObjectsManipulator:
         )
         try:
             self.arm.execute(c.joints, trajectory)
+        except Preempted:
+            raise
         except TiagoRoutineError as error:
             raise ManipulationError(f"{motion.status}: {error}") from error
         self.figures.arm_time += trajectory.duration
@@ -398,7 +396,9 @@ class ObjectsManipulator:
         name = object_name(spec)
         self.feedback("planning")
         circle = find_delivery_table(self.arm.scan_points(), c.delivery_radius, c.scene)
-        table = delivery_scene(circle, c.delivery_radius, c.delivery_height, c.scene.delivery_padding)
+        table = delivery_scene(
+            circle, c.delivery_radius, c.delivery_height, c.scene.delivery_padding
+        )
         start = self._current()
         finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
         scene = PlanningScene({table.name: table})

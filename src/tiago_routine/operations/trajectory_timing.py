@@ -6,6 +6,7 @@ Cartesian line's IK points) runs through its points on one trapezoid along its l
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,7 +70,7 @@ def time_parameterize(
         return _through(waypoints, max_velocity, max_acceleration, sample_period)
     times, positions, velocities = [0.0], [waypoints[0]], [np.zeros(waypoints.shape[1])]
     elapsed = 0.0
-    for start, end in zip(waypoints[:-1], waypoints[1:], strict=True):
+    for start, end in itertools.pairwise(waypoints):
         delta = end - start
         moving = np.abs(delta) > 1e-9
         if not moving.any():
