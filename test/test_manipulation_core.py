@@ -341,3 +341,24 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert manipulator.held is None and not sim.data.eq_active.any()
+
+
+def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simulation, xml):
+    from sim_bridge.direct_arm import DirectArm
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    manipulator = ObjectsManipulator(xml, load_catalog(), config, DirectArm(sim))
+    _teleport(sim, 7.55, -2.0, -90)
+    # The cube reported 9 cm to the robot's right of where it is: the fingers close on air.
+    detections = [
+        Detection(d.id, d.pose.moved(np.array([0.0, -0.09, 0.0])) if d.id == 3 else d.pose)
+        for d in _detections(sim)
+    ]
+    resting = sim.model_pose("red_cube")[0]
+    with pytest.raises(ManipulationError, match="not between them"):
+        manipulator.pick(3, detections)
+    assert manipulator.held is None and not sim.data.eq_active.any()
+    assert np.linalg.norm(sim.model_pose("red_cube")[0] - resting) < 0.01

@@ -137,6 +137,14 @@ class ManipulationTest(unittest.TestCase):
         self.assertFalse(result.is_succeeded)
         self.assertIn("nothing is held", text)
         self.assertLess(time.monotonic() - began, 5.0)
+        # Out of reach: 1.6 m ahead.
+        far = PickUpObject(object_id=3)
+        far.object_position.position.x, far.object_position.position.z = 1.6, 0.8
+        far.object_position.orientation.w = 1.0
+        goal = ObjectManipulationGoal(modality=True, objects=[far], target_object=far)
+        result, text = self.run_goal(goal)
+        self.assertFalse(result.is_succeeded)
+        self.assertIn("no grasp of red_cube can be planned", text)
 
     def test_2_pick_and_place_every_object(self):
         for tag_id in self.order:

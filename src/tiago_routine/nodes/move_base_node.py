@@ -290,7 +290,13 @@ class MoveBase:
                 self.server.set_succeeded(MoveBaseResult(), "goal reached")
                 return
             if command.state == "blocked":
-                rospy.logwarn_throttle(2.0, "move_base: blocked by an obstacle ahead; waiting")
+                rospy.logwarn_throttle(
+                    2.0,
+                    "move_base: blocked by an obstacle ahead at (%.2f, %.2f, %.0f deg), "
+                    "%.2f m clear; waiting",
+                    pose[0], pose[1], math.degrees(pose[2]),
+                    float(clearance(np.array([pose[0]]), np.array([pose[1]]))[0]),
+                )  # fmt: skip
             twist = Twist()
             twist.linear.x, twist.angular.z = command.linear, command.angular
             self.cmd_pub.publish(twist)

@@ -22,6 +22,7 @@ FINE_GAIN = 1.0
 MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
+REAPPROACH_FACTOR = 2.0  # aligning, a pose estimate this many tolerances off drives back
 
 
 @dataclass
@@ -94,6 +95,8 @@ class LocalPlanner:
         x, y, yaw = pose
         goal = self.path[-1]
         distance = math.hypot(goal[0] - x, goal[1] - y)
+        if self._at_position and distance > REAPPROACH_FACTOR * s.xy_tolerance:
+            self._at_position = False  # the estimate moved (a localization correction)
         if self._at_position or distance <= s.xy_tolerance:
             self._at_position = True
             error = wrap(self.goal_yaw - yaw)

@@ -57,6 +57,9 @@ from tiago_routine.operations.motion_planning import (
 from tiago_routine.operations.trajectory_timing import TimedTrajectory, time_parameterize
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
+# The planning scene hangs a held object on this link: the fingers are its children, so
+# MuJoCo's parent-child rule keeps them from colliding with what they hold.
+CARRYING_LINK = "gripper_link"
 
 
 class ManipulationError(TiagoRoutineError):
@@ -172,8 +175,12 @@ class ObjectsManipulator:
         self.rng = np.random.default_rng(seed)
         self.held: Held | None = None
         self.figures = Figures()
-        fingers = self._arm_model(PlanningScene(), config.gripper_open)
-        self.fingers = _finger_geometry(fingers, config.home)
+        bare = self._arm_model(PlanningScene(), config.gripper_open)
+        self.fingers = _finger_geometry(bare, config.home)
+        self.max_velocity = bare.velocity * config.velocity_scale
+        self.max_acceleration = np.where(
+            bare.prismatic, config.acceleration["prismatic"], config.acceleration["revolute"]
+        )
 
     # --- planning helpers --------------------------------------------------------------------
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
@@ -189,14 +196,14 @@ class ObjectsManipulator:
             self._arm_model(scene, finger), self.config.planner, self.config.limit_margin
         )
 
-    def _ik(self, planner: JointPlanner, pose: Pose, seeds, allowed=frozenset()) -> np.ndarray:
+    def _ik(self, planner: JointPlanner, pose: Pose, seeds) -> np.ndarray:
         return solve_ik(
             planner.arm, pose.position, pose.rotation, list(seeds), self.config.ik, self.rng,
-            allowed, planner.lower, planner.upper,
+            frozenset(), planner.lower, planner.upper,
         )  # fmt: skip
 
-    def _plan(self, planner: JointPlanner, start, goal, status, allowed=frozenset()) -> Motion:
-        result = planner.plan(start, goal, allowed)
+    def _plan(self, planner: JointPlanner, start, goal, status) -> Motion:
+        result = planner.plan(start, goal)
         self.figures.planning_times.append(result.planning_time)
         return Motion(status, result.waypoints)
 
@@ -224,34 +231,20 @@ class ObjectsManipulator:
     def _run(self, motion: Motion) -> None:
         self._check_preempt()
         self.feedback(motion.status)
-        c = self.config
-        planner_velocity = self._velocity_limits()
-        acceleration = np.array(
-            [
-                c.acceleration["prismatic" if j == "torso_lift_joint" else "revolute"]
-                for j in c.joints
-            ]
-        )
         trajectory = time_parameterize(
             motion.waypoints,
-            planner_velocity,
-            acceleration,
-            c.sample_period,
+            self.max_velocity,
+            self.max_acceleration,
+            self.config.sample_period,
             stop_at_waypoints=not motion.dense,
         )
         try:
-            self.arm.execute(c.joints, trajectory)
+            self.arm.execute(self.config.joints, trajectory)
         except Preempted:
             raise
         except TiagoRoutineError as error:
             raise ManipulationError(f"{motion.status}: {error}") from error
         self.figures.arm_time += trajectory.duration
-
-    def _velocity_limits(self) -> np.ndarray:
-        if not hasattr(self, "_velocity"):
-            model = self._arm_model(PlanningScene(), self.config.gripper_open)
-            self._velocity = model.velocity * self.config.velocity_scale
-        return self._velocity
 
     def _current(self) -> np.ndarray:
         return np.asarray(self.arm.joint_positions(self.config.joints), float)
@@ -319,9 +312,9 @@ class ObjectsManipulator:
         held_model = self._arm_model(PlanningScene(), finger)
         held_scene.attach(
             _in_link(held_model, grasped, grasp.object_in_tool, spec, c.scene.padding),
-            "gripper_link",
+            CARRYING_LINK,
         )
-        held = JointPlanner(self._arm_model(held_scene, finger), c.planner, c.limit_margin)
+        held = self._planner(held_scene, finger)
         # Lifting, the object leaves the table it rests on: that contact does not count.
         lift = self._line(held, grasped, grasp.lifted, "lifting", frozenset({PICK_TABLE}))
         lifted = lift.waypoints[-1]
@@ -405,7 +398,7 @@ class ObjectsManipulator:
         held_model = self._arm_model(PlanningScene(), finger)
         scene.attach(
             _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
-            "gripper_link",
+            CARRYING_LINK,
         )
         planner = JointPlanner(self._arm_model(scene, finger), c.planner, c.limit_margin)
         reasons = []
@@ -460,8 +453,8 @@ def _object_pose(held: Held, tool: Pose) -> tuple[np.ndarray, np.ndarray]:
 def _in_link(
     model: ArmModel, q: np.ndarray, object_in_tool: Pose, spec: ObjectSpec, padding: float
 ) -> CollisionObject:
-    """The held object's collision object in gripper_link's frame, the arm at ``q``."""
-    link = Pose(*model.frame(q, "gripper_link"))
+    """The held object's collision object in the carrying link's frame, the arm at ``q``."""
+    link = Pose(*model.frame(q, CARRYING_LINK))
     held = Pose(*model.forward(q)).compose(object_in_tool)
     return collision_object(spec, link.inverse().compose(held), padding)
 
