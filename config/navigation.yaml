@@ -12,6 +12,9 @@ robot:
 
 costmap:
   inflation_margin: 0.15  # lethal within radius + this (> the stop margin: no plan it refuses)
+  # A goal (and the last 0.4 m to it) may be this near obstacles: the stop margin; a pick
+  # approach between the table and a wall leaves 0.45 m each side.
+  goal_margin: 0.1
   inflation_radius: 0.8  # cost decays to zero here
   cost_scale: 4.0  # path cost = length * (1 + cost_scale * cost), cost in [0, 1)
   laser_obstacle_range: 4.0  # marks from laser points nearer than this

@@ -286,6 +286,9 @@ class SimBridge:
         self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
         self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=5)
         self.odom_pub = rospy.Publisher("/mobile_base_controller/odom", OdometryMsg, queue_size=10)
+        # Ground truth of base_footprint in the map, stamped (gazebo_ros_p3d's role): for tests
+        # and benchmarks that compare an estimate with the truth at the same instant.
+        self.truth_pub = rospy.Publisher("/sim/base_pose_ground_truth", OdometryMsg, queue_size=5)
         self.model_states_pub = rospy.Publisher("/sim/model_states", ModelStates, queue_size=2)
         self.diagnostics_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=2)
         self.camera_publishers = {
@@ -537,6 +540,15 @@ class SimBridge:
         message.twist.twist.linear.x = odometry.linear
         message.twist.twist.angular.z = odometry.angular
         self.odom_pub.publish(message)
+        if self.truth_pub.get_num_connections():
+            x, y, yaw = self.sim.base_pose()
+            truth = OdometryMsg()
+            truth.header.stamp, truth.header.frame_id = stamp, "map"
+            truth.child_frame_id = "base_footprint"
+            truth.pose.pose = _pose_msg(
+                (x, y, 0.0), (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
+            )
+            self.truth_pub.publish(truth)
 
     def _publish_scan(self, stamp) -> None:
         spec = self.sim.laser.spec

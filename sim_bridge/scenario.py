@@ -391,6 +391,8 @@ def _draw_delivery_tables(
 
 # --- approach poses from the ground truth (tests and benchmarks; the routine finds its own) --
 PICK_STAND_OFF = 0.53  # m from the pick-up table's edge to the robot's centre
+PICK_STAND_OFF_MIN = 0.45  # ... nearer when a wall behind leaves no room (the arm still reaches)
+APPROACH_WALL_CLEARANCE = 0.45  # m from the robot's centre to a wall (navigation's lethal 0.425)
 DELIVERY_STAND_OFF = 0.75  # m from a delivery table's centre to the robot's centre
 
 
@@ -398,16 +400,20 @@ def pick_approach(
     scenario: Scenario, room: Room, tag_id: int, stand_off: float = PICK_STAND_OFF
 ) -> tuple[float, float, float]:
     """(x, y, yaw) outside the table edge nearest object ``tag_id``, facing it: randomized
-    scenes keep every pickable object within reach of that edge, with a free lane to it."""
+    scenes keep every pickable object within reach of that edge, with a free lane to it. With
+    a wall close behind, the robot stands nearer the table (down to PICK_STAND_OFF_MIN)."""
     table_x, table_y = scenario.pick_table
     placed = next(o for o in scenario.objects if o.id == tag_id)
     half = room.table_half
     nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
-    if nx:
-        x, y = table_x + nx * (half + stand_off), placed.y
-    else:
-        x, y = placed.x, table_y + ny * (half + stand_off)
-    return x, y, math.atan2(-ny, -nx)
+    for offset in np.linspace(stand_off, min(stand_off, PICK_STAND_OFF_MIN), 9):
+        if nx:
+            x, y = table_x + nx * (half + offset), placed.y
+        else:
+            x, y = placed.x, table_y + ny * (half + offset)
+        if room.wall_clearance(x, y) >= APPROACH_WALL_CLEARANCE:
+            break
+    return float(x), float(y), math.atan2(-ny, -nx)
 
 
 def delivery_approach(

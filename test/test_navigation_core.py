@@ -15,6 +15,7 @@ from tiago_routine.operations.local_planner import LocalPlanner
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.util.circle import fit_circle
+from tiago_routine.util.navigation_config import load_navigation_config
 
 
 @pytest.fixture(scope="module")
@@ -283,3 +284,16 @@ def test_localization_map_fits_the_true_walls_within_5_mm():
         fit = matcher.fit(transform_points(laser_in_base, points), pose)
         assert math.hypot(fit.pose[0] - pose[0], fit.pose[1] - pose[1]) < 0.005, (pose, fit.pose)
         assert abs(math.remainder(fit.pose[2] - pose[2], math.tau)) < math.radians(0.3)
+
+
+def test_a_goal_in_a_narrow_bay_is_reached_with_the_goal_margin_only():
+    """A bay 0.75 m wide (a pick approach between the table and a wall): its goal is 0.385 and
+    0.415 m from the sides, inside the lethal margin but outside the goal margin."""
+    settings = CostmapSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([(2.0, 0.0, 4.0, 1.10), (2.0, 1.85, 4.0, 3.0)]), settings)
+    lethal = settings.robot_radius + settings.inflation_margin
+    assert settings.robot_radius + settings.goal_margin < 0.385 < 0.415 < lethal
+    path = plan(costmap, (0.5, 1.46), (2.3, 1.46))
+    assert path[-1].tolist() == [2.3, 1.46]
+    with pytest.raises(PlanningError, match="in collision"):
+        plan(costmap, (0.5, 1.46), (2.3, 1.3))  # 0.225 m from the bay's side

@@ -46,6 +46,7 @@ CMD_VEL = "/mobile_base_controller/cmd_vel"
 REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
+SETTLE_TIME = 0.3  # s (sim) standing still before an arrival is checked once more
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
 
 
@@ -226,6 +227,7 @@ class MoveBase:
         best_distance, best_time = math.inf, started
         recoveries = 0
         blocked_since, command_state = None, ""
+        settled = False
         feedback = MoveBaseFeedback()
         while not rospy.is_shutdown():
             if self.server.is_preempt_requested():
@@ -280,6 +282,13 @@ class MoveBase:
                 clearance = self.costmap.local_clearance(pose[0], pose[1])
             command = local.command(pose, clearance, dt)
             command_state = command.state
+            if command.state == "arrived" and not settled:
+                # Under load the pose (tf) can lag the robot: stand still, look again.
+                self._stop()
+                settled = True
+                rospy.sleep(SETTLE_TIME)
+                continue
+            settled = command.state == "arrived"
             if command.state == "arrived":
                 self._stop()
                 rospy.loginfo(
@@ -297,6 +306,8 @@ class MoveBase:
                     pose[0], pose[1], math.degrees(pose[2]),
                     float(clearance(np.array([pose[0]]), np.array([pose[1]]))[0]),
                 )  # fmt: skip
+            if self.server.is_preempt_requested():
+                continue  # the loop's head stops and answers; never drive after a cancel
             twist = Twist()
             twist.linear.x, twist.angular.z = command.linear, command.angular
             self.cmd_pub.publish(twist)

@@ -25,6 +25,7 @@ LOCAL_WINDOW = 2.0  # m, half the side of the local controller's fresh clearance
 class CostmapSettings:
     robot_radius: float = 0.275
     inflation_margin: float = 0.1
+    goal_margin: float = 0.1
     inflation_radius: float = 0.8
     laser_obstacle_range: float = 4.0
     laser_clear_range: float = 5.0
@@ -35,6 +36,7 @@ class CostmapSettings:
         return cls(
             robot_radius=float(config["robot"]["radius"]),
             inflation_margin=float(costmap["inflation_margin"]),
+            goal_margin=float(costmap["goal_margin"]),
             inflation_radius=float(costmap["inflation_radius"]),
             laser_obstacle_range=float(costmap["laser_obstacle_range"]),
             laser_clear_range=float(costmap["laser_clear_range"]),

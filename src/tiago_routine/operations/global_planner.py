@@ -18,6 +18,9 @@ NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected edge once
 ESCAPE_RADIUS = 0.3  # m around the start where only the footprint itself must be free
 
 
+GOAL_APPROACH_RADIUS = 0.4  # m around the goal where the goal margin replaces the lethal one
+
+
 class PlanningError(TiagoRoutineError):
     """No path: the reason is the message. ``static`` is true when the map alone forbids the
     goal (outside it, inside a wall): clearing the obstacle layers cannot help."""
@@ -46,18 +49,26 @@ def plan(
             f"start ({start[0]:.2f}, {start[1]:.2f}) is outside the map", static=True
         )
     lethal = costmap.lethal
+    settings = costmap.settings
     if costmap.static[goal_row, goal_col]:
         raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall", static=True)
-    if lethal[goal_row, goal_col]:
+    goal_clearance = settings.robot_radius + settings.goal_margin
+    if costmap.distance[goal_row, goal_col] < goal_clearance:
         raise PlanningError(
             f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
-            f"{costmap.distance[goal_row, goal_col]:.2f} m away, the robot's radius "
-            f"{costmap.settings.robot_radius} m"
+            f"{costmap.distance[goal_row, goal_col]:.2f} m away, the robot needs "
+            f"{goal_clearance:.3f} m"
         )
     passable = ~lethal
+    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
+    # A goal may stand nearer than the lethal margin (at a table, between a table and a wall):
+    # its last stretch only keeps the goal margin (the controller's stop margin).
+    near_goal = (rows - goal_row) ** 2 + (cols - goal_col) ** 2 <= (
+        GOAL_APPROACH_RADIUS / grid.resolution
+    ) ** 2
+    passable |= near_goal & (costmap.distance >= goal_clearance)
     # A start inside the lethal margin may still leave: near it, cells where the footprint
     # itself is free are passable.
-    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
     near_start = (rows - start_row) ** 2 + (cols - start_col) ** 2 <= (
         ESCAPE_RADIUS / grid.resolution
     ) ** 2

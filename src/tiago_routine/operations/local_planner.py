@@ -125,7 +125,9 @@ class LocalPlanner:
         if abs(w) > s.max_angular:
             speed *= s.max_angular / abs(w)
             w = math.copysign(s.max_angular, w)
-        if not self._path_clear(x, y, yaw, speed, w, clearance):
+        # Near the goal only the stretch to it matters (a goal beside a wall stays reachable).
+        horizon = distance if state == "approaching" else math.inf
+        if not self._path_clear(x, y, yaw, speed, w, clearance, horizon):
             return self._limited(0.0, 0.0, dt, "blocked", hard_stop=True)
         return self._limited(speed, w, dt, state)
 
@@ -139,10 +141,11 @@ class LocalPlanner:
         index = int(np.searchsorted(along, self.settings.lookahead))
         return ahead[min(index, len(ahead) - 1)]
 
-    def _path_clear(self, x, y, yaw, v, w, clearance) -> bool:
-        """No obstacle within the footprint + margin along the next stretch of the arc."""
+    def _path_clear(self, x, y, yaw, v, w, clearance, horizon: float = math.inf) -> bool:
+        """No obstacle within the footprint + margin along the next stretch of the arc (at
+        most ``horizon`` long)."""
         s = self.settings
-        length = max(abs(v) * CHECK_HORIZON_S, CHECK_MIN_DISTANCE)
+        length = min(max(abs(v) * CHECK_HORIZON_S, CHECK_MIN_DISTANCE), max(horizon, 1e-3))
         count = 6
         t = np.linspace(length / count, length, count)
         if abs(w) < 1e-3 or abs(v) < 1e-6:
