@@ -38,7 +38,7 @@ local_planner:
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm
-  yaw_tolerance: 0.026  # 1.5 deg, the estimate's: with localization error the truth within 3
+  yaw_tolerance: 0.0175  # 1 deg, the estimate's: with localization error the truth within 3
   fine_approach_distance: 0.4  # the last metres are driven slowly and straight
 
 recovery:

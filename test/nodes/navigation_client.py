@@ -106,8 +106,10 @@ class NavigationTest(unittest.TestCase):
             self.assertLess(error, XY_TOLERANCE, f"{name}: {error * 1000:.0f} mm off")
             self.assertLess(yaw_error, YAW_TOLERANCE, f"{name}: {math.degrees(yaw_error):.1f} deg")
             log = self.contacts(clear=True)
-            touches = list(zip(log.robot_bodies, log.other_bodies, strict=True))
-            self.assertEqual(touches, [], f"{name}: the robot touched {touches}")
+            touches = list(zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True))
+            self.assertEqual(
+                touches, [], f"{name}: the robot touched (body, what, sim s) {touches}"
+            )
 
     def test_2_obstacles_detector_finds_the_delivery_tables(self):
         x, y, yaw = delivery_approach(self.scenario, self.room, "green")

@@ -15,7 +15,8 @@ from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.costmap import Costmap
 
 NEIGHBOURS = ((0, 1), (1, 0), (1, 1), (1, -1))  # each undirected edge once
-ESCAPE_RADIUS = 0.3  # m around the start where only the footprint itself must be free
+ESCAPE_RADIUS = 0.3  # m around the start where only the escape margin must be kept
+ESCAPE_MARGIN = 0.05  # m beyond the footprint: what sticks out above it, and a cell's rounding
 
 
 GOAL_APPROACH_RADIUS = 0.4  # m around the goal where the goal margin replaces the lethal one
@@ -67,12 +68,13 @@ def plan(
         GOAL_APPROACH_RADIUS / grid.resolution
     ) ** 2
     passable |= near_goal & (costmap.distance >= goal_clearance)
-    # A start inside the lethal margin may still leave: near it, cells where the footprint
-    # itself is free are passable.
+    # A start inside the lethal margin may still leave: near it, cells with the escape margin
+    # are passable (the tucked arm and the torso reach 0.28 m at the table's height: the bare
+    # footprint would let them brush a table top).
     near_start = (rows - start_row) ** 2 + (cols - start_col) ** 2 <= (
         ESCAPE_RADIUS / grid.resolution
     ) ** 2
-    passable |= near_start & (costmap.distance >= costmap.settings.robot_radius)
+    passable |= near_start & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
     passable[start_row, start_col] = True
     weight = 1.0 + cost_scale * costmap.cost()
     height, width = passable.shape
