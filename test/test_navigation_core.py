@@ -11,7 +11,7 @@ import pytest
 from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid, load_map
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import PlanningError, densify, plan
-from tiago_routine.operations.local_planner import LocalPlanner
+from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.util.circle import fit_circle
@@ -94,8 +94,9 @@ def test_plans_on_the_room_map_from_the_start_to_the_pick_and_delivery_halves(ro
         assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all(), goal
 
 
-def follow(planner, costmap, start, steps=2000, dt=0.05):
-    """Integrate the unicycle under the planner's commands; the final pose and the states."""
+def follow(planner, costmap, start, steps=2000, dt=0.05, track=None):
+    """Integrate the unicycle under the planner's commands; the final pose and the states
+    (``track`` collects every pose)."""
     x, y, yaw = start
     states = []
     for _ in range(steps):
@@ -106,6 +107,8 @@ def follow(planner, costmap, start, steps=2000, dt=0.05):
         x += command.linear * math.cos(yaw) * dt
         y += command.linear * math.sin(yaw) * dt
         yaw += command.angular * dt
+        if track is not None:
+            track.append((x, y))
     return (x, y, yaw), states
 
 
@@ -117,6 +120,21 @@ def test_the_controller_reaches_the_goal_within_tolerance():
     assert states[-1] == "arrived"
     assert math.hypot(x - 3.5, y - 0.8) <= 0.05
     assert abs(math.remainder(yaw - math.pi / 2, math.tau)) <= math.radians(3)
+
+
+def test_the_controller_keeps_its_distance_round_a_corner():
+    """Round a table-like block the robot stays at least 5 cm beyond its footprint (the
+    tucked arm stands out to 0.28 m at the table's height)."""
+    settings = CostmapSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([(1.5, 0.9, 2.4, 1.8)]), settings)
+    planner = LocalPlanner(LocalPlannerSettings.from_config(load_navigation_config()))
+    planner.set_plan(plan(costmap, (0.6, 1.35), (2.0, 2.45)), 0.0)
+    track = []
+    _, states = follow(planner, costmap, (0.6, 1.35, math.pi / 2), track=track)
+    assert states[-1] == "arrived"
+    points = np.array(track)
+    nearest = costmap.clearance(points[:, 0], points[:, 1]).min()
+    assert nearest >= settings.robot_radius + 0.05, f"{nearest:.3f} m"
 
 
 def test_the_controller_stops_for_an_obstacle_ahead_but_not_behind():

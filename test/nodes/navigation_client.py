@@ -10,6 +10,7 @@ import unittest
 import actionlib
 import rospy
 import rostest
+import yaml
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
@@ -19,11 +20,16 @@ from std_msgs.msg import String
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.srv import GetContacts, GetModelState
+from tiago_routine.util.paths import config_file
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 400.0  # wall s per goal
 YAW_TOLERANCE = math.radians(3.0)
 XY_TOLERANCE = 0.05
+REACTION_TIME = 0.3  # s sim from a cancel to the base braking
+BASE_DECELERATION = yaml.safe_load(config_file("controllers.yaml").read_text())[
+    "mobile_base_controller"
+]["max_linear_acceleration"]
 COLOURS = {1: "blue", 2: "green", 3: "red"}
 
 
@@ -142,29 +148,45 @@ class NavigationTest(unittest.TestCase):
             self.assertIn(reason, text)
             self.assertLess(time.monotonic() - start, 2.0, f"{reason}: answered too late")
 
-    def test_4_preemption_stops_the_robot_within_half_a_second(self):
+    def test_4_preemption_brakes_the_robot_at_once(self):
         move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
         self.assertTrue(move_base.wait_for_server(rospy.Duration(TIMEOUT)))
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = "map"
         goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = 8.1, -2.0
         goal.target_pose.pose.orientation.w = 1.0
+        # One subscription for the whole test (wait_for_message connects anew each call,
+        # which at RTF 0 costs tenths of sim seconds); stamps, not arrival times, count.
+        odometry = []
+        subscriber = rospy.Subscriber(
+            "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
+        )
         move_base.send_goal(goal)
         deadline = time.monotonic() + TIMEOUT
-        while time.monotonic() < deadline:  # until it drives
-            odom = rospy.wait_for_message("/mobile_base_controller/odom", Odometry, timeout=5.0)
-            if abs(odom.twist.twist.linear.x) > 0.2:
-                break
-        cancelled = rospy.Time.now()
+        while time.monotonic() < deadline and not (
+            odometry and abs(odometry[-1].twist.twist.linear.x) > 0.2
+        ):
+            time.sleep(0.002)
+        speed = abs(odometry[-1].twist.twist.linear.x)
+        cancelled = odometry[-1].header.stamp
         move_base.cancel_goal()
         stopped = None
-        while time.monotonic() < deadline:
-            odom = rospy.wait_for_message("/mobile_base_controller/odom", Odometry, timeout=5.0)
-            if abs(odom.twist.twist.linear.x) < 0.01 and abs(odom.twist.twist.angular.z) < 0.01:
-                stopped = odom.header.stamp
-                break
+        while time.monotonic() < deadline and stopped is None:
+            for odom in list(odometry):
+                twist = odom.twist.twist
+                still = abs(twist.linear.x) < 0.01 and abs(twist.angular.z) < 0.01
+                if odom.header.stamp > cancelled and still:
+                    stopped = odom.header.stamp
+                    break
+            time.sleep(0.01)
+        subscriber.unregister()
         self.assertIsNotNone(stopped)
-        self.assertLess((stopped - cancelled).to_sec(), 0.5)
+        # The base brakes at its acceleration limit: from `speed` that takes speed / limit; the
+        # reaction (cancel -> move_base -> cmd_vel -> bridge) gets REACTION_TIME on top.
+        braking = speed / BASE_DECELERATION
+        taken = (stopped - cancelled).to_sec()
+        rospy.loginfo("navigation test: stopped %.2f s after the cancel at %.2f m/s", taken, speed)
+        self.assertLess(taken, braking + REACTION_TIME, f"from {speed:.2f} m/s")
         self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
 

@@ -22,6 +22,7 @@ FINE_GAIN = 1.0
 MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
+MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
 REAPPROACH_FACTOR = 2.0  # aligning, a pose estimate this many tolerances off drives back
 
 
@@ -104,18 +105,21 @@ class LocalPlanner:
                 return self._limited(0.0, 0.0, dt, "arrived", hard_stop=True)
             w = math.copysign(max(MIN_ANGULAR, min(s.max_angular, YAW_GAIN * abs(error))), error)
             return self._limited(0.0, w, dt, "aligning")
+        own = float(clearance(np.array([x]), np.array([y]))[0])
+        free = own - s.robot_radius
         if distance < s.fine_approach_distance:
             target, state = goal, "approaching"
         else:
-            target, state = self._lookahead_point(x, y), "following"
+            # Near obstacles look less far ahead: pure pursuit cuts a corner by a fraction of
+            # its look-ahead, and the tucked arm stands out above the footprint.
+            lookahead = float(np.clip(free, MIN_LOOKAHEAD, s.lookahead))
+            target, state = self._lookahead_point(x, y, lookahead), "following"
         heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
         if abs(heading) > HEADING_TURN_IN_PLACE or (
             state == "approaching" and abs(heading) > math.radians(20)
         ):
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
-        own = float(clearance(np.array([x]), np.array([y]))[0])
-        free = own - s.robot_radius
         speed = s.max_linear * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
         if state == "approaching":
             speed = min(speed, max(s.min_linear, FINE_GAIN * distance))
@@ -131,14 +135,14 @@ class LocalPlanner:
             return self._limited(0.0, 0.0, dt, "blocked", hard_stop=True)
         return self._limited(speed, w, dt, state)
 
-    def _lookahead_point(self, x: float, y: float) -> np.ndarray:
+    def _lookahead_point(self, x: float, y: float, lookahead: float) -> np.ndarray:
         """The plan's point ``lookahead`` past its point nearest the robot (never going back
         along the plan)."""
         window = self.path[self._progress : self._progress + PROGRESS_WINDOW]
         self._progress += int(np.argmin(np.hypot(window[:, 0] - x, window[:, 1] - y)))
         ahead = self.path[self._progress :]
         along = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(ahead, axis=0), axis=1))])
-        index = int(np.searchsorted(along, self.settings.lookahead))
+        index = int(np.searchsorted(along, lookahead))
         return ahead[min(index, len(ahead) - 1)]
 
     def _path_clear(self, x, y, yaw, v, w, clearance, horizon: float = math.inf) -> bool:

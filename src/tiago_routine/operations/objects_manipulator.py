@@ -400,7 +400,12 @@ class ObjectsManipulator:
             _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
             CARRYING_LINK,
         )
-        planner = JointPlanner(self._arm_model(scene, finger), c.planner, c.limit_margin)
+        planner = self._planner(scene, finger)
+        try:
+            safe = self._safe(planner, c.safe_place, [start, c.home])
+            to_safe = self._plan(planner, start, safe, "moving to the safe place pose")
+        except (IkError, MotionPlanningError) as error:
+            raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
         reasons = []
         candidates = place_candidates(
             spec, self.held.object_in_tool, np.array([circle.x, circle.y]),
@@ -409,27 +414,22 @@ class ObjectsManipulator:
         for above, release in candidates:
             self._check_preempt()
             try:
-                safe = self._safe(planner, c.safe_place, [start, c.home])
                 above_q = self._ik(planner, above, [safe, start])
-                motions = [
-                    self._plan(planner, start, safe, "moving to the safe place pose"),
-                    self._plan(planner, safe, above_q, "moving above the delivery table"),
-                ]
+                to_above = self._plan(planner, safe, above_q, "moving above the delivery table")
                 # Touching down is the point of the descent.
                 lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
-                released = lower.waypoints[-1]
                 placed = PlanningScene({table.name: table})
-                placed.add(collision_object(spec, Pose(*_object_pose(self.held, release)), 0.0))
+                placed.add(collision_object(spec, release.compose(self.held.object_in_tool), 0.0))
                 open_planner = self._planner(placed, c.gripper_open)
-                retreat_pose = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])
+                back = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])
                 retreat = self._line(
-                    open_planner, released, retreat_pose, "retreating", frozenset({name})
+                    open_planner, lower.waypoints[-1], back, "retreating", frozenset({name})
                 )
                 home = self._plan(open_planner, retreat.waypoints[-1], c.home, "moving home")
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue
-            for motion in [*motions, lower]:
+            for motion in (to_safe, to_above, lower):
                 self._run(motion)
             self.feedback("releasing")
             self.arm.move_gripper(c.gripper_open)
@@ -443,11 +443,6 @@ class ObjectsManipulator:
             f"no place pose for {spec.name} on the table at ({circle.x:.2f}, {circle.y:.2f}) "
             "can be planned: " + " | ".join(reasons[:3])
         )
-
-
-def _object_pose(held: Held, tool: Pose) -> tuple[np.ndarray, np.ndarray]:
-    pose = tool.compose(held.object_in_tool)
-    return pose.position, pose.rotation
 
 
 def _in_link(
