@@ -194,14 +194,24 @@ class MoveBase:
         except PlanningError as error:
             if error.static:
                 return self._refuse(str(error))
-            # As move_base's conservative reset: marks may be stale (a person who walked away,
-            # a table seen from a bad pose); the goal is refused only if the map alone blocks it.
-            rospy.logwarn("move_base: %s; clearing the obstacle layers and replanning", error)
-            with self.lock:
-                self.costmap.clear_obstacles()
-            try:
-                path = self._plan(start, goal_pose)
-            except PlanningError as error:
+            # As move_base's conservative then aggressive resets: marks may be stale (a person
+            # who walked away, a table seen from a bad pose). The laser's go first (it re-marks
+            # what it sees at once); the camera's only if that is not enough: the goal is
+            # refused only if the map alone blocks it.
+            path = None
+            for camera in (False, True):
+                rospy.logwarn(
+                    "move_base: %s; clearing the %s and replanning",
+                    error, "camera's marks too" if camera else "laser's marks",
+                )  # fmt: skip
+                with self.lock:
+                    self.costmap.clear_obstacles(camera=camera)
+                try:
+                    path = self._plan(start, goal_pose)
+                    break
+                except PlanningError as retry:
+                    error = retry
+            if path is None:
                 return self._refuse(str(error))
         rospy.loginfo(
             "move_base: goal (%.2f, %.2f, %.0f deg), plan of %d waypoints",
@@ -335,7 +345,7 @@ class MoveBase:
             speed = 0.1
             self._timed(-speed, 0.0, float(self.recovery["backup_distance"]) / speed)
             with self.lock:
-                self.costmap.clear_obstacles()
+                self.costmap.clear_obstacles(camera=False)  # the table top stays known
         pose = self._pose(BASE_FRAME, rospy.Time(0)) or pose
         return self._plan(pose, goal_pose)
 

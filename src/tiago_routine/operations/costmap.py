@@ -88,10 +88,13 @@ class Costmap:
         points = np.asarray(points, float).reshape(-1, 2)
         self._set(self.camera, points[:, 0], points[:, 1], True)
 
-    def clear_obstacles(self) -> None:
-        """Forget the sensor layers (a recovery); the walls stay."""
+    def clear_obstacles(self, camera: bool = True) -> None:
+        """Forget the sensor layers (a recovery); the walls stay. ``camera=False`` keeps the
+        depth camera's marks: the laser re-marks what it sees at once, but a table top only
+        the camera saw would be gone until it comes into view again."""
         self.laser[:] = False
-        self.camera[:] = False
+        if camera:
+            self.camera[:] = False
         self.update()
 
     def clear_around(self, x: float, y: float, radius: float) -> None:
