@@ -4,7 +4,7 @@ the success rate, final position and yaw error (ground truth), time to goal over
 (straight-line distance / max speed), localization error at each stop (estimate vs ground
 truth, mean and max), contacts, and the global planner's time on the same goals (in process).
 
-    python bench/bench_navigation.py [--laps 3] [--json FILE]
+    python bench/bench_navigation.py [--laps 2] [--json FILE]
 """
 
 from __future__ import annotations
@@ -17,9 +17,15 @@ import time
 
 from ros_launch import launched, report
 
+# The default scene's stops; from one side of the pick-up table to the other through crossing
+# poses east of it, as the original's navigation tree (and the navigation rostest) does.
 TOUR = (
     (7.55, -2.0, -90.0),
+    (8.93, -2.2, -90.0),
+    (8.93, -3.76, -90.0),
     (7.72, -4.0, 90.0),
+    (8.93, -3.76, 90.0),
+    (8.93, -2.2, 90.0),
     (8.1, -2.0, -90.0),
     (10.587, -1.1, 90.0),
     (11.587, 0.45, -90.0),
@@ -45,7 +51,7 @@ def planning_times(goals) -> list[float]:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--laps", type=int, default=3)
+    parser.add_argument("--laps", type=int, default=2)
     parser.add_argument("--json")
     args = parser.parse_args()
     goals = [g for _ in range(args.laps) for g in TOUR]

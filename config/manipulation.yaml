@@ -67,6 +67,8 @@ planning:
   cartesian_min_fraction: 0.95
 
 timing:
+  # Faster was measured worse: scale 1.0 with 3.0 rad/s² had 26 of 30 picks and 7 contacts in
+  # bench_manipulation (the simulated servos lag the path, which then brushes the neighbours).
   velocity_scale: 0.6  # of each joint's velocity limit
   acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
   sample_period: 0.05

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # `make run`: runs what exists of the routine, headless, and reports. Called with tools/env.sh
 # sourced. Today: the MuJoCo bridge and the human node. The script says what is missing and
-# exits non-zero until the whole routine (perception, navigation, manipulation, Node A) lands.
+# exits non-zero until the whole routine (Node A, which ties the parts together) lands.
 set -euo pipefail
 PORT=${ROS_PORT:-11411}
 export ROS_MASTER_URI="http://localhost:$PORT"
@@ -54,8 +54,9 @@ print(f"[run] head camera frame at sim time {image.header.stamp.to_sec():.2f} s 
 PY
 
 cat <<'MSG'
-[run] not there yet: perception (tag detector, Node B), navigation (map server, localization,
-      move_base, /navigation), manipulation (Node C) and Node A. The full routine runs here
-      once they land; see README.md "Status".
+[run] not there yet: Node A, which runs the routine. Its parts exist and each has its launch
+      and rostest: perception (perception.launch, /detected_objects), navigation
+      (navigation.launch, /navigation), manipulation (manipulation.launch,
+      /object_manipulation); see README.md "Status".
 MSG
 exit 1

@@ -35,15 +35,30 @@ COLOURS = {1: "blue", 2: "green", 3: "red"}
 
 def route(scenario, room):
     """The pick approach of each object (red, green, blue: the default scene's green lies on
-    the far side, round the table), then each delivery approach (map frame, yaw in deg)."""
-    stops = []
+    the far side), then each delivery approach (map frame, yaw in deg). From one side of the
+    pick-up table to the opposite one the route goes round its east end through two crossing
+    poses, as the original's navigation tree did: driving round it, the table top's corners
+    stay out of the camera's view (a known gap, README "Navigation")."""
+    stops, previous = [], None
+    table_x, table_y = scenario.pick_table
+    half = room.table_half
     for tag_id in (3, 2, 1):
         x, y, yaw = pick_approach(scenario, room, tag_id)
+        side = round(math.sin(yaw + math.pi), 3)  # +1: north side (facing -y), -1: south
+        if previous is not None and side * previous < 0:
+            east = table_x + half + CROSSING_OFFSET
+            for sign, heading in ((previous, -90.0 * previous), (side, -90.0 * previous)):
+                crossing = (east, table_y + sign * (half + CROSSING_OFFSET / 2), heading)
+                stops.append(("crossing east of the table", crossing))
         stops.append((f"pick {COLOURS[tag_id]}", (x, y, math.degrees(yaw))))
+        previous = side if side else previous
     for colour in ("red", "green", "blue"):
         x, y, yaw = delivery_approach(scenario, room, colour)
         stops.append((f"deliver {colour}", (x, y, math.degrees(yaw))))
     return stops
+
+
+CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
 
 
 OBSTACLE_TOLERANCE = 0.03
