@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import actionlib
 import numpy as np
@@ -47,6 +48,7 @@ REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
 SETTLE_TIME = 0.3  # s (sim) standing still before an arrival is checked once more
+FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settling
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
 
 
@@ -296,7 +298,7 @@ class MoveBase:
                 # Under load the pose (tf) can lag the robot: stand still, look again.
                 self._stop()
                 settled = True
-                rospy.sleep(SETTLE_TIME)
+                self._wait_for_fresh_pose(rospy.Time.now() + rospy.Duration(SETTLE_TIME))
                 continue
             settled = command.state == "arrived"
             if command.state == "arrived":
@@ -326,6 +328,19 @@ class MoveBase:
             set_pose(feedback.base_position.pose, pose)
             self.server.publish_feedback(feedback)
             rate.sleep()
+
+    def _wait_for_fresh_pose(self, since: rospy.Time) -> None:
+        """Until the pose (tf) is stamped ``since`` or later: the robot has stood still that
+        long in what move_base sees (at most FRESH_POSE_TIMEOUT wall s)."""
+        deadline = time.monotonic() + FRESH_POSE_TIMEOUT
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            try:
+                stamp = self.tf_buffer.lookup_transform(MAP_FRAME, BASE_FRAME, rospy.Time(0))
+            except TF_ERRORS:
+                stamp = None
+            if stamp is not None and stamp.header.stamp >= since:
+                return
+            time.sleep(0.01)
 
     def _recover(self, attempt: int, pose: tuple, goal_pose: tuple) -> np.ndarray:
         """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: back up and clear the
