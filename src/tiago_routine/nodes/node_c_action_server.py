@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import threading
+import time
 
 import actionlib
 import rospy
@@ -103,14 +104,14 @@ class NodeCActionServer:
 
     @staticmethod
     def _description() -> str:
-        deadline = rospy.Time.now() + rospy.Duration(DESCRIPTION_TIMEOUT)
+        deadline = time.monotonic() + DESCRIPTION_TIMEOUT  # wall: sim time may not run yet
         while not rospy.is_shutdown():
             description = rospy.get_param("/robot_description_mjcf", "")
             if description:
                 return description
-            if rospy.Time.now() > deadline:
+            if time.monotonic() > deadline:
                 break
-            rospy.sleep(0.5)
+            time.sleep(0.5)
         raise TiagoRoutineError("no /robot_description_mjcf on the parameter server")
 
     def publish_feedback(self, status: str) -> None:
