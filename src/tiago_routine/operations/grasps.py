@@ -17,6 +17,7 @@ import numpy as np
 from scipy.spatial.transform import Rotation
 
 from tiago_routine.models.object_catalog import ObjectSpec
+from tiago_routine.util.settings import from_section
 
 UP = np.array([0.0, 0.0, 1.0])
 
@@ -34,8 +35,7 @@ class GraspSettings:
 
     @classmethod
     def from_config(cls, config: dict) -> GraspSettings:
-        defaults = cls()
-        return cls(**{k: type(getattr(defaults, k))(v) for k, v in config.items()})
+        return from_section(cls, config)
 
 
 @dataclass(frozen=True)

@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.arm_model import ArmModel
+from tiago_routine.util.settings import from_section
 
 ORIENTATION_WEIGHT = 0.2  # m of position error worth one radian of orientation error
 DLS_DAMPING = 1e-3  # damped least squares' lambda (m): keeps steps bounded near singularities
@@ -30,7 +31,7 @@ class IkSettings:
 
     @classmethod
     def from_config(cls, config: dict) -> IkSettings:
-        return cls(**{k: type(getattr(cls(), k))(v) for k, v in config.items()})
+        return from_section(cls, config)
 
 
 def pose_error(arm: ArmModel, q: np.ndarray, position, rotation) -> tuple[float, float]:

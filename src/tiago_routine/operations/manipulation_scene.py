@@ -81,21 +81,27 @@ def table_top_height(detections: list[Detection], catalog: ObjectCatalog) -> flo
     return float(np.median([d.pose.position[2] - catalog[d.id].height / 2 for d in detections]))
 
 
+def _clusters_ahead(points: np.ndarray, settings: SceneSettings, gap: float, minimum: int):
+    """The scan's clusters (base frame, scan order) in front of the robot within the search
+    band, each with at least ``minimum`` points."""
+    points = np.asarray(points, float)
+    distance = np.linalg.norm(points, axis=1)
+    near, far = settings.laser_search
+    inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
+    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
+        cluster = cluster[np.isfinite(cluster).all(axis=1)]
+        if len(cluster) >= minimum:
+            yield cluster
+
+
 def find_table_column(
     points: np.ndarray, column_size: float, settings: SceneSettings, gap: float = 0.05
 ) -> np.ndarray | None:
     """The pick-up table's centre (x, y) from its single column in the laser scan (base
     frame, scan order): the nearest cluster no wider than the column, in front, within the
     search band; None if there is none."""
-    points = np.asarray(points, float)
-    distance = np.linalg.norm(points, axis=1)
-    near, far = settings.laser_search
-    inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
     best = None
-    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
-        cluster = cluster[np.isfinite(cluster).all(axis=1)]
-        if len(cluster) < 2:
-            continue
+    for cluster in _clusters_ahead(points, settings, gap, 2):
         width = float(np.max(np.linalg.norm(cluster[:, None] - cluster[None], axis=2)))
         if width > column_size * math.sqrt(2) + COLUMN_WIDTH_TOLERANCE:
             continue
@@ -147,21 +153,15 @@ def find_delivery_table(
 ) -> Circle:
     """The nearest circle of about ``radius`` among the laser points (base_footprint, scan
     order) within the search band in front of the robot."""
-    points = np.asarray(points, float)
-    distance = np.linalg.norm(points, axis=1)
-    near, far = settings.laser_search
-    inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
     best = None
-    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
-        cluster = cluster[np.isfinite(cluster).all(axis=1)]
-        if len(cluster) < 5:
-            continue
+    for cluster in _clusters_ahead(points, settings, gap, 5):
         circle = fit_circle(cluster)
         if abs(circle.radius - radius) > RADIUS_TOLERANCE or circle.rms > 0.02:
             continue
         if best is None or np.hypot(circle.x, circle.y) < np.hypot(best.x, best.y):
             best = circle
     if best is None:
+        near, far = settings.laser_search
         raise SceneError(
             f"no delivery table (r {radius:.2f} m) in the scan between {near} and {far} m ahead"
         )

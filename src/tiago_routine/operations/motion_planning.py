@@ -17,6 +17,7 @@ from scipy.spatial.transform import Rotation, Slerp
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, refine, solve_ik
+from tiago_routine.util.settings import from_section
 
 ou.setLogLevel(ou.LogLevel.LOG_WARN)
 JIGGLE_ATTEMPTS = 100  # tries to move an invalid start out of collision
@@ -40,8 +41,7 @@ class PlannerSettings:
 
     @classmethod
     def from_config(cls, config: dict) -> PlannerSettings:
-        defaults = cls()
-        return cls(**{k: type(getattr(defaults, k))(v) for k, v in config.items()})
+        return from_section(cls, config)
 
 
 @dataclass(frozen=True)
