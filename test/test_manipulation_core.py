@@ -4,6 +4,7 @@ grasp candidates, scene building, and the pick/place sequence on the bare simula
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -131,23 +132,50 @@ def test_attached_object_moves_with_the_arm_and_collides(xml):
 
 
 def test_ompl_plans_around_an_obstacle_and_every_step_is_free(xml):
+    """Planned against the scene with its clearance, re-checked densely against the bare
+    geometry: nothing is touched between the planner's discrete checks (OMPL is random: five
+    plans)."""
     scene = PlanningScene()
     scene.add(CollisionObject("post", "box", (0.05, 0.05, 0.4), (0.55, -0.05, 0.75)))
-    arm = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
-    rng = np.random.default_rng(2)
     settings = PlannerSettings.from_config(CONFIG["planning"])
+    assert settings.clearance > 0
+    arm = ArmModel(scene.compile(xml, settings.clearance), JOINTS, TOOL, OPEN)
+    exact = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    rng = np.random.default_rng(2)
     planner = JointPlanner(arm, settings, 0.02)
     bounds = planner.lower, planner.upper
     right = solve_ik(arm, np.array([0.55, -0.35, 0.95]), down(0.0), [HOME], IkSettings(), rng,
                      frozenset(), *bounds)  # fmt: skip
     left = solve_ik(arm, np.array([0.55, 0.25, 0.95]), down(0.0), [right], IkSettings(), rng,
                     frozenset(), *bounds)  # fmt: skip
-    result = planner.plan(right, left)
-    assert np.allclose(result.waypoints[0], right) and np.allclose(result.waypoints[-1], left)
-    for a, b in zip(result.waypoints[:-1], result.waypoints[1:], strict=True):
-        for s in np.linspace(0, 1, 50):
-            assert arm.collisions(a + (b - a) * s) == []
-    assert result.planning_time < settings.timeout
+    for _ in range(5):
+        result = planner.plan(right, left)
+        assert np.allclose(result.waypoints[0], right) and np.allclose(result.waypoints[-1], left)
+        for a, b in zip(result.waypoints[:-1], result.waypoints[1:], strict=True):
+            for s in np.linspace(0, 1, 50):
+                assert exact.collisions(a + (b - a) * s) == []
+        assert result.planning_time < settings.timeout
+
+
+def test_clearance_counts_a_near_miss_and_names_the_gap(xml):
+    """A block a few mm from the gripper: free for the exact check, a collision once the
+    clearance exceeds the gap, reported with the gap."""
+    free = ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN)
+    tool = np.array([0.6, 0.0, 0.95])
+    q = solve_ik(free, tool, down(0.0), [HOME], IkSettings(), np.random.default_rng(0))
+    centre = tool + np.array([0.0, 0.0, -0.2])
+    scene = PlanningScene()
+    scene.add(CollisionObject("block", "box", (0.03, 0.03, 0.03), tuple(centre)))
+    probe = scene.compile(xml, 0.2)
+    gap = min(-c.depth for c in ArmModel(probe, JOINTS, TOOL, OPEN).collisions(q))
+    assert 0.0 < gap < 0.2
+    nearer = centre + np.array([0.0, 0.0, gap - 0.002])
+    scene.add(replace(scene.objects["block"], position=tuple(nearer)))
+    assert ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN).collisions(q) == []
+    near = ArmModel(scene.compile(xml, 0.003), JOINTS, TOOL, OPEN).collisions(q)
+    assert near and all(c.second == "block" or c.first == "block" for c in near)
+    assert max(c.depth for c in near) == pytest.approx(-0.002, abs=0.0005)
+    assert "2.0 mm from" in str(near[0])
 
 
 def test_planner_refuses_an_invalid_goal_with_the_reason(xml):

@@ -78,14 +78,18 @@ class PlanningScene:
     def detach(self, name: str) -> None:
         self.attached.pop(name, None)
 
-    def compile(self, robot_xml: str) -> mujoco.MjModel:
-        """The robot description with the scene's geoms, ready for MjData."""
+    def compile(self, robot_xml: str, clearance: float = 0.0) -> mujoco.MjModel:
+        """The robot description with the scene's geoms, ready for MjData.
+
+        ``clearance`` (m) becomes the scene geoms' contact margin: ArmModel then counts a link
+        or held object nearer than that to a scene object as a collision, so a path checked at
+        discrete steps keeps its distance between them too."""
         spec = mujoco.MjSpec.from_string(robot_xml)
         for geom in spec.geoms:
             if geom.contype or geom.conaffinity:
                 geom.contype, geom.conaffinity = ROBOT_TYPE, ROBOT_TYPE
         for obj in self.objects.values():
-            _add_geom(spec.worldbody, obj, SCENE_PREFIX, SCENE_TYPE, ROBOT_TYPE)
+            _add_geom(spec.worldbody, obj, SCENE_PREFIX, SCENE_TYPE, ROBOT_TYPE, clearance)
         for obj, link in self.attached.values():
             body = spec.body(link)
             if body is None:
@@ -94,7 +98,9 @@ class PlanningScene:
         return spec.compile()
 
 
-def _add_geom(body, obj: CollisionObject, prefix: str, contype: int, conaffinity: int) -> None:
+def _add_geom(
+    body, obj: CollisionObject, prefix: str, contype: int, conaffinity: int, margin: float = 0.0
+) -> None:
     size = list(obj.size) + [0.0] * (3 - len(obj.size))
     body.add_geom(
         name=prefix + obj.name,
@@ -104,6 +110,7 @@ def _add_geom(body, obj: CollisionObject, prefix: str, contype: int, conaffinity
         quat=list(obj.quaternion),
         contype=contype,
         conaffinity=conaffinity,
+        margin=margin,
         mass=0.0,
         density=0.0,
     )

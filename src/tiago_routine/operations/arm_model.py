@@ -21,9 +21,11 @@ TOUCH_TOLERANCE = 1e-4
 class Collision:
     first: str
     second: str
-    depth: float  # m of penetration
+    depth: float  # m of penetration (negative: apart, but nearer than the scene's clearance)
 
     def __str__(self) -> str:
+        if self.depth < 0:
+            return f"{self.first} is {-self.depth * 1000:.1f} mm from {self.second}"
         return f"{self.first} touches {self.second} ({self.depth * 1000:.0f} mm)"
 
 
@@ -90,7 +92,8 @@ class ArmModel:
         return np.vstack([self._jacp[:, self.dof_index], self._jacr[:, self.dof_index]])
 
     def collisions(self, q: np.ndarray, allowed: frozenset[str] = frozenset()) -> list[Collision]:
-        """Every penetrating contact at ``q`` except those involving a name in ``allowed``."""
+        """Every penetrating contact at ``q``, and every one nearer than its geoms' margin (the
+        planning scene's clearance), except those involving a name in ``allowed``."""
         self._set(q)
         mujoco.mj_collision(self.model, self.data)
         count = self.data.ncon
@@ -99,7 +102,7 @@ class ArmModel:
         contacts = self.data.contact
         depth = -contacts.dist[:count]
         found = []
-        for index in np.flatnonzero(depth > TOUCH_TOLERANCE):
+        for index in np.flatnonzero(depth > TOUCH_TOLERANCE - contacts.includemargin[:count]):
             first = _body_or_object(self.model, contacts.geom1[index])
             second = _body_or_object(self.model, contacts.geom2[index])
             if first in allowed or second in allowed:

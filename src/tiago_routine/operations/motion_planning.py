@@ -34,6 +34,7 @@ class PlannerSettings:
     timeout: float = 3.0
     attempts: int = 2
     resolution: float = 0.02
+    clearance: float = 0.0
     simplify_time: float = 0.5
     cartesian_step: float = 0.005
     cartesian_max_jump: float = 0.2

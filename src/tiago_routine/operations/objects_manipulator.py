@@ -185,7 +185,7 @@ class ObjectsManipulator:
     # --- planning helpers --------------------------------------------------------------------
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
         return ArmModel(
-            scene.compile(self.robot_xml),
+            scene.compile(self.robot_xml, self.config.planner.clearance),
             self.config.joints,
             self.config.tool_frame,
             dict.fromkeys(self.config.finger_joints, finger),
