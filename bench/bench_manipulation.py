@@ -37,25 +37,28 @@ from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.object_poses import TagObservation, object_from_tag
+from tiago_routine.operations.objects_detector import DetectionSettings, detection_views
 from tiago_routine.operations.objects_manipulator import ManipulationConfig, ObjectsManipulator
 from tiago_routine.operations.tag_detection import TagDetector
 from tiago_routine.util.paths import config_file
 
 HEAD = (0.0, -0.65)  # Node B's detection pose of the head
-SWEEP_PANS = (-0.5, 0.5)  # and its sweep
 COLOUR = {1: "blue", 2: "green", 3: "red"}
 
 
 def detect(world, sim, camera, detector) -> list[Detection]:
-    """Tag detections as Node B makes them: the view ahead, then the head swept to each side
-    (``SWEEP_PANS``); the first sighting of each id counts."""
+    """Tag detections as Node B makes them: its views (detection_views: ahead, the head
+    swept to each side, then a row further up) until every id is seen; the first sighting of
+    each id counts."""
     found: dict[int, Detection] = {}
-    for pan in (0.0, *SWEEP_PANS):
+    for pan, tilt in detection_views(DetectionSettings()):
         x, y, yaw = sim.base_pose()
-        place_robot(world, sim.data, x, y, yaw, (pan, HEAD[1]))
+        place_robot(world, sim.data, x, y, yaw, (pan, tilt))
         sim.step(300)
         for detection in detect_view(world, sim, camera, detector):
             found.setdefault(detection.id, detection)
+        if set(world.catalog.ids) <= set(found):
+            break
     x, y, yaw = sim.base_pose()
     place_robot(world, sim.data, x, y, yaw, HEAD)
     sim.step(300)

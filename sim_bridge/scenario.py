@@ -20,6 +20,8 @@ import yaml
 
 from tiago_routine.errors import ConfigError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec, load_catalog
+from tiago_routine.operations import approach_poses
+from tiago_routine.operations.approach_poses import PickTable
 from tiago_routine.util.paths import config_file
 
 SCENARIO_DIR = config_file("room.yaml").parent / "scenarios"
@@ -401,36 +403,28 @@ def pick_approach(
 ) -> tuple[float, float, float]:
     """(x, y, yaw) outside the table edge nearest object ``tag_id``, facing it: randomized
     scenes keep every pickable object within reach of that edge, with a free lane to it. With
-    a wall close behind, the robot stands nearer the table (down to PICK_STAND_OFF_MIN)."""
-    table_x, table_y = scenario.pick_table
+    a wall close behind, the robot stands nearer the table (down to PICK_STAND_OFF_MIN). The
+    routine's own rule (approach_poses) on the ground truth."""
+    table = PickTable(
+        *scenario.pick_table, room.table_half, stand_off, PICK_STAND_OFF_MIN,
+        APPROACH_WALL_CLEARANCE,
+    )  # fmt: skip
     placed = next(o for o in scenario.objects if o.id == tag_id)
-    half = room.table_half
-    nx, ny = _nearest_edge(placed.x - table_x, placed.y - table_y, half)
-    for offset in np.linspace(stand_off, min(stand_off, PICK_STAND_OFF_MIN), 9):
-        if nx:
-            x, y = table_x + nx * (half + offset), placed.y
-        else:
-            x, y = placed.x, table_y + ny * (half + offset)
-        if room.wall_clearance(x, y) >= APPROACH_WALL_CLEARANCE:
-            break
-    return float(x), float(y), math.atan2(-ny, -nx)
+    pose = approach_poses.pick_approach(table, placed.x, placed.y, room.wall_clearance)
+    return pose.x, pose.y, pose.yaw
 
 
 def delivery_approach(
     scenario: Scenario, room: Room, colour: str, stand_off: float = DELIVERY_STAND_OFF
 ) -> tuple[float, float, float]:
     """(x, y, yaw) ``stand_off`` from the delivery table of ``colour``, facing it, on the side
-    (of eight) farthest from walls, the other tables and the cones."""
+    (of eight) farthest from walls, the other tables and the cones (approach_poses' rule on the
+    ground truth)."""
     table = next(t for t in scenario.delivery_tables if t.colour == colour)
     table_radius, cone_radius = room.delivery_table["radius"], room.cone["radius"]
     others = [(t.x, t.y, table_radius) for t in scenario.delivery_tables if t is not table]
     others += [(x, y, cone_radius) for x, y in scenario.cones]
-    best = None
-    for k in range(8):
-        angle = k * math.pi / 4
-        x, y = table.x + stand_off * math.cos(angle), table.y + stand_off * math.sin(angle)
-        surfaces = [math.hypot(x - a, y - b) - r for a, b, r in others]
-        clearance = min([room.wall_clearance(x, y), *surfaces])
-        if best is None or clearance > best[0]:
-            best = (clearance, (x, y, math.remainder(angle + math.pi, math.tau)))
-    return best[1]
+    best = approach_poses.delivery_approaches(
+        (table.x, table.y), stand_off, others, room.wall_clearance
+    )[0]
+    return best.x, best.y, best.yaw

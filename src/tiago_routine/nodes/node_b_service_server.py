@@ -4,7 +4,8 @@ On ``is_ready`` it runs ObjectsDetector and answers with the objects (ids 1-3) a
 (the rest) in base_footprint; ``message`` says why a list is short or empty (camera down,
 nothing seen, ids not found). It never hangs: every wait inside is bounded.
 Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``,
-``~expected_ids`` (the ids whose absence makes it sweep; default: every catalogued id).
+``~sweep_tilts``, ``~expected_ids`` (the ids whose absence makes it sweep; default: every
+catalogued id).
 """
 
 from __future__ import annotations
@@ -50,6 +51,7 @@ class NodeBServiceServer:
             frames=int(rospy.get_param("~frames", 3)),
             timeout=float(rospy.get_param("~timeout", 10.0)),
             sweep_pans=tuple(float(p) for p in rospy.get_param("~sweep_pans", [-0.5, 0.5])),
+            sweep_tilts=tuple(float(t) for t in rospy.get_param("~sweep_tilts", [-0.4])),
             expected_ids=tuple(int(i) for i in rospy.get_param("~expected_ids", [])),
         )
         self.tf_buffer = tf2_ros.Buffer()

@@ -40,8 +40,17 @@ class DetectionSettings:
     timeout: float = 10.0  # sim s to gather the frames of one view
     wall_timeout: float = 30.0  # wall s, in case sim time stops
     sweep_pans: tuple[float, ...] = (-0.5, 0.5)
+    # A second row of views (every pan at each of these tilts) for what is still missing: at
+    # -0.65 the view ends about 0.7 m ahead, short of the table's far half.
+    sweep_tilts: tuple[float, ...] = (-0.4,)
     settle: float = 0.5  # sim s after a head move before frames count (the servo converges)
     expected_ids: tuple[int, ...] = ()
+
+
+def detection_views(settings: DetectionSettings) -> list[tuple[float, float]]:
+    """(pan, tilt) of each view, in the order they are tried."""
+    pans = (settings.pan, *settings.sweep_pans)
+    return [(pan, tilt) for tilt in (settings.tilt, *settings.sweep_tilts) for pan in pans]
 
 
 @dataclass
@@ -86,8 +95,8 @@ class ObjectsDetector:
             DETECTIONS_TOPIC, AprilTagDetectionArray, on_array, queue_size=5
         )
         try:
-            for pan in (settings.pan, *settings.sweep_pans):
-                self.head.move(pan, settings.tilt)
+            for pan, tilt in detection_views(settings):
+                self.head.move(pan, tilt)
                 view, view_stamp, count = self._gather(arrays, arrived, settings.frames)
                 frames += view
                 received += count

@@ -1,0 +1,134 @@
+"""Where the robot stands to pick or place (map frame, pure geometry).
+
+- A pick-up pose stands outside the pick-up table's edge nearest the object, facing the table,
+  in line with the object (the arm reaches it square-on); nearer the table when a wall close
+  behind leaves no room.
+- Going from one side of the table to another, the route passes the corners in between through
+  crossing poses (the original's navigation tree did): driving round a corner, the table top
+  (which only the depth camera sees) stays out of view.
+- A delivery pose stands ``stand_off`` from a delivery table's centre, facing it, on whichever
+  of eight sides leaves most room to walls, the other tables and the cones. (The original put it
+  on the line from where the robot stood, which can fall on a wall or another table.)
+``wall_clearance(x, y)`` is the distance to the nearest wall's surface (from the map).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+WallClearance = Callable[[float, float], float]
+SIDES = ("north", "east", "south", "west")  # clockwise
+NORMALS = {"north": (0.0, 1.0), "east": (1.0, 0.0), "south": (0.0, -1.0), "west": (-1.0, 0.0)}
+STAND_OFF_STEPS = 9  # stand-offs tried from the preferred to the smallest
+
+
+@dataclass(frozen=True)
+class Approach:
+    x: float
+    y: float
+    yaw: float  # rad
+    clearance: float = math.inf  # to the nearest wall or obstacle surface
+
+
+@dataclass(frozen=True)
+class PickTable:
+    """The pick-up table's centre and half edge (m), and how the robot stands at it."""
+
+    x: float
+    y: float
+    half: float
+    stand_off: float = 0.53  # from the edge to the robot's centre
+    stand_off_min: float = 0.45
+    wall_clearance: float = 0.45  # the robot's centre from a wall (navigation's lethal radius)
+    crossing_offset: float = 0.65  # crossing poses this far beyond the edges
+
+
+def nearest_side(table: PickTable, x: float, y: float) -> str:
+    """The side of the table whose edge is nearest the point (x, y)."""
+    dx, dy = x - table.x, y - table.y
+    if abs(dx) > abs(dy):
+        return "east" if dx > 0 else "west"
+    return "north" if dy > 0 else "south"
+
+
+def pick_approach(
+    table: PickTable, x: float, y: float, wall_clearance: WallClearance, side: str | None = None
+) -> Approach:
+    """Outside ``side`` (default: the edge nearest the object at (x, y)), in line with the
+    object, facing the table; the stand-off shrinks to ``stand_off_min`` while the pose is too
+    near a wall."""
+    side = side or nearest_side(table, x, y)
+    nx, ny = NORMALS[side]
+    pose = None
+    for offset in np.linspace(table.stand_off, table.stand_off_min, STAND_OFF_STEPS):
+        if nx:
+            px, py = table.x + nx * (table.half + offset), y
+        else:
+            px, py = x, table.y + ny * (table.half + offset)
+        pose = Approach(float(px), float(py), math.atan2(-ny, -nx), wall_clearance(px, py))
+        if pose.clearance >= table.wall_clearance:
+            break
+    return pose
+
+
+def side_route(start: str, end: str) -> list[str]:
+    """The corners passed going round the table from side ``start`` to side ``end`` (the
+    shorter way; opposite sides go round the east end, where the room is widest)."""
+    i, j = SIDES.index(start), SIDES.index(end)
+    steps = (j - i) % 4
+    if steps == 0:
+        return []
+    clockwise = steps == 1 or (steps == 2 and start == "north")
+    if steps == 2 and start in ("east", "west"):
+        clockwise = start == "west"  # round the north end, the corridor's side
+    corners = []
+    k = i
+    for _ in range(steps if clockwise else 4 - steps):
+        nxt = (k + 1) % 4 if clockwise else (k - 1) % 4
+        corners.append(_corner(SIDES[k], SIDES[nxt]))
+        k = nxt
+    return corners
+
+
+def _corner(a: str, b: str) -> str:
+    pair = {a, b}
+    return ("north" if "north" in pair else "south") + ("east" if "east" in pair else "west")
+
+
+def corner_pose(
+    table: PickTable, corner: str, wall_clearance: WallClearance
+) -> tuple[float, float]:
+    """A crossing pose off the table's ``corner`` (e.g. "northeast"): ``crossing_offset``
+    beyond both edges, drawn in towards the table while too near a wall."""
+    sx = 1.0 if corner.endswith("east") else -1.0
+    sy = 1.0 if corner.startswith("north") else -1.0
+    for offset in np.linspace(table.crossing_offset, table.stand_off_min, STAND_OFF_STEPS):
+        x = table.x + sx * (table.half + offset)
+        y = table.y + sy * (table.half + offset)
+        if wall_clearance(x, y) >= table.wall_clearance:
+            break
+    return float(x), float(y)
+
+
+def delivery_approaches(
+    centre: tuple[float, float],
+    stand_off: float,
+    obstacles: list[tuple[float, float, float]],
+    wall_clearance: WallClearance,
+    sides: int = 8,
+) -> list[Approach]:
+    """Poses ``stand_off`` from the table at ``centre``, facing it, best first: by clearance
+    to walls and to the surfaces of ``obstacles`` (x, y, radius: the other tables, cones)."""
+    poses = []
+    for k in range(sides):
+        angle = k * math.tau / sides
+        x = centre[0] + stand_off * math.cos(angle)
+        y = centre[1] + stand_off * math.sin(angle)
+        surfaces = [math.hypot(x - ox, y - oy) - r for ox, oy, r in obstacles]
+        clearance = min([wall_clearance(x, y), *surfaces])
+        poses.append(Approach(x, y, math.remainder(angle + math.pi, math.tau), clearance))
+    return sorted(poses, key=lambda p: -p.clearance)
