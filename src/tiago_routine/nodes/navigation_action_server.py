@@ -8,27 +8,23 @@ sees the pick-up table's top near the robot."""
 from __future__ import annotations
 
 import actionlib
-import numpy as np
 import rospy
 import tf2_ros
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
-from sensor_msgs.msg import LaserScan
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
-from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
+from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.operations.scan_obstacles import scan_circles
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
-from tiago_routine.util.planar import from_transform, scan_points, transform_points
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
-SCAN_TIMEOUT = 5.0  # s (wall) per scan of the detection
 
 
 class NavigationActionServer:
@@ -118,28 +114,7 @@ class NavigationActionServer:
         """ObstaclesDetector: circles over ``scans`` scans, merged."""
         if self.walls is None:
             raise RuntimeError("no map received on /map")
-        per_scan = []
-        for _ in range(self.settings.scans):
-            try:
-                scan = rospy.wait_for_message("/scan", LaserScan, timeout=SCAN_TIMEOUT)
-            except rospy.ROSException as error:
-                raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s") from error
-            try:
-                # The robot stands still after arriving: the latest transform is the scan's.
-                laser = from_transform(
-                    lookup(self.tf_buffer, MAP_FRAME, scan.header.frame_id, rospy.Time(0), 0.5)
-                )
-            except TF_ERRORS as error:
-                raise RuntimeError(
-                    f"no transform map -> {scan.header.frame_id}: {error}"
-                ) from error
-            ranges = np.asarray(scan.ranges, float)
-            valid = np.isfinite(ranges) & (ranges < self.settings.max_range)
-            points = transform_points(
-                laser, scan_points(ranges, scan.angle_min, scan.angle_increment)[valid]
-            )
-            per_scan.append(circles_in_scan(points, self.walls.distance, self.settings))
-        return merge(per_scan)
+        return scan_circles(self.tf_buffer, self.walls.distance, self.settings)
 
 
 def main() -> None:

@@ -1,0 +1,45 @@
+# Node A: the navigation tree's prefixed poses for this lab (the original's NavigationModels
+# constants; map frame, m and deg) and the routine's settings. Objects and delivery tables are
+# found with the sensors; only the furniture that never moves (the pick-up table, like the
+# walls on the map) and the default scene's delivery tables (for extra_points_flag false, as
+# the original's prefixed D poses) are written here.
+crossing:
+  corridor_exit: [8.4, -0.1, -90]  # *C: out of the corridor, the cone at (7.38, -0.77) behind
+pick_table:
+  centre: [7.825, -2.983]
+  first_side: north  # the side seen first, on the way from the corridor
+  stand_off: 0.53  # m from the table's edge to the robot's centre
+  stand_off_min: 0.45  # nearer when a wall behind leaves no room
+  wall_clearance: 0.45  # m from the robot's centre to a wall (navigation's lethal radius)
+  crossing_offset: 0.65  # crossing poses this far beyond the table's edges
+observation:  # the extra part: both ways from one spot (the laser sees +-110 deg)
+  poses:
+    - [11.3, -1.9, 90]
+    - [11.3, -1.9, -90]
+  alternatives:  # if a pose above cannot be reached (a table on it)
+    - [11.0, -2.6, 90]
+    - [12.3, -1.9, 90]
+delivery:
+  stand_off: 0.75  # m from the table's centre (Node C places 0.75 m ahead)
+  attempts: 3  # docking poses tried, best first
+  default_tables:  # extra_points_flag false: the default scene's tables
+    red: [10.587, -0.354]
+    green: [11.587, -0.354]
+    blue: [12.587, -0.354]
+tables_detector:
+  radius_tolerance: 0.02
+  merge_distance: 0.15
+  sample_heights: [0.2, 0.35, 0.5]
+  patch_half: 6
+  min_saturation: 90
+  min_value: 40
+  min_fraction: 0.5
+  looks: 2
+recovery:
+  pick_attempts: 2  # Node B + Node C again after a failed pick
+  human_attempts: 3  # asks for a valid order
+timeouts:  # wall s
+  start: 60.0  # for each service and action server at start
+  navigation: 400.0
+  manipulation: 300.0
+  detection: 120.0

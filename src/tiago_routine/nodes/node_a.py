@@ -1,0 +1,265 @@
+"""NodeA (the original's): the routine's proxy. Asks the human node for the order, builds the
+navigation tree and visits it (operations.pickup_delivery_routine), calling the navigation
+server, Node B and Node C; with ``~extra_points_flag`` it finds the delivery tables itself
+(DeliveryTablesDetector: laser + camera).
+
+Publishes ``/node_a/status`` (std_msgs/String, latched): what it is doing, which object, k of 3;
+the last message starts with "finished" or "failed". ``~report`` (path) gets its own account
+of the run as JSON. Every server it needs is waited for at start with a timeout; it exits 1
+when the routine could not run or not every object was delivered.
+Parameters: ``~extra_points_flag`` (default true), ``~report`` (default: none).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+
+import actionlib
+import numpy as np
+import rospy
+import tf2_ros
+import yaml
+from actionlib_msgs.msg import GoalStatus
+from nav_msgs.msg import OccupancyGrid
+from std_msgs.msg import String
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.msg import (
+    NavigationAction,
+    NavigationGoal,
+    ObjectManipulationAction,
+    ObjectManipulationGoal,
+)
+from tiago_routine.operations.delivery_tables_detector import (
+    DeliveryTablesDetector,
+    TablesSettings,
+)
+from tiago_routine.operations.obstacles_detector import ObstaclesSettings
+from tiago_routine.operations.pickup_delivery_routine import (
+    Detections,
+    PickupDeliveryRoutine,
+    RoutineConfig,
+    StepError,
+)
+from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.operations.scan_obstacles import scan_circles
+from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+from tiago_routine.srv import DetectedObjects, Objs
+from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.paths import config_file
+from tiago_routine.util.planar import from_transform, set_pose, transform_points
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+
+HUMAN_SERVICE = "/human_objects_srv"
+DETECTION_SERVICE = "/detected_objects"
+NAVIGATION_ACTION = "/navigation"
+MANIPULATION_ACTION = "/object_manipulation"
+MAP_FRAME, BASE_FRAME = "map", "base_footprint"
+
+
+class StartError(TiagoRoutineError):
+    """A server Node A needs did not come up."""
+
+
+class RosServices:
+    """RoutineServices over ROS: the proxy's clients."""
+
+    def __init__(self, config: dict, timeouts: dict, status: rospy.Publisher) -> None:
+        self.timeouts = timeouts
+        self._status = status
+        self.tf = tf2_ros.Buffer()
+        self.tf_listener = tf2_ros.TransformListener(self.tf)
+        start = float(timeouts["start"])
+        self.human = self._service(HUMAN_SERVICE, Objs, start)
+        self.detector = self._service(DETECTION_SERVICE, DetectedObjects, start)
+        self.navigation = self._action(NAVIGATION_ACTION, NavigationAction, start)
+        self.manipulation = self._action(MANIPULATION_ACTION, ObjectManipulationAction, start)
+        try:
+            grid = rospy.wait_for_message("/map", OccupancyGrid, timeout=start)
+        except rospy.ROSException as error:
+            raise StartError(f"no /map within {start} s (map_server down?)") from error
+        self.walls = ScanMatcher(grid_from_message(grid))
+        self.obstacle_settings = ObstaclesSettings.from_config(load_navigation_config())
+        try:
+            head = TiagoHeadController(self.tf, server_timeout=start)
+        except TiagoRoutineError as error:
+            raise StartError(str(error)) from error
+        room = yaml.safe_load(config_file("room.yaml").read_text())
+        tables = TablesSettings.from_config(
+            {**config["tables_detector"], "radius": room["delivery_table"]["radius"]}
+        )
+        colours = sorted({s.colour for s in load_catalog().specs if s.is_pickable})
+        self.tables = DeliveryTablesDetector(head, self.tf, tables, colours)
+
+    def _service(self, name: str, kind, timeout: float):
+        rospy.loginfo("node_a: waiting for %s", name)
+        try:
+            rospy.wait_for_service(name, timeout=timeout)
+        except rospy.ROSException as error:
+            raise StartError(f"no {name} service after {timeout} s") from error
+        return rospy.ServiceProxy(name, kind)
+
+    @staticmethod
+    def _action(name: str, kind, timeout: float):
+        rospy.loginfo("node_a: waiting for %s", name)
+        client = actionlib.SimpleActionClient(name, kind)
+        if not client.wait_for_server(rospy.Duration(timeout)):
+            raise StartError(f"no {name} action server after {timeout} s")
+        return client
+
+    # --- RoutineServices ---------------------------------------------------------------------
+    def status(self, text: str) -> None:
+        rospy.loginfo("node_a: %s", text)
+        self._status.publish(String(data=text))
+
+    def sim_time(self) -> float:
+        return rospy.Time.now().to_sec()
+
+    def wall_clearance(self, x: float, y: float) -> float:
+        return float(self.walls.distance(np.array([x]), np.array([y]))[0])
+
+    def navigate(self, x: float, y: float, yaw: float, label: str) -> None:
+        goal = NavigationGoal()
+        goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
+        set_pose(goal.target_pose, (x, y, yaw))
+        rospy.loginfo("node_a: navigating to %s (%.2f, %.2f, %.0f deg)", label, x, y,
+                      yaw * 57.2958)  # fmt: skip
+        state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]))
+        if state != GoalStatus.SUCCEEDED:
+            raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
+
+    def scan_circles(self):
+        try:
+            return scan_circles(self.tf, self.walls.distance, self.obstacle_settings)
+        except RuntimeError as error:
+            raise StepError(f"obstacles detector: {error}") from error
+
+    def detect(self) -> Detections:
+        try:
+            response = self.detector(is_ready=True)
+        except rospy.ServiceException as error:
+            raise StepError(f"{DETECTION_SERVICE} failed: {error}") from error
+        positions = {}
+        if response.objects or response.obstacles:
+            frame = response.header.frame_id or BASE_FRAME
+            try:
+                robot = from_transform(
+                    lookup(self.tf, MAP_FRAME, frame, response.header.stamp, 2.0)
+                )
+            except TF_ERRORS as error:
+                raise StepError(f"no transform {MAP_FRAME} -> {frame}: {error}") from error
+            entries = [(o.object_id, o.object_position) for o in response.objects]
+            entries += [(o.obstacle_id, o.obstacle_position) for o in response.obstacles]
+            for tag_id, pose in entries:
+                point = np.array([[pose.position.x, pose.position.y]])
+                ((mx, my),) = transform_points(robot, point)
+                positions[int(tag_id)] = (float(mx), float(my))
+        return Detections(response, positions, response.message)
+
+    def pick(self, target: int, detections: Detections) -> None:
+        response = detections.raw
+        goal = ObjectManipulationGoal(modality=True, objects=response.objects)
+        goal.header.frame_id = response.header.frame_id or BASE_FRAME
+        goal.obstacles = response.obstacles
+        goal.target_object = next(o for o in response.objects if o.object_id == target)
+        self._manipulate(goal, "pick")
+
+    def place(self, target: int) -> None:
+        goal = ObjectManipulationGoal(modality=False)
+        goal.target_object.object_id = target
+        self._manipulate(goal, "place")
+
+    def _manipulate(self, goal, what: str) -> None:
+        state, text = self._run(self.manipulation, goal, float(self.timeouts["manipulation"]))
+        result = self.manipulation.get_result()
+        if state != GoalStatus.SUCCEEDED or result is None or not result.is_succeeded:
+            raise StepError(f"{what}: {text or GoalStatus.to_string(state)}")
+
+    def detect_tables(self, circles):
+        try:
+            return self.tables.detect(circles)
+        except TiagoRoutineError as error:
+            raise StepError(str(error)) from error
+
+    @staticmethod
+    def _run(client, goal, timeout: float) -> tuple[int, str]:
+        """Send, wait (wall-bounded: sim time can stop), cancel on time-out."""
+        client.send_goal(goal)
+        deadline = time.monotonic() + timeout
+        while not client.wait_for_result(rospy.Duration(0.5)):
+            if rospy.is_shutdown():
+                client.cancel_goal()
+                return GoalStatus.ABORTED, "shutting down"
+            if time.monotonic() > deadline:
+                client.cancel_goal()
+                return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
+        return client.get_state(), client.get_goal_status_text()
+
+    def order(self, attempts: int, valid_ids: set[int]) -> list[int]:
+        """The human's order of all objects; asked again (``attempts`` times) when invalid."""
+        reasons = []
+        for _ in range(attempts):
+            try:
+                ids = list(self.human(ready=True, all_objs=True).ids)
+            except rospy.ServiceException as error:
+                reasons.append(f"{HUMAN_SERVICE} failed: {error}")
+                continue
+            if sorted(ids) == sorted(valid_ids):
+                return ids
+            reasons.append(f"invalid order {ids} (expected each of {sorted(valid_ids)} once)")
+            rospy.logwarn("node_a: %s; asking again", reasons[-1])
+        raise StepError("no valid order from the human node: " + "; ".join(reasons))
+
+
+def main() -> None:
+    rospy.init_node("node_a")
+    extra = bool(rospy.get_param("~extra_points_flag", True))
+    report_path = str(rospy.get_param("~report", "") or "")
+    status = rospy.Publisher("/node_a/status", String, queue_size=10, latch=True)
+    config = yaml.safe_load(config_file("routine.yaml").read_text())
+    room = yaml.safe_load(config_file("room.yaml").read_text())
+    catalog = load_catalog()
+    began = time.monotonic()
+    try:
+        services = RosServices(config, config["timeouts"], status)
+    except StartError as error:
+        rospy.logerr("node_a: %s", error)
+        status.publish(String(data=f"failed: {error}"))
+        rospy.sleep(0.5)
+        sys.exit(1)
+    services.status(f"ready (extra points {'on' if extra else 'off'})")
+    try:
+        order = services.order(int(config["recovery"]["human_attempts"]), set(catalog.pickable_ids))
+    except StepError as error:
+        services.status(f"failed: {error}")
+        sys.exit(1)
+    services.status(f"order {order}")
+    routine = PickupDeliveryRoutine(
+        services, RoutineConfig.from_config(config, room), catalog, extra
+    )
+    try:
+        report = routine.run(order)
+    except Exception as error:  # a bug must still end with a status, not a silent death
+        rospy.logerr("node_a: routine crashed", exc_info=True)
+        services.status(f"failed: internal error: {error!r}")
+        rospy.sleep(1.0)
+        sys.exit(1)
+    data = report.as_dict()
+    data["wall_s"] = time.monotonic() - began
+    data["sim_s_end"] = services.sim_time()
+    if report_path:
+        Path(report_path).parent.mkdir(parents=True, exist_ok=True)
+        Path(report_path).write_text(json.dumps(data, indent=2))
+    done = report.delivered == len(order)
+    summary = ", ".join(
+        f"{o.name}: {'delivered' if o.delivered else 'NOT delivered (' + o.reason + ')'}"
+        for o in report.objects
+    )
+    outcome = "finished" if done else "failed"
+    services.status(f"{outcome}: {report.delivered}/{len(order)} delivered; {summary}")
+    rospy.sleep(1.0)  # the latched status reaches late subscribers
+    sys.exit(0 if done else 1)

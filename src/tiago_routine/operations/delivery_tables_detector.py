@@ -1,0 +1,246 @@
+"""DeliveryTablesDetector (the original's extra part): where the delivery tables stand, from
+the laser, and which colour each has, from the camera.
+
+Positions: ObstaclesDetector's circles (map frame) whose radius is a delivery table's.
+Colours: each table's axis is projected into the camera image (camera_info + tf) with the head
+pointed at it, and the patch around it is classified in HSV; the three colours are then assigned
+one-to-one (Hungarian method on the colour fractions), which also drops an extra circle (a cone
+of about the same radius is not coloured). The original instead sorted the tables by x and the
+colour blobs by image column, which needs all three in one view and in a row.
+The pure functions take numbers; DeliveryTablesDetector wires them to the head and camera.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+import rospy
+from geometry_msgs.msg import PointStamped
+from scipy.optimize import linear_sum_assignment
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import CameraInfo, Image
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.util.circle import Circle
+from tiago_routine.util.settings import from_section
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+
+IMAGE_TOPIC = "/xtion/rgb/image_raw"
+INFO_TOPIC = "/xtion/rgb/camera_info"
+MAP_FRAME = "map"
+
+
+class DeliveryTablesError(TiagoRoutineError):
+    """The delivery tables or their colours could not be told apart."""
+
+
+@dataclass(frozen=True)
+class TablesSettings:
+    radius: float = 0.21  # a delivery table's (room.yaml)
+    radius_tolerance: float = 0.02  # circles within this of ``radius`` are candidates
+    merge_distance: float = 0.15  # circles nearer than this are one table
+    sample_heights: tuple[float, ...] = (0.2, 0.35, 0.5)  # m: points of the axis projected
+    patch_half: int = 6  # px around each projected point
+    min_saturation: int = 90  # OpenCV HSV, 0-255
+    min_value: int = 40
+    # OpenCV hue (0-180) ranges of each colour.
+    hues: dict = field(
+        default_factory=lambda: {
+            "red": [[0, 10], [170, 180]],
+            "green": [[40, 85]],
+            "blue": [[100, 130]],
+        }
+    )
+    min_fraction: float = 0.5  # of a patch's pixels in the assigned colour
+    looks: int = 2  # images per table before giving up on its colour
+    timeout: float = 10.0  # wall s for an image after the head moved
+
+    @classmethod
+    def from_config(cls, config: dict) -> TablesSettings:
+        return from_section(cls, config)
+
+
+def table_candidates(circles: list[Circle], settings: TablesSettings) -> list[Circle]:
+    """The circles of a delivery table's radius, duplicates (seen from two headings) merged
+    into their mean."""
+    kept: list[list[Circle]] = []
+    for circle in circles:
+        if abs(circle.radius - settings.radius) > settings.radius_tolerance:
+            continue
+        for group in kept:
+            if math.hypot(group[0].x - circle.x, group[0].y - circle.y) < settings.merge_distance:
+                group.append(circle)
+                break
+        else:
+            kept.append([circle])
+    return [
+        Circle(
+            float(np.mean([c.x for c in g])),
+            float(np.mean([c.y for c in g])),
+            float(np.mean([c.radius for c in g])),
+        )
+        for g in kept
+    ]
+
+
+def project(points_camera: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """Pixels (u, v) of points in the optical frame (z forward); NaN for points behind."""
+    points = np.atleast_2d(points_camera).astype(float)
+    pixels = np.full((len(points), 2), np.nan)
+    ahead = points[:, 2] > 1e-6
+    homogeneous = (k @ points[ahead].T).T
+    pixels[ahead] = homogeneous[:, :2] / homogeneous[:, 2:3]
+    return pixels
+
+
+def colour_fractions(
+    rgb: np.ndarray, pixels: np.ndarray, settings: TablesSettings
+) -> dict[str, float]:
+    """Fraction of the patches' pixels (around each pixel in ``pixels``) in each colour."""
+    hsv = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2HSV)
+    height, width = hsv.shape[:2]
+    h = settings.patch_half
+    patches = []
+    for u, v in pixels:
+        if not (np.isfinite(u) and np.isfinite(v)):
+            continue
+        u, v = round(float(u)), round(float(v))
+        if h <= u < width - h and h <= v < height - h:
+            patches.append(hsv[v - h : v + h + 1, u - h : u + h + 1].reshape(-1, 3))
+    if not patches:
+        return dict.fromkeys(settings.hues, 0.0)
+    pixels_hsv = np.concatenate(patches)
+    vivid = (pixels_hsv[:, 1] >= settings.min_saturation) & (pixels_hsv[:, 2] >= settings.min_value)
+    fractions = {}
+    for colour, ranges in settings.hues.items():
+        inside = np.zeros(len(pixels_hsv), bool)
+        for low, high in ranges:
+            inside |= (pixels_hsv[:, 0] >= low) & (pixels_hsv[:, 0] <= high)
+        fractions[colour] = float(np.mean(inside & vivid))
+    return fractions
+
+
+def assign_colours(
+    scores: list[dict[str, float]], colours: list[str], min_fraction: float
+) -> dict[str, int]:
+    """Each colour to a different candidate (index into ``scores``), maximizing the summed
+    fractions; raises DeliveryTablesError naming what is missing or unsure."""
+    if len(scores) < len(colours):
+        raise DeliveryTablesError(
+            f"{len(scores)} delivery table(s) found by the laser, {len(colours)} needed"
+        )
+    matrix = np.array([[s.get(c, 0.0) for c in colours] for s in scores])
+    rows, cols = linear_sum_assignment(-matrix)
+    assignment = {colours[c]: int(r) for r, c in zip(rows, cols, strict=True)}
+    unsure = [
+        f"{colour} ({matrix[index, colours.index(colour)]:.0%} at candidate {index})"
+        for colour, index in assignment.items()
+        if matrix[index, colours.index(colour)] < min_fraction
+    ]
+    if unsure:
+        raise DeliveryTablesError(
+            "unsure of the colours: " + ", ".join(unsure) + f"; fractions {np.round(matrix, 2)}"
+        )
+    return assignment
+
+
+class DeliveryTablesDetector:
+    """Colours of laser-found tables: points the head at each and classifies what it sees."""
+
+    def __init__(self, head, tf_buffer, settings: TablesSettings, colours: list[str]) -> None:
+        self.head = head
+        self.tf = tf_buffer
+        self.settings = settings
+        self.colours = colours
+
+    def detect(self, circles: list[Circle]) -> dict[str, Circle]:
+        """The table of each colour; raises DeliveryTablesError with the reason."""
+        candidates = table_candidates(circles, self.settings)
+        if len(candidates) < len(self.colours):
+            raise DeliveryTablesError(
+                f"{len(candidates)} circle(s) of radius {self.settings.radius} m among "
+                f"{[(round(c.x, 2), round(c.y, 2), round(c.radius, 3)) for c in circles]}; "
+                f"{len(self.colours)} delivery tables needed"
+            )
+        scores = [self._look(candidate) for candidate in candidates]
+        for index, candidate in enumerate(candidates):
+            rospy.loginfo(
+                "delivery tables: (%.2f, %.2f) r %.3f: %s", candidate.x, candidate.y,
+                candidate.radius, {c: round(f, 2) for c, f in scores[index].items()},
+            )  # fmt: skip
+        assignment = assign_colours(scores, self.colours, self.settings.min_fraction)
+        return {colour: candidates[index] for colour, index in assignment.items()}
+
+    def _look(self, table: Circle) -> dict[str, float]:
+        """The colour fractions at the table's axis, best of ``looks`` images."""
+        best = dict.fromkeys(self.colours, 0.0)
+        middle = float(np.mean(self.settings.sample_heights))
+        for _ in range(self.settings.looks):
+            target = PointStamped()
+            target.header.frame_id = MAP_FRAME
+            target.point.x, target.point.y, target.point.z = table.x, table.y, middle
+            self.head.look_at(target)
+            image, info = self._fresh_image()
+            rgb = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
+            if image.encoding == "bgr8":
+                rgb = rgb[:, :, ::-1]
+            try:
+                transform = lookup(
+                    self.tf, image.header.frame_id, MAP_FRAME, image.header.stamp, 2.0
+                )
+            except TF_ERRORS as error:
+                raise DeliveryTablesError(
+                    f"no transform {MAP_FRAME} -> {image.header.frame_id}: {error}"
+                ) from error
+            points = np.array([[table.x, table.y, z] for z in self.settings.sample_heights])
+            camera = _apply(transform, points)
+            fractions = colour_fractions(
+                rgb, project(camera, np.reshape(info.K, (3, 3))), self.settings
+            )
+            if max(fractions.values()) > max(best.values()):
+                best = fractions
+            if max(best.values()) >= self.settings.min_fraction:
+                break
+        return best
+
+    def _fresh_image(self) -> tuple[Image, CameraInfo]:
+        """The first image stamped after now (the head has stopped), with its camera_info."""
+        since = rospy.Time.now()
+        got: list[Image] = []
+        ready = threading.Event()
+
+        def on_image(message: Image) -> None:
+            if message.header.stamp >= since and not got:
+                got.append(message)
+                ready.set()
+
+        subscriber = rospy.Subscriber(IMAGE_TOPIC, Image, on_image, queue_size=1, buff_size=2**24)
+        try:
+            deadline = time.monotonic() + self.settings.timeout
+            while not ready.wait(0.05):
+                if time.monotonic() > deadline or rospy.is_shutdown():
+                    raise DeliveryTablesError(
+                        f"no image on {IMAGE_TOPIC} within {self.settings.timeout} s"
+                    )
+        finally:
+            subscriber.unregister()
+        try:
+            info = rospy.wait_for_message(INFO_TOPIC, CameraInfo, timeout=self.settings.timeout)
+        except rospy.ROSException as error:
+            raise DeliveryTablesError(f"no {INFO_TOPIC}: {error}") from error
+        image = got[0]
+        if image.encoding not in ("rgb8", "bgr8"):
+            raise DeliveryTablesError(f"unsupported image encoding {image.encoding!r}")
+        return image, info
+
+
+def _apply(transform, points: np.ndarray) -> np.ndarray:
+    """Points through a geometry_msgs/TransformStamped (target <- source)."""
+    t, q = transform.transform.translation, transform.transform.rotation
+    rotation = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+    return points @ rotation.T + np.array([t.x, t.y, t.z])

@@ -1,0 +1,424 @@
+"""The pick-up and delivery routine (the original's NodeA logic), on plain services.
+
+The navigation tree is built from the human's order: the corridor exit, then one branch per
+object in order — its pick-up pose P, the extra part's observation poses O (while the tables are
+not known yet) and its delivery pose D. A depth-first visit drives to each step and runs the
+step's routine; a failed pick prunes the object's branch (it cannot be delivered) and the
+routine goes on with the next. Pick-up and delivery poses are resolved when visited: P from
+where the tag of the object was seen (the table is surveyed side by side until it is), with the
+crossing poses round the table's corners on the way; D from the table of the object's colour
+(the extra part's detection, or config) and the free side of it.
+Nothing here talks to ROS: ``RoutineServices`` does (nodes/node_a.py).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from contextlib import contextmanager
+from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.navigation_models import (
+    Heading,
+    NavigationStep,
+    PoseKind,
+    heading_towards,
+)
+from tiago_routine.models.object_catalog import ObjectCatalog
+from tiago_routine.operations.approach_poses import (
+    SIDES,
+    Approach,
+    PickTable,
+    corner_pose,
+    delivery_approaches,
+    nearest_side,
+    pick_approach,
+    side_route,
+)
+from tiago_routine.util.circle import Circle
+from tiago_routine.util.tree import Tree
+
+CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
+AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
+
+
+class StepError(TiagoRoutineError):
+    """A navigation, detection, pick or place step failed; the message says why."""
+
+
+@dataclass
+class Detections:
+    """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id."""
+
+    raw: Any
+    positions: dict[int, tuple[float, float]]
+    message: str = ""
+
+
+class RoutineServices(Protocol):
+    def navigate(self, x: float, y: float, yaw: float, label: str) -> None: ...
+    def scan_circles(self) -> list[Circle]: ...
+    def detect(self) -> Detections: ...
+    def pick(self, target: int, detections: Detections) -> None: ...
+    def place(self, target: int) -> None: ...
+    def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
+    def wall_clearance(self, x: float, y: float) -> float: ...
+    def status(self, text: str) -> None: ...
+    def sim_time(self) -> float: ...
+
+
+@dataclass(frozen=True)
+class RoutineConfig:
+    corridor_exit: tuple[float, float, float]  # x, y, yaw (rad)
+    table: PickTable
+    first_side: str
+    observation: list[tuple[float, float, float]]
+    observation_alternatives: list[tuple[float, float, float]]
+    delivery_stand_off: float
+    delivery_attempts: int
+    default_tables: dict[str, tuple[float, float]]
+    table_radius: float
+    cone_radius: float
+    pick_attempts: int
+
+    @classmethod
+    def from_config(cls, config: dict, room: dict) -> RoutineConfig:
+        def pose(values) -> tuple[float, float, float]:
+            return float(values[0]), float(values[1]), math.radians(float(values[2]))
+
+        table = config["pick_table"]
+        return cls(
+            corridor_exit=pose(config["crossing"]["corridor_exit"]),
+            table=PickTable(
+                float(table["centre"][0]),
+                float(table["centre"][1]),
+                float(room["pick_table"]["top_size"][0]) / 2,
+                float(table["stand_off"]),
+                float(table["stand_off_min"]),
+                float(table["wall_clearance"]),
+                float(table["crossing_offset"]),
+            ),
+            first_side=str(table["first_side"]),
+            observation=[pose(p) for p in config["observation"]["poses"]],
+            observation_alternatives=[pose(p) for p in config["observation"]["alternatives"]],
+            delivery_stand_off=float(config["delivery"]["stand_off"]),
+            delivery_attempts=int(config["delivery"]["attempts"]),
+            default_tables={
+                c: (float(x), float(y))
+                for c, (x, y) in config["delivery"]["default_tables"].items()
+            },
+            table_radius=float(room["delivery_table"]["radius"]),
+            cone_radius=float(room["cone"]["radius"]),
+            pick_attempts=int(config["recovery"]["pick_attempts"]),
+        )
+
+
+@dataclass
+class ObjectReport:
+    id: int
+    name: str
+    colour: str
+    position_in_order: int
+    picked: bool = False
+    delivered: bool = False
+    table: tuple[float, float] | None = None  # where Node A put it (map)
+    pick_attempts: int = 0
+    reason: str = ""
+
+
+@dataclass
+class RoutineReport:
+    order: list[int]
+    extra_points: bool
+    objects: list[ObjectReport] = field(default_factory=list)
+    tables: dict[str, tuple[float, float]] = field(default_factory=dict)
+    tables_source: str = ""
+    phases: dict[str, dict[str, float]] = field(default_factory=dict)  # sim / wall s
+    steps: list[str] = field(default_factory=list)  # the visited tree nodes, in order
+    error: str = ""
+
+    @property
+    def delivered(self) -> int:
+        return sum(o.delivered for o in self.objects)
+
+    def as_dict(self) -> dict:
+        data = asdict(self)
+        data["delivered"] = self.delivered
+        return data
+
+
+def build_tree(
+    order: list[int], catalog: ObjectCatalog, config: RoutineConfig, extra_points: bool
+) -> Tree[NavigationStep]:
+    """S → *C → one branch per object: P_i → (*O_1 → *O_2 when extra) → D_i."""
+    root = Tree(NavigationStep("S", PoseKind.CROSSING))
+    x, y, yaw = config.corridor_exit
+    corridor = root.add(NavigationStep("C", PoseKind.CROSSING, x, y, yaw, Heading.FIXED))
+    for index, tag_id in enumerate(order, start=1):
+        spec = catalog[tag_id]
+        branch = [NavigationStep(f"P{index}", PoseKind.PICKUP, target=tag_id, colour=spec.colour)]
+        if extra_points:
+            branch += [
+                NavigationStep(f"O{k}", PoseKind.OBSERVATION, ox, oy, oyaw, Heading.FIXED)
+                for k, (ox, oy, oyaw) in enumerate(config.observation, start=1)
+            ]
+        branch.append(
+            NavigationStep(f"D{index}", PoseKind.DELIVERY, target=tag_id, colour=spec.colour)
+        )
+        corridor.add_chain(branch)
+    return root
+
+
+class PickupDeliveryRoutine:
+    def __init__(
+        self,
+        services: RoutineServices,
+        config: RoutineConfig,
+        catalog: ObjectCatalog,
+        extra_points: bool,
+        clock: Callable[[], float] = time.monotonic,
+    ) -> None:
+        self.services = services
+        self.config = config
+        self.catalog = catalog
+        self.extra_points = extra_points
+        self.clock = clock
+        self.side = ""  # the pick-up table's side the robot is at ("" before the table)
+        self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
+        self.obstacles: list[Circle] = []  # the circles the observation's scans saw
+        self.tables: dict[str, tuple[float, float]] = {}
+        self.report: RoutineReport | None = None
+
+    # --- the visit ---------------------------------------------------------------------------
+    def run(self, order: list[int]) -> RoutineReport:
+        report = RoutineReport(order=list(order), extra_points=self.extra_points)
+        self.report = report
+        for index, tag_id in enumerate(order, start=1):
+            spec = self.catalog[tag_id]
+            report.objects.append(ObjectReport(tag_id, spec.name, spec.colour, index))
+        if not self.extra_points:
+            self.tables = dict(self.config.default_tables)
+            report.tables, report.tables_source = dict(self.tables), "config"
+        tree = build_tree(order, self.catalog, self.config, self.extra_points)
+        try:
+            self._visit(tree, None)
+        except StepError as error:  # a step nothing can replace (the corridor): stop
+            report.error = str(error)
+            self.services.status(f"stopped: {error}")
+        return report
+
+    def _visit(self, node: Tree[NavigationStep], following: NavigationStep | None) -> None:
+        """Depth-first: this node's step, then its children's subtrees in order; a step that
+        returns False prunes its subtree."""
+        if not self._execute(node.value, node.children[0].value if node.children else following):
+            return
+        for child in node.children:
+            self._visit(child, following)
+
+    def _execute(self, step: NavigationStep, following: NavigationStep | None) -> bool:
+        self.report.steps.append(step.label)
+        if step.name == "S":
+            return True
+        if step.kind is PoseKind.CROSSING:
+            yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
+            with self._phase("navigation"):
+                self._drive(step.x, step.y, yaw, step.label)
+            self.side = self.config.first_side
+            return True
+        if step.kind is PoseKind.PICKUP:
+            return self._pickup(step)
+        if step.kind is PoseKind.OBSERVATION:
+            if step.name != "O1" or self.tables:
+                return True  # O1 starts it; the other O poses are visited by _observe
+            self._observe()
+            return True
+        return self._deliver(step)
+
+    # --- pick-up -----------------------------------------------------------------------------
+    def _pickup(self, step: NavigationStep) -> bool:
+        entry = self._entry(step.target)
+        try:
+            self._locate(step.target, entry)
+            approach = pick_approach(
+                self.config.table, *self.seen[step.target], self.services.wall_clearance
+            )
+            side = nearest_side(self.config.table, *self.seen[step.target])
+            self._status(step, f"to the pick-up pose ({side} side)")
+            self._go_to_side(side, approach, step.label)
+            for attempt in range(1, self.config.pick_attempts + 1):
+                entry.pick_attempts = attempt
+                self._status(step, f"detecting (attempt {attempt})")
+                with self._phase("detection"):
+                    detections = self.services.detect()
+                self._remember(detections)
+                if step.target not in detections.positions:
+                    entry.reason = f"not seen at its pick-up pose: {detections.message}"
+                    continue
+                self._status(step, f"picking (attempt {attempt})")
+                try:
+                    with self._phase("pick"):
+                        self.services.pick(step.target, detections)
+                except StepError as error:
+                    entry.reason = f"pick: {error}"
+                    continue
+                entry.picked, entry.reason = True, ""
+                self.seen.pop(step.target, None)
+                return True
+        except StepError as error:
+            entry.reason = str(error)
+        self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
+        return False
+
+    def _locate(self, target: int, entry: ObjectReport) -> None:
+        """Survey the table's sides (the current one first, then round it) until ``target``'s
+        tag has been seen."""
+        start = SIDES.index(self.side or self.config.first_side)
+        for k in (0, 1, 3, 2):
+            if target in self.seen:
+                return
+            side = SIDES[(start + k) % 4]
+            table = self.config.table
+            view = pick_approach(table, table.x, table.y, self.services.wall_clearance, side)
+            self.services.status(f"{entry.name}: looking for it from the {side} side")
+            self._go_to_side(side, view, f"survey {side}")
+            with self._phase("detection"):
+                detections = self.services.detect()
+            self._remember(detections)
+        if target not in self.seen:
+            raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
+
+    def _remember(self, detections: Detections) -> None:
+        self.seen.update(detections.positions)
+
+    def _go_to_side(self, side: str, pose: Approach, label: str) -> None:
+        """Round the table's corners from the current side to ``side``, then to ``pose``."""
+        with self._phase("navigation"):
+            corners = side_route(self.side or self.config.first_side, side)
+            points = [
+                corner_pose(self.config.table, c, self.services.wall_clearance) for c in corners
+            ]
+            for k, (cx, cy) in enumerate(points):
+                nx, ny = points[k + 1] if k + 1 < len(points) else (pose.x, pose.y)
+                self._drive(cx, cy, math.atan2(ny - cy, nx - cx), f"crossing {corners[k]}")
+            self._drive(pose.x, pose.y, pose.yaw, label)
+            self.side = side
+
+    # --- extra part --------------------------------------------------------------------------
+    def _observe(self) -> None:
+        """Drive to the observation poses, gather the circles, tell the tables' colours."""
+        self.services.status("extra part: looking for the delivery tables")
+        circles: list[Circle] = []
+        poses = list(self.config.observation)
+        alternatives = list(self.config.observation_alternatives)
+        with self._phase("observation"):
+            self._leave_table()
+            while poses:
+                x, y, yaw = poses.pop(0)
+                try:
+                    self._drive(x, y, yaw, "observation")
+                    circles += self.services.scan_circles()
+                except StepError as error:
+                    if not alternatives:
+                        raise
+                    self.services.status(f"observation pose unreachable ({error}); another")
+                    poses.insert(0, alternatives.pop(0))
+            self.obstacles = circles
+            try:
+                found = self.services.detect_tables(circles)
+            except StepError as error:
+                self.report.tables_source = f"extra part failed: {error}"
+                raise StepError(f"delivery tables not found: {error}") from error
+        self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
+        self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
+        self.services.status(
+            "extra part: "
+            + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
+        )
+
+    def _leave_table(self) -> None:
+        """From a side of the pick-up table towards the delivery half: round its corners."""
+        if self.side in SIDES and self.side != AWAY:
+            corners = side_route(self.side, AWAY)
+            for corner in corners[:1]:
+                cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
+                self._drive(cx, cy, 0.0, f"crossing {corner}")
+        self.side = AWAY
+
+    # --- delivery ----------------------------------------------------------------------------
+    def _deliver(self, step: NavigationStep) -> bool:
+        entry = self._entry(step.target)
+        if not self.tables:
+            try:
+                self._observe()
+            except StepError as error:
+                entry.reason = str(error)
+                self.services.status(f"{entry.name} cannot be delivered: {error}")
+                return False
+        centre = self.tables.get(step.colour)
+        if centre is None:
+            entry.reason = f"no {step.colour} delivery table"
+            return False
+        others = [
+            (x, y, self.config.table_radius)
+            for c, (x, y) in self.tables.items()
+            if c != step.colour
+        ]
+        others += [
+            (c.x, c.y, c.radius)
+            for c in self.obstacles
+            if all(math.hypot(c.x - x, c.y - y) > CONE_MERGE for x, y in self.tables.values())
+        ]  # the cones (and anything else round) the observation's scans saw
+        poses = delivery_approaches(
+            centre, self.config.delivery_stand_off, others, self.services.wall_clearance
+        )[: self.config.delivery_attempts]
+        self._status(step, f"to the {step.colour} table")
+        reasons = []
+        with self._phase("navigation"):
+            self._leave_table()
+            for pose in poses:
+                try:
+                    self._drive(pose.x, pose.y, pose.yaw, step.label)
+                    break
+                except StepError as error:
+                    reasons.append(str(error))
+            else:
+                entry.reason = "no delivery pose reached: " + " | ".join(reasons)
+                self.services.status(f"{entry.name} cannot be delivered: {entry.reason}")
+                return False
+        self._status(step, "placing")
+        try:
+            with self._phase("place"):
+                self.services.place(step.target)
+        except StepError as error:
+            entry.reason = f"place: {error}"
+            self.services.status(f"{entry.name} not delivered: {entry.reason}")
+            return False
+        entry.delivered, entry.table, entry.reason = True, centre, ""
+        self.services.status(f"{entry.name} delivered to the {step.colour} table")
+        return True
+
+    # --- helpers -----------------------------------------------------------------------------
+    def _drive(self, x: float, y: float, yaw: float, label: str) -> None:
+        self.services.navigate(x, y, yaw, label)
+
+    def _entry(self, tag_id: int) -> ObjectReport:
+        return next(o for o in self.report.objects if o.id == tag_id)
+
+    def _status(self, step: NavigationStep, text: str) -> None:
+        entry = self._entry(step.target)
+        self.services.status(
+            f"{entry.position_in_order}/{len(self.report.objects)} {entry.name}: {text}"
+        )
+
+    @contextmanager
+    def _phase(self, name: str):
+        sim, wall = self.services.sim_time(), self.clock()
+        try:
+            yield
+        finally:
+            phase = self.report.phases.setdefault(name, {"sim": 0.0, "wall": 0.0})
+            phase["sim"] += self.services.sim_time() - sim
+            phase["wall"] += self.clock() - wall
