@@ -24,7 +24,7 @@ rostest: setup  ## run only the rostest integration tests
 lint: setup  ## ruff
 	@$(ENV) ruff check . && ruff format --check .
 
-run: setup  ## run what exists of the routine (see README)
+run: setup  ## the whole routine headless, then its report (SEED= EXTRA= ORDER= RTF=)
 	@$(ENV) tools/run.sh
 
 clean:  ## remove the catkin workspace (the venv stays)

@@ -14,8 +14,8 @@ pick_table:
   crossing_offset: 0.65  # crossing poses this far beyond the table's edges
 observation:  # the extra part: both ways from one spot (the laser sees +-110 deg)
   poses:
-    - [11.3, -1.9, 90]
     - [11.3, -1.9, -90]
+    - [11.3, -1.9, 90]  # last: facing where the default scene's tables stand
   alternatives:  # if a pose above cannot be reached (a table on it)
     - [11.0, -2.6, 90]
     - [12.3, -1.9, 90]
@@ -35,6 +35,7 @@ tables_detector:
   min_value: 40
   min_fraction: 0.5
   looks: 2
+  max_bearing: 1.1  # rad: tables further round are faced by turning the base
 recovery:
   pick_attempts: 2  # Node B + Node C again after a failed pick
   human_attempts: 3  # asks for a valid order

@@ -14,6 +14,7 @@
   <arg name="record" default="false" doc="rosbag of the key topics into ~/.ros"/>
   <arg name="report" default="" doc="Node A writes its own account of the run here (JSON)"/>
   <arg name="initial_pose" default="[0.0, 0.0, 0.0]" doc="x, y, yaw of the start in the map"/>
+  <arg name="node_a_required" default="true" doc="the launch ends when Node A does"/>
   <arg name="enable_sim_control" default="false"
        doc="offer /sim/set_model_state and /sim/reset (tests and reports)"/>
 
@@ -35,7 +36,8 @@
   </include>
   <include file="$(find tiago_routine)/launch/manipulation.launch"/>
 
-  <node pkg="tiago_routine" type="node_a" name="node_a" output="screen" required="true">
+  <node pkg="tiago_routine" type="node_a" name="node_a" output="screen"
+        required="$(arg node_a_required)">
     <param name="extra_points_flag" value="$(arg extra_points_flag)"/>
     <param name="report" value="$(arg report)"/>
   </node>

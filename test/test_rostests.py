@@ -17,7 +17,7 @@ import pytest
 TEST_DIR = Path(__file__).resolve().parent
 ROSTESTS = sorted(TEST_DIR.glob("*.test"))
 # Upper bound on one .test file (each test inside also has its own time-limit).
-ROSTEST_TIMEOUT_S = 600
+ROSTEST_TIMEOUT_S = 1500
 
 
 def _junit_totals(results_dir: Path) -> tuple[int, list[str]]:

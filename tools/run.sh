@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# `make run`: runs what exists of the routine, headless, and reports. Called with tools/env.sh
-# sourced. Today: the MuJoCo bridge and the human node. The script says what is missing and
-# exits non-zero until the whole routine (Node A, which ties the parts together) lands.
+# `make run`: the whole routine headless, as fast as the machine allows, then the report.
+# Called with tools/env.sh sourced. Pass-through (make run VAR=value): SEED (randomized scene),
+# EXTRA (extra_points_flag, default true), ORDER (a fixed order, e.g. 3,1,2), RTF (real-time
+# factor, default 0), SCENARIO, GUI, RECORD. Writes results/report.json and results/routine.png;
+# exits 0 only if all three objects stand on the table of their colour.
 set -euo pipefail
 PORT=${ROS_PORT:-11411}
 export ROS_MASTER_URI="http://localhost:$PORT"
@@ -9,54 +11,30 @@ RESULTS="$TIAGO_ROUTINE_ROOT/results"
 mkdir -p "$RESULTS"
 LOG_DIR=$(mktemp -d /tmp/tiago_routine_run.XXXXXX)
 export ROS_HOME="$LOG_DIR"
-
-echo "[run] starting the simulator bridge and the human node on $ROS_MASTER_URI (logs: $LOG_DIR)"
-roslaunch -p "$PORT" tiago_routine sim.launch real_time_factor:=0 seed:="${SEED:-}" \
-  >"$LOG_DIR/sim.log" 2>&1 &
-SIM_PID=$!
-HUMAN_PID=""
+SEED=${SEED:-}
+START="[0.0, 0.0, 0.0]"
+if [ -n "$SEED" ]; then  # a seeded start is jittered: the operator gives it, as to AMCL
+  START=$(python -c "from sim_bridge.scenario import load_scenario as l; r = l(seed=$SEED).robot; print([r.x, r.y, r.yaw])")
+fi
+rm -f "$RESULTS/node_a.json"
+echo "[run] the routine on $ROS_MASTER_URI: scenario ${SCENARIO:-default}${SEED:+ seed $SEED}," \
+  "extra part ${EXTRA:-true} (logs: $LOG_DIR/routine.log)"
+roslaunch -p "$PORT" tiago_routine pickup_delivery_routine.launch \
+  scenario:="${SCENARIO:-default}" seed:="$SEED" order:="${ORDER:-}" \
+  extra_points_flag:="${EXTRA:-true}" real_time_factor:="${RTF:-0}" gui:="${GUI:-false}" \
+  record:="${RECORD:-false}" report:="$RESULTS/node_a.json" initial_pose:="$START" \
+  >"$LOG_DIR/routine.log" 2>&1 &
+LAUNCH_PID=$!
 cleanup() {  # SIGTERM: a background job of a script ignores SIGINT
-  kill -TERM $HUMAN_PID "$SIM_PID" 2>/dev/null || true
+  kill -TERM "$LAUNCH_PID" 2>/dev/null || true
   wait 2>/dev/null || true
 }
 trap cleanup EXIT
-for _ in $(seq 150); do
-  rosservice list 2>/dev/null | grep -qx /sim/info && break
-  sleep 0.2
-done
-rosrun tiago_routine human_node _seed:="${SEED:-}" _order:="${ORDER:-}" >"$LOG_DIR/human.log" 2>&1 &
-HUMAN_PID=$!
-for _ in $(seq 100); do
-  rosservice list 2>/dev/null | grep -qx /human_objects_srv && break
-  sleep 0.2
-done
-echo "[run] the human node chooses the order:"
-rosservice call /human_objects_srv "{ready: true, all_objs: true}"
-python - "$RESULTS/camera.png" <<'PY'
-import json
-import sys
-
-import cv2
-import numpy as np
-import rospy
-from sensor_msgs.msg import Image
-from std_srvs.srv import Trigger
-
-rospy.init_node("run_report", anonymous=True)
-info = json.loads(rospy.ServiceProxy("/sim/info", Trigger)().message)
-print("[run] the simulator says:")
-for key, value in info.items():
-    print(f"      {key}: {value}")
-image = rospy.wait_for_message("/xtion/rgb/image_raw", Image, timeout=60)
-pixels = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
-cv2.imwrite(sys.argv[1], cv2.cvtColor(pixels, cv2.COLOR_RGB2BGR))
-print(f"[run] head camera frame at sim time {image.header.stamp.to_sec():.2f} s -> {sys.argv[1]}")
-PY
-
-cat <<'MSG'
-[run] not there yet: Node A, which runs the routine. Its parts exist and each has its launch
-      and rostest: perception (perception.launch, /detected_objects), navigation
-      (navigation.launch, /navigation), manipulation (manipulation.launch,
-      /object_manipulation); see README.md "Status".
-MSG
-exit 1
+# Progress: Node A's status lines as they come.
+tail -n +1 -F "$LOG_DIR/routine.log" 2>/dev/null | grep --line-buffered -a '^\[routine' &
+TAIL_PID=$!
+status=0
+python -m sim_bridge.routine_report _scenario:="${SCENARIO:-default}" _seed:="$SEED" \
+  _output:="$RESULTS" _node_a_report:="$RESULTS/node_a.json" || status=$?
+kill "$TAIL_PID" 2>/dev/null || true
+exit $status

@@ -93,7 +93,7 @@ class RosServices:
             {**config["tables_detector"], "radius": room["delivery_table"]["radius"]}
         )
         colours = sorted({s.colour for s in load_catalog().specs if s.is_pickable})
-        self.tables = DeliveryTablesDetector(head, self.tf, tables, colours)
+        self.tables = DeliveryTablesDetector(head, self.tf, tables, colours, self._turn_to)
 
     def _service(self, name: str, kind, timeout: float):
         rospy.loginfo("node_a: waiting for %s", name)
@@ -131,6 +131,11 @@ class RosServices:
         state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]))
         if state != GoalStatus.SUCCEEDED:
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
+
+    def _turn_to(self, yaw: float) -> None:
+        """Turn on the spot (the extra part, to face a table behind)."""
+        x, y, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
+        self.navigate(x, y, yaw, "facing a table")
 
     def scan_circles(self):
         try:

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import cv2
@@ -27,12 +28,13 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.planar import from_transform
 from tiago_routine.util.settings import from_section
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 IMAGE_TOPIC = "/xtion/rgb/image_raw"
 INFO_TOPIC = "/xtion/rgb/camera_info"
-MAP_FRAME = "map"
+MAP_FRAME, BASE_FRAME = "map", "base_footprint"
 
 
 class DeliveryTablesError(TiagoRoutineError):
@@ -58,6 +60,7 @@ class TablesSettings:
     )
     min_fraction: float = 0.5  # of a patch's pixels in the assigned colour
     looks: int = 2  # images per table before giving up on its colour
+    max_bearing: float = 1.1  # rad off the robot's heading the head looks (pan limit 1.31)
     timeout: float = 10.0  # wall s for an image after the head moved
 
     @classmethod
@@ -150,13 +153,23 @@ def assign_colours(
 
 
 class DeliveryTablesDetector:
-    """Colours of laser-found tables: points the head at each and classifies what it sees."""
+    """Colours of laser-found tables: points the head at each and classifies what it sees.
+    A table behind the robot (beyond the head's pan) is faced first with ``turn_to(yaw)``
+    (the base turning on the spot)."""
 
-    def __init__(self, head, tf_buffer, settings: TablesSettings, colours: list[str]) -> None:
+    def __init__(
+        self,
+        head,
+        tf_buffer,
+        settings: TablesSettings,
+        colours: list[str],
+        turn_to: Callable[[float], None],
+    ) -> None:
         self.head = head
         self.tf = tf_buffer
         self.settings = settings
         self.colours = colours
+        self.turn_to = turn_to
 
     def detect(self, circles: list[Circle]) -> dict[str, Circle]:
         """The table of each colour; raises DeliveryTablesError with the reason."""
@@ -180,6 +193,15 @@ class DeliveryTablesDetector:
         """The colour fractions at the table's axis, best of ``looks`` images."""
         best = dict.fromkeys(self.colours, 0.0)
         middle = float(np.mean(self.settings.sample_heights))
+        try:
+            x, y, yaw = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
+        except TF_ERRORS as error:
+            raise DeliveryTablesError(
+                f"no transform {MAP_FRAME} -> {BASE_FRAME}: {error}"
+            ) from error
+        bearing = math.atan2(table.y - y, table.x - x)
+        if abs(math.remainder(bearing - yaw, math.tau)) > self.settings.max_bearing:
+            self.turn_to(bearing)
         for _ in range(self.settings.looks):
             target = PointStamped()
             target.header.frame_id = MAP_FRAME
