@@ -1,0 +1,118 @@
+"""The whole routine over seeds: success (all three delivered upright on the table of their
+colour, ground truth), routine time in sim and wall seconds, achieved real-time factor, and the
+peak memory of the whole stack (the sum of every process's resident set, sampled each second).
+
+Each run is ``make run``'s: pickup_delivery_routine.launch plus sim_bridge.routine_report, on
+its own master.  python bench/bench_routine.py --seeds 10   (0 = the default scene)"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from ros_launch import free_port, report
+
+from sim_bridge.scenario import load_scenario
+
+RUN_TIMEOUT = 1800.0  # wall s per routine
+
+
+def tree_rss(root: int) -> int:
+    """Resident bytes of ``root`` and all its descendants (from /proc)."""
+    children: dict[int, list[int]] = {}
+    rss: dict[int, int] = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+            pid, parent = int(entry.name), int(fields[1])
+            rss[pid] = int(fields[21]) * os.sysconf("SC_PAGE_SIZE")
+        except (OSError, IndexError, ValueError):
+            continue
+        children.setdefault(parent, []).append(pid)
+    total, stack = 0, [root]
+    while stack:
+        pid = stack.pop()
+        total += rss.get(pid, 0)
+        stack.extend(children.get(pid, []))
+    return total
+
+
+def run_one(seed: int | None, extra: bool) -> dict:
+    port = free_port()
+    env = dict(os.environ, ROS_MASTER_URI=f"http://localhost:{port}")
+    out = Path(tempfile.mkdtemp(prefix="bench_routine."))
+    env["ROS_HOME"] = str(out)
+    start = "[0.0, 0.0, 0.0]"
+    if seed is not None:
+        robot = load_scenario(seed=seed).robot
+        start = str([robot.x, robot.y, robot.yaw])
+    began = time.monotonic()
+    launch = subprocess.Popen(
+        ["roslaunch", "-p", str(port), "tiago_routine", "pickup_delivery_routine.launch",
+         f"seed:={'' if seed is None else seed}", f"extra_points_flag:={str(extra).lower()}",
+         f"report:={out / 'node_a.json'}", f"initial_pose:={start}", "node_a_required:=false"],
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    reporter = subprocess.Popen(
+        [sys.executable, "-m", "sim_bridge.routine_report", f"_seed:={seed or ''}",
+         f"_output:={out}", f"_node_a_report:={out / 'node_a.json'}", f"_timeout:={RUN_TIMEOUT}"],
+        env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+    )  # fmt: skip
+    peak = 0
+    while reporter.poll() is None:
+        peak = max(peak, tree_rss(launch.pid) + tree_rss(reporter.pid))
+        time.sleep(1.0)
+    wall = time.monotonic() - began
+    launch.terminate()
+    launch.wait(timeout=60)
+    data = json.loads((out / "report.json").read_text()) if (out / "report.json").exists() else {}
+    sim = data.get("routine_sim_s") or 0.0
+    return {
+        "seed": seed,
+        "extra": extra,
+        "success": bool(data.get("success")),
+        "sim_s": sim,
+        "wall_s": round(wall, 1),
+        "rtf": round(sim / wall, 3) if wall else 0.0,
+        "peak_memory_gb": round(peak / 1e9, 3),
+        "objects": [(o["name"], o["correct"], o["reason"]) for o in data.get("objects", [])],
+        "output": str(out),
+    }
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--only", type=int, nargs="*", help="these seeds (0: the default scene)")
+    parser.add_argument("--no-extra", action="store_true", help="extra_points_flag false")
+    parser.add_argument("--json")
+    args = parser.parse_args()
+    seeds = [None, *range(1, args.seeds)] if args.only is None else [s or None for s in args.only]
+    runs = []
+    for seed in seeds:
+        runs.append(run_one(seed, not args.no_extra))
+        print(json.dumps(runs[-1]), flush=True)
+    good = [r for r in runs if r["success"]]
+    summary = {
+        "runs": len(runs),
+        "success_rate": len(good) / len(runs),
+        "routine_sim_s_median": statistics.median(r["sim_s"] for r in good) if good else 0.0,
+        "routine_sim_s_max": max((r["sim_s"] for r in good), default=0.0),
+        "wall_s_median": statistics.median(r["wall_s"] for r in runs),
+        "rtf_median": statistics.median(r["rtf"] for r in runs),
+        "peak_memory_gb_max": max(r["peak_memory_gb"] for r in runs),
+    }
+    report(summary, runs, args.json)
+
+
+if __name__ == "__main__":
+    main()
