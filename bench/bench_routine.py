@@ -62,6 +62,11 @@ def run_one(seed: int | None, extra: bool) -> dict:
          f"report:={out / 'node_a.json'}", f"initial_pose:={start}", "node_a_required:=false"],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
+    for _ in range(300):  # the report's private params need the master up
+        probe = subprocess.run(["rosparam", "get", "/run_id"], env=env, capture_output=True)
+        if probe.returncode == 0:
+            break
+        time.sleep(0.2)
     reporter = subprocess.Popen(
         [sys.executable, "-m", "sim_bridge.routine_report", f"_seed:={seed or ''}",
          f"_output:={out}", f"_node_a_report:={out / 'node_a.json'}", f"_timeout:={RUN_TIMEOUT}"],

@@ -30,6 +30,10 @@ cleanup() {  # SIGTERM: a background job of a script ignores SIGINT
   wait 2>/dev/null || true
 }
 trap cleanup EXIT
+for _ in $(seq 300); do  # the report's private params need the master up
+  rosparam get /run_id >/dev/null 2>&1 && break
+  sleep 0.2
+done
 # Progress: Node A's status lines as they come.
 tail -n +1 -F "$LOG_DIR/routine.log" 2>/dev/null | grep --line-buffered -a '^\[routine' &
 TAIL_PID=$!
