@@ -273,10 +273,10 @@ class PickupDeliveryRoutine:
         return False
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
-        """Survey the table's sides (the current one first, then round it) until ``target``'s
-        tag has been seen."""
+        """Survey the table's sides (the current one first, then clockwise round it: one
+        corner between each) until ``target``'s tag has been seen."""
         start = SIDES.index(self.side or self.config.first_side)
-        for k in (0, 1, 3, 2):
+        for k in range(len(SIDES)):
             if target in self.seen:
                 return
             side = SIDES[(start + k) % 4]
