@@ -33,6 +33,16 @@ MARGIN_M = 0.6
 BGR = {"red": (40, 40, 210), "green": (40, 170, 40), "blue": (210, 80, 30)}
 
 
+def true_poses(truth, catalog) -> dict[int, tuple]:
+    """Each pickable object's ((x, y, z), (w, x, y, z)) from /sim/get_model_state."""
+    poses = {}
+    for tag_id in catalog.pickable_ids:
+        state = truth(model_name=catalog[tag_id].name, relative_entity_name="world")
+        p, q = state.pose.position, state.pose.orientation
+        poses[tag_id] = ((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
+    return poses
+
+
 def judge(scenario, room, catalog, poses: dict[int, tuple]) -> list[dict]:
     """Where each pickable object truly ended: on which delivery table, how far from its
     centre, how tilted; ``correct`` when upright on the table of its colour."""
@@ -137,12 +147,7 @@ def main() -> None:
         time.sleep(0.2)
     rospy.wait_for_service("/sim/get_model_state", timeout=10.0)
     truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
-    poses = {}
-    for tag_id in catalog.pickable_ids:
-        state = truth(model_name=catalog[tag_id].name, relative_entity_name="world")
-        p, q = state.pose.position, state.pose.orientation
-        poses[tag_id] = ((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
-    verdicts = judge(scenario, room, catalog, poses)
+    verdicts = judge(scenario, room, catalog, true_poses(truth, catalog))
     account = json.loads(node_a_report.read_text()) if node_a_report.exists() else {}
     detected = {c: tuple(v) for c, v in account.get("tables", {}).items()}
     true_tables = {t.colour: (t.x, t.y) for t in scenario.delivery_tables}

@@ -14,7 +14,7 @@ import rospy
 import rostest
 from std_msgs.msg import String
 
-from sim_bridge.routine_report import judge
+from sim_bridge.routine_report import judge, true_poses
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.human_order import HumanOrder
@@ -41,12 +41,7 @@ class RoutineTest(unittest.TestCase):
         truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
 
         def poses():
-            found = {}
-            for tag_id in catalog.pickable_ids:
-                state = truth(model_name=catalog[tag_id].name, relative_entity_name="world")
-                p, q = state.pose.position, state.pose.orientation
-                found[tag_id] = ((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
-            return found
+            return true_poses(truth, catalog)
 
         arrivals = []
         deadline = time.monotonic() + timeout

@@ -225,7 +225,7 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.CROSSING:
             yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
             with self._phase("navigation"):
-                self._drive(step.x, step.y, yaw, step.label)
+                self.services.navigate(step.x, step.y, yaw, step.label)
             self.side = self.config.first_side
             return True
         if step.kind is PoseKind.PICKUP:
@@ -302,8 +302,9 @@ class PickupDeliveryRoutine:
             ]
             for k, (cx, cy) in enumerate(points):
                 nx, ny = points[k + 1] if k + 1 < len(points) else (pose.x, pose.y)
-                self._drive(cx, cy, math.atan2(ny - cy, nx - cx), f"crossing {corners[k]}")
-            self._drive(pose.x, pose.y, pose.yaw, label)
+                yaw = math.atan2(ny - cy, nx - cx)
+                self.services.navigate(cx, cy, yaw, f"crossing {corners[k]}")
+            self.services.navigate(pose.x, pose.y, pose.yaw, label)
             self.side = side
 
     # --- extra part --------------------------------------------------------------------------
@@ -318,7 +319,7 @@ class PickupDeliveryRoutine:
             while poses:
                 x, y, yaw = poses.pop(0)
                 try:
-                    self._drive(x, y, yaw, "observation")
+                    self.services.navigate(x, y, yaw, "observation")
                     circles += self.services.scan_circles()
                 except StepError as error:
                     if not alternatives:
@@ -339,12 +340,12 @@ class PickupDeliveryRoutine:
         )
 
     def _leave_table(self) -> None:
-        """From a side of the pick-up table towards the delivery half: round its corners."""
+        """From a side of the pick-up table towards the delivery half: past the first corner
+        on the way east (move_base plans the rest)."""
         if self.side in SIDES and self.side != AWAY:
-            corners = side_route(self.side, AWAY)
-            for corner in corners[:1]:
-                cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
-                self._drive(cx, cy, 0.0, f"crossing {corner}")
+            corner = side_route(self.side, AWAY)[0]
+            cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
+            self.services.navigate(cx, cy, 0.0, f"crossing {corner}")
         self.side = AWAY
 
     # --- delivery ----------------------------------------------------------------------------
@@ -380,7 +381,7 @@ class PickupDeliveryRoutine:
             self._leave_table()
             for pose in poses:
                 try:
-                    self._drive(pose.x, pose.y, pose.yaw, step.label)
+                    self.services.navigate(pose.x, pose.y, pose.yaw, step.label)
                     break
                 except StepError as error:
                     reasons.append(str(error))
@@ -401,9 +402,6 @@ class PickupDeliveryRoutine:
         return True
 
     # --- helpers -----------------------------------------------------------------------------
-    def _drive(self, x: float, y: float, yaw: float, label: str) -> None:
-        self.services.navigate(x, y, yaw, label)
-
     def _entry(self, tag_id: int) -> ObjectReport:
         return next(o for o in self.report.objects if o.id == tag_id)
 
