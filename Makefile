@@ -4,7 +4,7 @@ SHELL := /bin/bash
 ENV := source tools/env.sh &&
 PYTEST_ARGS ?=
 
-.PHONY: help setup test unit rostest lint run clean
+.PHONY: help setup test test-routines unit rostest lint run clean
 
 help:  ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -13,13 +13,16 @@ setup:  ## install apt + pip packages and build the catkin workspace (idempotent
 	@tools/setup.sh
 
 test: setup  ## run every test: pytest unit tests and every rostest (test/*.test)
-	@$(ENV) python -m pytest $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -m "not routine" $(PYTEST_ARGS)
+
+test-routines: setup  ## the full routine on more scenes (test/routine/*.test, ~6 min each)
+	@$(ENV) python -m pytest -m routine $(PYTEST_ARGS)
 
 unit: setup  ## run only the tests that need no ROS master
 	@$(ENV) python -m pytest -m "not ros" $(PYTEST_ARGS)
 
 rostest: setup  ## run only the rostest integration tests
-	@$(ENV) python -m pytest -m ros $(PYTEST_ARGS)
+	@$(ENV) python -m pytest -m "ros and not routine" $(PYTEST_ARGS)
 
 lint: setup  ## ruff
 	@$(ENV) ruff check . && ruff format --check .

@@ -4,9 +4,10 @@ truth while the routine runs, then judges the end state from the ground truth an
 
 Per object: its place in the order, whether Node A says it picked and delivered it, which
 table it truly stands on, its distance from that table's centre and its tilt; the robot's
-path; the tables Node A detected against the true ones; time per phase (Node A's account) and
-in total. It exits 0 only if every object stands upright on the table of its colour. This is
-the simulator's side (it reads the scenario); the routine never sees it.
+path; the tables Node A detected against the true ones; how far each obstacle was pushed and
+every contact of the robot with something it should not touch; time per phase (Node A's
+account) and in total. It exits 0 only if every object stands upright on the table of its
+colour. This is the simulator's side (it reads the scenario); the routine never sees it.
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from std_msgs.msg import String
 
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
-from tiago_routine.srv import GetModelState
+from tiago_routine.srv import GetContacts, GetModelState
 
 UPRIGHT_TILT = math.radians(10.0)  # an object tilted more than this has fallen over
 PIXELS_PER_M = 60
@@ -41,6 +42,30 @@ def true_poses(truth, catalog) -> dict[int, tuple]:
         p, q = state.pose.position, state.pose.orientation
         poses[tag_id] = ((p.x, p.y, p.z), (q.w, q.x, q.y, q.z))
     return poses
+
+
+def obstacle_positions(truth, catalog) -> dict[str, tuple[float, float, float]]:
+    """Each obstacle's (x, y, z) from /sim/get_model_state: what the routine must not knock."""
+    positions = {}
+    for tag_id in catalog.ids:
+        if tag_id not in catalog.pickable_ids:
+            p = truth(model_name=catalog[tag_id].name, relative_entity_name="world").pose.position
+            positions[catalog[tag_id].name] = (p.x, p.y, p.z)
+    return positions
+
+
+def robot_contacts(contacts, catalog) -> list[dict]:
+    """The robot's contacts with anything but the objects it is meant to hold (walls, tables,
+    cones, obstacles), from /sim/get_contacts."""
+    held = {catalog[i].name for i in catalog.pickable_ids}
+    log = contacts(clear=False)
+    return [
+        {"robot": ours, "other": theirs, "first_s": round(first, 2), "steps": steps}
+        for ours, theirs, first, steps in zip(
+            log.robot_bodies, log.other_bodies, log.first_times, log.steps, strict=True
+        )
+        if theirs not in held
+    ]
 
 
 def judge(scenario, room, catalog, poses: dict[int, tuple]) -> list[dict]:
@@ -136,6 +161,9 @@ def main() -> None:
              "wall_s": round(time.monotonic() - began, 1), "status": message.data}
         )  # fmt: skip
 
+    rospy.wait_for_service("/sim/get_model_state", timeout=120.0)
+    truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
+    obstacles_before = obstacle_positions(truth, catalog)
     rospy.Subscriber("/sim/base_pose_ground_truth", Odometry, on_truth, queue_size=20)
     rospy.Subscriber("/node_a/status", String, on_status, queue_size=50)
     while not rospy.is_shutdown():
@@ -145,9 +173,14 @@ def main() -> None:
             statuses.append({"status": f"failed: no end of the routine within {timeout:.0f} s"})
             break
         time.sleep(0.2)
-    rospy.wait_for_service("/sim/get_model_state", timeout=10.0)
-    truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
     verdicts = judge(scenario, room, catalog, true_poses(truth, catalog))
+    moved = {
+        name: round(math.dist(before, after) * 1000, 1)
+        for (name, before), after in zip(
+            obstacles_before.items(), obstacle_positions(truth, catalog).values(), strict=True
+        )
+    }
+    contacts = robot_contacts(rospy.ServiceProxy("/sim/get_contacts", GetContacts), catalog)
     account = json.loads(node_a_report.read_text()) if node_a_report.exists() else {}
     detected = {c: tuple(v) for c, v in account.get("tables", {}).items()}
     true_tables = {t.colour: (t.x, t.y) for t in scenario.delivery_tables}
@@ -176,6 +209,8 @@ def main() -> None:
             if c in true_tables
         },
         "tables_source": account.get("tables_source"),
+        "obstacles_moved_mm": moved,
+        "robot_contacts": contacts,
         "phases": account.get("phases", {}),
         "routine_sim_s": statuses[-1].get("sim_s") if statuses else None,
         "routine_wall_s": round(time.monotonic() - began, 1),
@@ -194,6 +229,9 @@ def main() -> None:
               + (f", {error * 1000:.0f} mm from its centre" if error is not None else "")
               + f", tilt {v['tilt_deg']} deg {'OK' if v['correct'] else 'WRONG'}"
               + (f" ({v['reason']})" if v["reason"] else ""))  # fmt: skip
+    print(f"[report]   obstacles moved (mm): {moved}; robot contacts: "
+          + (", ".join(f"{c['robot']}-{c['other']} at {c['first_s']} s" for c in contacts)
+             or "none"))  # fmt: skip
     for name, phase in report["phases"].items():
         print(f"[report]   {name}: {phase['sim']:.1f} s sim, {phase['wall']:.1f} s wall")
     print(f"[report] -> {out / 'report.json'}, {out / 'routine.png'}")

@@ -40,7 +40,7 @@ EXPECTED = {
         "pose": "geometry_msgs/Pose[]",
         "twist": "geometry_msgs/Twist[]",
     },
-    srv.DetectedObjectsRequest: {"header": HEADER, "is_ready": "bool"},
+    srv.DetectedObjectsRequest: {"header": HEADER, "is_ready": "bool", "expected_ids": "int32[]"},
     srv.DetectedObjectsResponse: {
         "header": HEADER,
         "objects": "tiago_routine/PickUpObject[]",

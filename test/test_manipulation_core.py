@@ -28,7 +28,7 @@ from tiago_routine.operations.manipulation_scene import (
     Detection,
     SceneError,
     SceneSettings,
-    find_delivery_table,
+    find_delivery_tables,
     find_table_column,
     pick_scene,
 )
@@ -287,10 +287,28 @@ def test_delivery_table_found_in_a_noisy_arc():
     arc = np.column_stack([0.75 + 0.21 * np.cos(angles), 0.02 + 0.21 * np.sin(angles)])
     wall = np.column_stack([np.full(40, 3.0), np.linspace(-1, 1, 40)])
     points = np.vstack([arc + rng.normal(0, 0.005, arc.shape), wall])
-    circle = find_delivery_table(points, 0.21, SceneSettings())
+    (circle,) = find_delivery_tables(points, 0.21, SceneSettings())
     assert math.hypot(circle.x - 0.75, circle.y - 0.02) < 0.01
     with pytest.raises(SceneError, match="no delivery table"):
-        find_delivery_table(wall, 0.21, SceneSettings())
+        find_delivery_tables(wall, 0.21, SceneSettings())
+
+
+def test_the_table_straight_ahead_is_chosen_over_a_nearer_neighbour_beside():
+    """As Node A stood at the green table in a run: blue 0.71 m away on the left."""
+    angles = np.linspace(0, math.tau, 90, endpoint=False)
+
+    def seen_arc(cx, cy):  # the half facing the robot
+        arc = np.column_stack([cx + 0.21 * np.cos(angles), cy + 0.21 * np.sin(angles)])
+        return arc[np.hypot(*arc.T) < math.hypot(cx, cy)]
+
+    beside, ahead = seen_arc(0.06, 0.71), seen_arc(0.75, 0.0)
+    order = np.argsort(
+        np.arctan2(np.vstack([ahead, beside])[:, 1], np.vstack([ahead, beside])[:, 0])
+    )
+    points = np.vstack([ahead, beside])[order]  # scan order: by bearing
+    first, second = find_delivery_tables(points, 0.21, SceneSettings())
+    assert math.hypot(first.x - 0.75, first.y) < 0.01
+    assert math.hypot(second.x - 0.06, second.y - 0.71) < 0.01
 
 
 def test_table_column_found_among_walls_and_round_tables():

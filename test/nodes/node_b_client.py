@@ -116,6 +116,29 @@ class NodeBTest(unittest.TestCase):
         self.assertIn("not found after the head sweep", response.message)
         self.assertIn(str(self.occluded_id), response.message)
 
+    def test_asking_for_one_id_ends_the_sweep_when_it_is_seen(self):
+        if not self.expect_camera or self.occluded_id is not None:
+            self.skipTest("camera off, or a scene made for the occlusion test")
+        dx, dy, yaw = SIDES[0]
+        self.place_robot(7.825 + dx, -2.983 + dy, math.radians(yaw))
+        began = rospy.Time.now()
+        full = self.detect(is_ready=True)
+        full_s = (rospy.Time.now() - began).to_sec()
+        returned = [o.object_id for o in full.objects] + [o.obstacle_id for o in full.obstacles]
+        self.assertTrue(returned, full.message)
+        began = rospy.Time.now()
+        one = self.detect(is_ready=True, expected_ids=[returned[0]])
+        one_s = (rospy.Time.now() - began).to_sec()
+        self.assertEqual(one.message, "")
+        seen = [o.object_id for o in one.objects] + [o.obstacle_id for o in one.obstacles]
+        self.assertIn(returned[0], seen)
+        self.assertLess(one_s, full_s, f"one id {one_s:.1f} s, every id {full_s:.1f} s (sim)")
+
+    def test_an_unknown_expected_id_is_refused_with_a_reason(self):
+        response = self.detect(is_ready=True, expected_ids=[2, 99])
+        self.assertEqual((list(response.objects), list(response.obstacles)), ([], []))
+        self.assertIn("unknown expected ids [99]", response.message)
+
     def test_not_ready_answers_at_once(self):
         response = self.detect(is_ready=False)
         self.assertEqual(list(response.objects), [])

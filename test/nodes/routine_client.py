@@ -2,7 +2,7 @@
 """rostest node: the whole routine. Waits for Node A's last status while watching the ground
 truth, then asserts that every object stands upright on the delivery table of its colour,
 that they arrived there in the human node's order, and (extra part) that the tables Node A
-found are within 5 cm of the true ones."""
+found are within 5 cm of the true ones, and that no obstacle was pushed 5 cm or more."""
 
 import json
 import math
@@ -14,13 +14,14 @@ import rospy
 import rostest
 from std_msgs.msg import String
 
-from sim_bridge.routine_report import judge, true_poses
+from sim_bridge.routine_report import judge, obstacle_positions, true_poses
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.human_order import HumanOrder
 from tiago_routine.srv import GetModelState
 
 TABLE_TOLERANCE = 0.05  # m between a detected delivery table and the true one
+PUSH_TOLERANCE = 0.05  # m an obstacle may be nudged (a knocked one moves far more)
 POLL_S = 1.0  # wall s between ground-truth samples
 
 
@@ -43,6 +44,7 @@ class RoutineTest(unittest.TestCase):
         def poses():
             return true_poses(truth, catalog)
 
+        obstacles_before = obstacle_positions(truth, catalog)
         arrivals = []
         deadline = time.monotonic() + timeout
         while not (statuses and statuses[-1].startswith(("finished", "failed"))):
@@ -71,6 +73,9 @@ class RoutineTest(unittest.TestCase):
                 error = math.hypot(x - table.x, y - table.y)
                 self.assertLess(error, TABLE_TOLERANCE, f"{table.colour} table {error:.3f} m off")
         rospy.loginfo("routine test: phases %s", account["phases"])
+        for name, after in obstacle_positions(truth, catalog).items():
+            pushed = math.dist(after, obstacles_before[name])
+            self.assertLess(pushed, PUSH_TOLERANCE, f"{name} pushed {pushed:.3f} m")
 
 
 if __name__ == "__main__":

@@ -143,9 +143,9 @@ class RosServices:
         except RuntimeError as error:
             raise StepError(f"obstacles detector: {error}") from error
 
-    def detect(self) -> Detections:
+    def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections:
         try:
-            response = self.detector(is_ready=True)
+            response = self.detector(is_ready=True, expected_ids=list(expected_ids))
         except rospy.ServiceException as error:
             raise StepError(f"{DETECTION_SERVICE} failed: {error}") from error
         positions = {}

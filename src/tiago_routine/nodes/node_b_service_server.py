@@ -1,6 +1,7 @@
 """NodeBServiceServer: ``/detected_objects`` (DetectedObjects.srv), the original's Node B.
 
-On ``is_ready`` it runs ObjectsDetector and answers with the objects (ids 1-3) and obstacles
+On ``is_ready`` it runs ObjectsDetector (sweeping while one of the request's
+``expected_ids`` is missing) and answers with the objects (ids 1-3) and obstacles
 (the rest) in base_footprint; ``message`` says why a list is short or empty (camera down,
 nothing seen, ids not found). It never hangs: every wait inside is bounded.
 Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``,
@@ -73,9 +74,16 @@ class NodeBServiceServer:
         if not request.is_ready:
             response.message = "not ready (is_ready: false): nothing detected"
             return response
+        unknown = sorted(set(request.expected_ids) - set(self.catalog.ids))
+        if unknown:
+            response.message = (
+                f"unknown expected ids {unknown}; known ids: {list(self.catalog.ids)}"
+            )
+            rospy.logerr("node_b: %s", response.message)
+            return response
         with self._busy:
             try:
-                result = self._get_detector().detect()
+                result = self._get_detector().detect(tuple(request.expected_ids))
             except TiagoRoutineError as error:
                 response.message = f"detection failed: {error}"
                 rospy.logerr("node_b: %s", response.message)

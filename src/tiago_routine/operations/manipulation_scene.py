@@ -148,31 +148,32 @@ def pick_scene(
     return objects
 
 
-def find_delivery_table(
+def find_delivery_tables(
     points: np.ndarray, radius: float, settings: SceneSettings, gap: float = 0.1
-) -> Circle:
-    """The nearest circle of about ``radius`` among the laser points (base_footprint, scan
-    order) within the search band in front of the robot."""
-    best = None
+) -> list[Circle]:
+    """The circles of about ``radius`` among the laser points (base_footprint, scan order)
+    within the search band in front of the robot, the one most nearly straight ahead first
+    (the table to place on: Node A stands facing it; a neighbour may be nearer, beside)."""
+    found = []
     for cluster in _clusters_ahead(points, settings, gap, 5):
         circle = fit_circle(cluster)
-        if abs(circle.radius - radius) > RADIUS_TOLERANCE or circle.rms > 0.02:
-            continue
-        if best is None or np.hypot(circle.x, circle.y) < np.hypot(best.x, best.y):
-            best = circle
-    if best is None:
+        if abs(circle.radius - radius) <= RADIUS_TOLERANCE and circle.rms <= 0.02:
+            found.append(circle)
+    if not found:
         near, far = settings.laser_search
         raise SceneError(
             f"no delivery table (r {radius:.2f} m) in the scan between {near} and {far} m ahead"
         )
-    return best
+    return sorted(found, key=lambda c: abs(math.atan2(c.y, c.x)))
 
 
-def delivery_scene(circle: Circle, radius: float, height: float, padding: float) -> CollisionObject:
-    """The delivery table as a cylinder from the floor to its top (its known radius, at the
+def delivery_scene(
+    circle: Circle, radius: float, height: float, padding: float, name: str = DELIVERY_TABLE
+) -> CollisionObject:
+    """A delivery table as a cylinder from the floor to its top (its known radius, at the
     centre the laser found)."""
     return CollisionObject(
-        DELIVERY_TABLE, "cylinder", (radius + padding, height / 2), (circle.x, circle.y, height / 2)
+        name, "cylinder", (radius + padding, height / 2), (circle.x, circle.y, height / 2)
     )
 
 

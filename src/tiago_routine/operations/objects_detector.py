@@ -76,11 +76,11 @@ class ObjectsDetector:
         self.catalog = catalog
         self.settings = settings or DetectionSettings()
 
-    def detect(self) -> DetectionResult:
-        """Look, gather, sweep if something expected is missing, fuse; never raises for
-        'nothing seen' (the result's message says why)."""
+    def detect(self, expected_ids: tuple[int, ...] = ()) -> DetectionResult:
+        """Look, gather, sweep while an expected id (``expected_ids``, else the settings')
+        is missing, fuse; never raises for 'nothing seen' (the result's message says why)."""
         settings = self.settings
-        expected = set(settings.expected_ids or self.catalog.ids)
+        expected = set(expected_ids or settings.expected_ids or self.catalog.ids)
         frames, stamp, received = [], None, 0
         arrays: list[AprilTagDetectionArray] = []
         arrived = threading.Event()

@@ -38,12 +38,13 @@ from tiago_routine.operations.grasps import (
 )
 from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, solve_ik
 from tiago_routine.operations.manipulation_scene import (
+    DELIVERY_TABLE,
     PICK_TABLE,
     Detection,
     SceneSettings,
     collision_object,
     delivery_scene,
-    find_delivery_table,
+    find_delivery_tables,
     find_table_column,
     object_name,
     pick_scene,
@@ -388,13 +389,19 @@ class ObjectsManipulator:
         spec = self.held.spec
         name = object_name(spec)
         self.feedback("planning")
-        circle = find_delivery_table(self.arm.scan_points(), c.delivery_radius, c.scene)
-        table = delivery_scene(
-            circle, c.delivery_radius, c.delivery_height, c.scene.delivery_padding
-        )
+        # The table straight ahead is the one to place on; its neighbours are obstacles.
+        circles = find_delivery_tables(self.arm.scan_points(), c.delivery_radius, c.scene)
+        names = [DELIVERY_TABLE] + [f"{DELIVERY_TABLE}_{k}" for k in range(1, len(circles))]
+        tables = {
+            name: delivery_scene(
+                seen, c.delivery_radius, c.delivery_height, c.scene.delivery_padding, name
+            )
+            for name, seen in zip(names, circles, strict=True)
+        }
+        circle, table = circles[0], tables[DELIVERY_TABLE]
         start = self._current()
         finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
-        scene = PlanningScene({table.name: table})
+        scene = PlanningScene(dict(tables))
         held_model = self._arm_model(PlanningScene(), finger)
         scene.attach(
             _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
@@ -418,7 +425,7 @@ class ObjectsManipulator:
                 to_above = self._plan(planner, safe, above_q, "moving above the delivery table")
                 # Touching down is the point of the descent.
                 lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
-                placed = PlanningScene({table.name: table})
+                placed = PlanningScene(dict(tables))
                 placed.add(collision_object(spec, release.compose(self.held.object_in_tool), 0.0))
                 open_planner = self._planner(placed, c.gripper_open)
                 back = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])

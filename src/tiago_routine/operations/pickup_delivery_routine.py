@@ -61,7 +61,7 @@ class Detections:
 class RoutineServices(Protocol):
     def navigate(self, x: float, y: float, yaw: float, label: str) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
-    def detect(self) -> Detections: ...
+    def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
     def pick(self, target: int, detections: Detections) -> None: ...
     def place(self, target: int) -> None: ...
     def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
@@ -284,11 +284,15 @@ class PickupDeliveryRoutine:
             view = pick_approach(table, table.x, table.y, self.services.wall_clearance, side)
             self.services.status(f"{entry.name}: looking for it from the {side} side")
             self._go_to_side(side, view, f"survey {side}")
-            with self._phase("detection"):
-                detections = self.services.detect()
+            with self._phase("detection"):  # Node B sweeps for the objects still unseen
+                detections = self.services.detect(self._unseen())
             self._remember(detections)
         if target not in self.seen:
             raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
+
+    def _unseen(self) -> tuple[int, ...]:
+        """The objects still to pick whose tags have not been seen yet."""
+        return tuple(o.id for o in self.report.objects if not o.picked and o.id not in self.seen)
 
     def _remember(self, detections: Detections) -> None:
         self.seen.update(detections.positions)

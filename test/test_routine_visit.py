@@ -1,0 +1,220 @@
+"""Node A's routine (PickupDeliveryRoutine) on a scripted lab, no ROS: the survey, the order
+of the visit, the recoveries (pick retries, delivery and observation pose alternatives) and
+what the report says when a step cannot be done.
+
+The lab plays the services: detection sees the objects on the side of the pick-up table the
+robot stands at, a pick or a navigation goal fails when the test says so, placing puts the
+held object on the table the robot faces."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.operations.approach_poses import nearest_side
+from tiago_routine.operations.pickup_delivery_routine import (
+    Detections,
+    PickupDeliveryRoutine,
+    RoutineConfig,
+    StepError,
+)
+from tiago_routine.util.circle import Circle
+from tiago_routine.util.paths import config_file
+
+CONFIG = yaml.safe_load(config_file("routine.yaml").read_text())
+ROOM = yaml.safe_load(config_file("room.yaml").read_text())
+ROUTINE = RoutineConfig.from_config(CONFIG, ROOM)
+CATALOG = load_catalog()
+OBJECTS = {1: (8.10, -2.65), 2: (7.77, -3.34), 3: (7.52, -2.66)}  # the default scene
+TABLES = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.587, -0.354)}
+CONES = [(7.38, -0.77), (11.83, -3.07)]
+ROBOT_RADIUS = 0.275
+
+
+class Lab:
+    """The services Node A uses, scripted: ``fail_picks[id]`` picks of that object fail,
+    goals near a point in ``blocked`` are aborted."""
+
+    def __init__(self, fail_picks=None, blocked=()):
+        self.objects = dict(OBJECTS)
+        self.fail_picks = dict(fail_picks or {})
+        self.blocked = list(blocked)
+        self.pose = (0.0, 0.0, 0.0)
+        self.route: list[tuple[float, float]] = [(0.0, 0.0)]
+        self.held: int | None = None
+        self.placed: list[tuple[int, str]] = []  # (id, colour of the table it went on)
+        self.place_poses: list[tuple[float, float]] = []
+        self.statuses: list[str] = []
+        self.asked: list[tuple[int, ...]] = []  # each detection's expected ids
+        self.clock = 0.0
+
+    def navigate(self, x, y, yaw, label):
+        self.clock += 10.0
+        if any(math.hypot(x - bx, y - by) < 0.05 for bx, by in self.blocked):
+            raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
+        self.pose = (x, y, yaw)
+        self.route.append((x, y))
+
+    def _facing_pick_table(self) -> str | None:
+        table = ROUTINE.table
+        x, y, yaw = self.pose
+        side = nearest_side(table, x, y)
+        facing = math.atan2(table.y - y, table.x - x)
+        near = max(abs(x - table.x), abs(y - table.y)) < table.half + table.stand_off + 0.05
+        return side if near and abs(math.remainder(yaw - facing, math.tau)) < 1.0 else None
+
+    def detect(self, expected_ids=()):
+        self.clock += 5.0
+        self.asked.append(tuple(expected_ids))
+        side = self._facing_pick_table()
+        seen = {
+            tag_id: position
+            for tag_id, position in self.objects.items()
+            if side and nearest_side(ROUTINE.table, *position) == side
+        }
+        return Detections(raw=None, positions=seen, message="" if seen else "no tags seen")
+
+    def pick(self, target, detections):
+        self.clock += 30.0
+        assert target in detections.positions and self.held is None
+        if self.fail_picks.get(target, 0) > 0:
+            self.fail_picks[target] -= 1
+            raise StepError("no grasp candidate could be executed")
+        self.held = target
+        del self.objects[target]
+
+    def place(self, target):
+        self.clock += 20.0
+        assert self.held == target
+        x, y, yaw = self.pose
+        colour, (tx, ty) = min(TABLES.items(), key=lambda t: math.dist(t[1], (x, y)))
+        reach = ROUTINE.delivery_stand_off
+        ahead = (x + reach * math.cos(yaw), y + reach * math.sin(yaw))
+        assert math.dist(ahead, (tx, ty)) < 0.05, f"placing beside the {colour} table"
+        self.placed.append((target, colour))
+        self.place_poses.append((x, y))
+        self.held = None
+
+    def scan_circles(self):
+        radius = ROOM["delivery_table"]["radius"]
+        cones = [Circle(x, y, ROOM["cone"]["radius"]) for x, y in CONES]
+        return [Circle(x, y, radius) for x, y in TABLES.values()] + cones
+
+    def detect_tables(self, circles):
+        found = {}
+        for colour, (x, y) in TABLES.items():
+            found[colour] = next(c for c in circles if math.dist((c.x, c.y), (x, y)) < 0.05)
+        return found
+
+    def wall_clearance(self, x, y):
+        return 10.0
+
+    def status(self, text):
+        self.statuses.append(text)
+
+    def sim_time(self):
+        return self.clock
+
+
+def run(lab: Lab, order=(2, 3, 1), extra=True):
+    routine = PickupDeliveryRoutine(lab, ROUTINE, CATALOG, extra, clock=lambda: lab.clock)
+    return routine.run(list(order))
+
+
+def distance_to_table_top(x: float, y: float) -> float:
+    table = ROUTINE.table
+    dx = max(abs(x - table.x) - table.half, 0.0)
+    dy = max(abs(y - table.y) - table.half, 0.0)
+    return math.hypot(dx, dy)
+
+
+def test_every_object_is_delivered_in_order_to_its_colour():
+    lab = Lab()
+    report = run(lab)
+    assert report.delivered == 3 and report.error == ""
+    assert lab.placed == [(2, "green"), (3, "red"), (1, "blue")]
+    assert report.tables_source == "extra part"
+    assert [o.pick_attempts for o in report.objects] == [1, 1, 1]
+    # The triangle stands at the south edge: the survey goes clockwise from the north side.
+    looked = [s.split("from the ")[1] for s in lab.statuses if "looking for it" in s]
+    assert looked == ["north side", "east side", "south side"]
+    # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for all.
+    assert lab.asked[:4] == [(2, 3, 1), (2,), (2,), ()]
+    steps = report.steps
+    assert steps.index("*P1") < steps.index("*O1") < steps.index("*D1") < steps.index("*P2")
+    assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
+    assert sum("extra part: looking" in s for s in lab.statuses) == 1
+    assert set(report.phases) >= {"navigation", "detection", "pick", "observation", "place"}
+
+
+def test_no_leg_of_the_route_crosses_the_pick_up_table():
+    lab = Lab()
+    run(lab, order=(2, 1, 3))
+    for (ax, ay), (bx, by) in zip(lab.route, lab.route[1:], strict=False):
+        for t in np.linspace(0.0, 1.0, 200):
+            x, y = ax + t * (bx - ax), ay + t * (by - ay)
+            if math.dist((x, y), (ax, ay)) > 4.0 and math.dist((x, y), (bx, by)) > 4.0:
+                continue  # long legs to and from the delivery half are move_base's to plan
+            assert distance_to_table_top(x, y) > ROBOT_RADIUS, (
+                f"leg ({ax:.2f}, {ay:.2f}) -> ({bx:.2f}, {by:.2f}) crosses the table"
+            )
+
+
+def test_a_failed_pick_is_retried_after_a_new_detection():
+    lab = Lab(fail_picks={3: 1})
+    report = run(lab)
+    assert report.delivered == 3
+    red = next(o for o in report.objects if o.id == 3)
+    assert red.pick_attempts == 2 and red.reason == ""
+
+
+def test_an_object_that_cannot_be_picked_is_reported_and_the_routine_goes_on():
+    lab = Lab(fail_picks={3: ROUTINE.pick_attempts})
+    report = run(lab)
+    red = next(o for o in report.objects if o.id == 3)
+    assert (red.picked, red.delivered) == (False, False)
+    assert "no grasp candidate" in red.reason
+    assert lab.placed == [(2, "green"), (1, "blue")]
+    assert report.delivered == 2
+    assert any("red_cube cannot be picked" in s for s in lab.statuses)
+
+
+def test_an_unreachable_delivery_pose_gives_way_to_the_next_best():
+    probe = Lab()
+    run(probe, order=(1, 2, 3))
+    lab = Lab(blocked=[probe.place_poses[0]])  # the best pose at the blue table
+    report = run(lab, order=(1, 2, 3))
+    assert report.delivered == 3
+    assert lab.placed[0] == (1, "blue")
+    assert math.dist(lab.place_poses[0], probe.place_poses[0]) > 0.3
+
+
+def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
+    x, y, _ = ROUTINE.observation[0]
+    lab = Lab(blocked=[(x, y)])
+    report = run(lab)
+    assert report.delivered == 3
+    assert any("observation pose unreachable" in s for s in lab.statuses)
+    ax, ay, _ = ROUTINE.observation_alternatives[0]
+    assert (pytest.approx(ax), pytest.approx(ay)) in [(px, py) for px, py in lab.route]
+
+
+def test_without_the_extra_part_the_tables_come_from_config():
+    lab = Lab()
+    report = run(lab, extra=False)
+    assert report.delivered == 3
+    assert report.tables_source == "config"
+    assert not any(step.lstrip("*~").startswith("O") for step in report.steps)
+
+
+def test_a_blocked_corridor_stops_the_routine_with_the_reason():
+    x, y, _ = ROUTINE.corridor_exit
+    lab = Lab(blocked=[(x, y)])
+    report = run(lab)
+    assert report.delivered == 0 and lab.placed == []
+    assert "goal in collision" in report.error
+    assert lab.statuses[-1].startswith("stopped:")
