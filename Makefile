@@ -4,7 +4,7 @@ SHELL := /bin/bash
 ENV := source tools/env.sh &&
 PYTEST_ARGS ?=
 
-.PHONY: help setup test test-routines unit rostest lint run clean
+.PHONY: help setup test test-routines unit rostest lint run bench clean
 
 help:  ## list the targets
 	@grep -E '^[a-z]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | expand -t 12
@@ -29,6 +29,9 @@ lint: setup  ## ruff
 
 run: setup  ## the whole routine headless, then its report (SEED= EXTRA= ORDER= RTF=)
 	@$(ENV) tools/run.sh
+
+bench: setup  ## every benchmark on fixed seeds -> bench/results/latest.{json,md} (ONLY= ROUTINE_SEEDS=)
+	@$(ENV) python bench/run_all.py $(if $(ONLY),--only $(ONLY)) $(if $(ROUTINE_SEEDS),--routine-seeds $(ROUTINE_SEEDS))
 
 clean:  ## remove the catkin workspace (the venv stays)
 	@source tools/paths.sh && echo "removing $$TR_WS" && rm -rf "$$TR_WS"

@@ -1,6 +1,7 @@
 """The whole routine over seeds: success (all three delivered upright on the table of their
-colour, ground truth), routine time in sim and wall seconds, achieved real-time factor, and the
-peak memory of the whole stack (the sum of every process's resident set, sampled each second).
+colour, ground truth), routine time in sim and wall seconds, achieved real-time factor, the
+peak memory of the whole stack (the sum of every process's resident set, sampled each second),
+the furthest an obstacle was pushed and the runs where the robot touched something.
 
 Each run is ``make run``'s: pickup_delivery_routine.launch plus sim_bridge.routine_report, on
 its own master.  python bench/bench_routine.py --seeds 10   (0 = the default scene)"""
@@ -90,6 +91,8 @@ def run_one(seed: int | None, extra: bool) -> dict:
         "rtf": round(sim / wall, 3) if wall else 0.0,
         "peak_memory_gb": round(peak / 1e9, 3),
         "objects": [(o["name"], o["correct"], o["reason"]) for o in data.get("objects", [])],
+        "obstacle_pushed_max_mm": max(data.get("obstacles_moved_mm", {}).values(), default=0.0),
+        "robot_contacts": [f"{c['robot']}-{c['other']}" for c in data.get("robot_contacts", [])],
         "output": str(out),
     }
 
@@ -115,6 +118,8 @@ def main() -> None:
         "wall_s_median": statistics.median(r["wall_s"] for r in runs),
         "rtf_median": statistics.median(r["rtf"] for r in runs),
         "peak_memory_gb_max": max(r["peak_memory_gb"] for r in runs),
+        "obstacle_pushed_max_mm": max(r["obstacle_pushed_max_mm"] for r in runs),
+        "runs_with_robot_contacts": sum(bool(r["robot_contacts"]) for r in runs),
     }
     report(summary, runs, args.json)
 

@@ -59,6 +59,7 @@ DETECTION_SERVICE = "/detected_objects"
 NAVIGATION_ACTION = "/navigation"
 MANIPULATION_ACTION = "/object_manipulation"
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
+SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
 
 
 class StartError(TiagoRoutineError):
@@ -190,11 +191,17 @@ class RosServices:
         except TiagoRoutineError as error:
             raise StepError(str(error)) from error
 
-    @staticmethod
-    def _run(client, goal, timeout: float) -> tuple[int, str]:
-        """Send, wait (wall-bounded: sim time can stop), cancel on time-out."""
+    def _run(self, client, goal, timeout: float) -> tuple[int, str]:
+        """Wait for the server (a respawned one comes back), send, wait (wall-bounded: sim
+        time can stop), cancel on time-out; a server that goes away mid-goal (its status
+        topic loses its publisher) ends the goal at once."""
+        name = client.action_client.ns
+        start = float(self.timeouts["start"])
+        if not client.wait_for_server(rospy.Duration(start)):
+            return GoalStatus.ABORTED, f"no {name} action server within {start:.0f} s"
         client.send_goal(goal)
         deadline = time.monotonic() + timeout
+        lost_since = None
         while not client.wait_for_result(rospy.Duration(0.5)):
             if rospy.is_shutdown():
                 client.cancel_goal()
@@ -202,6 +209,13 @@ class RosServices:
             if time.monotonic() > deadline:
                 client.cancel_goal()
                 return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
+            if client.action_client.status_sub.get_num_connections() == 0:
+                lost_since = lost_since or time.monotonic()
+                if time.monotonic() - lost_since > SERVER_LOST_S:
+                    client.stop_tracking_goal()
+                    return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
+            else:
+                lost_since = None
         return client.get_state(), client.get_goal_status_text()
 
     def order(self, attempts: int, valid_ids: set[int]) -> list[int]:

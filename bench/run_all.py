@@ -1,0 +1,89 @@
+"""`make bench`: every benchmark on fixed seeds, one after the other (they share two cores:
+running them together would spoil each other's figures), then one summary.
+
+Writes each bench's figures to ``bench/results/<name>.json`` and all of them to
+``bench/results/latest.json`` and ``bench/results/latest.md`` (a Markdown table, as the
+README shows). ``--only routine manipulation`` runs a subset; ``--routine-seeds N`` sets the
+routine's seed count (each run is several minutes).
+
+    python bench/run_all.py [--only NAME ...] [--routine-seeds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import subprocess
+import sys
+import time
+from datetime import UTC, datetime
+from pathlib import Path
+
+BENCH_DIR = Path(__file__).resolve().parent
+RESULTS = BENCH_DIR / "results"
+# name -> arguments: fixed seeds and durations, so that runs compare.
+BENCHES = {
+    "bridge": ["--seconds", "15"],
+    "world": ["--seconds", "20"],
+    "perception": ["--seeds", "10"],
+    "node_b": ["--seeds", "10"],
+    "navigation": ["--laps", "2"],
+    "manipulation": ["--seeds", "10"],
+    "routine": ["--seeds", "10"],
+}
+BENCH_TIMEOUT_S = 4 * 3600.0
+
+
+def run(name: str, arguments: list[str]) -> dict:
+    out = RESULTS / f"{name}.json"
+    out.unlink(missing_ok=True)
+    began = time.monotonic()
+    command = [sys.executable, str(BENCH_DIR / f"bench_{name}.py"), *arguments, "--json", str(out)]
+    print(f"[bench] {name}: {' '.join(command[1:])}", flush=True)
+    try:
+        code = subprocess.run(command, timeout=BENCH_TIMEOUT_S, check=False).returncode
+    except subprocess.TimeoutExpired:
+        code = "timeout"
+    wall = round(time.monotonic() - began, 1)
+    summary = json.loads(out.read_text())["summary"] if out.exists() else {}
+    return {"exit": code, "wall_s": wall, "arguments": arguments, "summary": summary}
+
+
+def markdown(results: dict, stamp: str) -> str:
+    lines = [
+        f"Benchmarks of {stamp} ({platform.node()}, {platform.machine()}; `make bench`)",
+        "",
+        "| bench | figure | value |",
+        "|---|---|---|",
+    ]
+    for name, result in results.items():
+        if not result["summary"]:
+            lines.append(f"| {name} | (no figures: exit {result['exit']}) | |")
+        for key, value in result["summary"].items():
+            shown = f"{value:.3f}" if isinstance(value, float) else value
+            lines.append(f"| {name} | {key} | {shown} |")
+        lines.append(f"| {name} | bench wall time (s) | {result['wall_s']} |")
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--only", nargs="*", choices=sorted(BENCHES), help="these benches")
+    parser.add_argument("--routine-seeds", type=int, help="the routine bench's seed count")
+    args = parser.parse_args()
+    benches = {k: list(v) for k, v in BENCHES.items() if not args.only or k in args.only}
+    if args.routine_seeds and "routine" in benches:
+        benches["routine"] = ["--seeds", str(args.routine_seeds)]
+    RESULTS.mkdir(exist_ok=True)
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    results = {name: run(name, arguments) for name, arguments in benches.items()}
+    (RESULTS / "latest.json").write_text(json.dumps({"date": stamp, "benches": results}, indent=2))
+    table = markdown(results, stamp)
+    (RESULTS / "latest.md").write_text(table)
+    print(table)
+    sys.exit(0 if all(r["exit"] == 0 for r in results.values()) else 1)
+
+
+if __name__ == "__main__":
+    main()
