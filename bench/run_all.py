@@ -35,6 +35,17 @@ BENCHES = {
 BENCH_TIMEOUT_S = 4 * 3600.0
 
 
+def flatten(figures: dict, prefix: str = "") -> dict:
+    """Nested figures as ``group.figure``: value; per-run lists left out."""
+    flat = {}
+    for key, value in figures.items():
+        if isinstance(value, dict):
+            flat.update(flatten(value, f"{prefix}{key}."))
+        elif not isinstance(value, list):
+            flat[f"{prefix}{key}"] = value
+    return flat
+
+
 def run(name: str, arguments: list[str]) -> dict:
     out = RESULTS / f"{name}.json"
     out.unlink(missing_ok=True)
@@ -46,7 +57,8 @@ def run(name: str, arguments: list[str]) -> dict:
     except subprocess.TimeoutExpired:
         code = "timeout"
     wall = round(time.monotonic() - began, 1)
-    summary = json.loads(out.read_text())["summary"] if out.exists() else {}
+    data = json.loads(out.read_text()) if out.exists() else {}
+    summary = flatten(data.get("summary", data))
     return {"exit": code, "wall_s": wall, "arguments": arguments, "summary": summary}
 
 

@@ -41,6 +41,7 @@ recovery:
   human_attempts: 3  # asks for a valid order
 timeouts:  # wall s
   start: 60.0  # for each service and action server at start
+  human: 10.0  # for each answer of the human node
   navigation: 400.0
   manipulation: 300.0
   detection: 120.0

@@ -1,9 +1,16 @@
 """Unit tests of the human node's ordering logic (no ROS)."""
 
+import time
+
 import pytest
 
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
-from tiago_routine.operations.human_order import HumanOrder, parse_order
+from tiago_routine.operations.human_order import (
+    HumanOrder,
+    ask_valid_order,
+    order_problem,
+    parse_order,
+)
 
 IDS = (1, 2, 3)
 
@@ -65,3 +72,46 @@ def test_parse_order(text, expected):
 def test_parse_order_rejects_non_integers(bad):
     with pytest.raises(InvalidOrderError, match="order must be"):
         parse_order(bad)
+
+
+@pytest.mark.parametrize(
+    ("ids", "problem"),
+    [
+        ([3, 1, 2], ""),
+        ([], "an empty order"),
+        ([1, 2, 9], "unknown ids [9]"),
+        ([1, 1, 2], "ids [1] more than once"),
+        ([1, 2], "ids [3] missing"),
+    ],
+)
+def test_order_problem_names_what_is_wrong(ids, problem):
+    found = order_problem(ids, (1, 2, 3))
+    assert (found == "") if not problem else (problem in found)
+
+
+def test_bad_answers_are_asked_again_then_refused_with_every_reason():
+    answers = iter([[1, 1, 2], [1, 2, 9], [2, 3, 1]])
+    assert ask_valid_order(lambda: next(answers), (1, 2, 3), 3, 1.0) == [2, 3, 1]
+    answers = iter([[1, 1, 2], [1, 2, 9], []])
+    with pytest.raises(InvalidOrderError) as error:
+        ask_valid_order(lambda: next(answers), (1, 2, 3), 3, 1.0)
+    for reason in ("ask 1: ids [1] more than once", "ask 2: unknown ids [9]", "ask 3: an empty"):
+        assert reason in str(error.value)
+
+
+def test_a_human_node_that_never_answers_is_timed_out():
+    def hang():
+        time.sleep(5.0)
+
+    began = time.monotonic()
+    with pytest.raises(InvalidOrderError, match=r"ask 2: no answer within 0\.2 s"):
+        ask_valid_order(hang, (1, 2, 3), 2, 0.2)
+    assert time.monotonic() - began < 1.0
+
+
+def test_a_failing_service_is_a_reason_not_a_crash():
+    def fail():
+        raise TiagoRoutineError("/human_objects_srv failed: connection refused")
+
+    with pytest.raises(InvalidOrderError, match="connection refused"):
+        ask_valid_order(fail, (1, 2, 3), 1, 1.0)

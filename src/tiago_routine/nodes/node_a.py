@@ -26,7 +26,7 @@ from actionlib_msgs.msg import GoalStatus
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import String
 
-from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
     NavigationAction,
@@ -38,6 +38,7 @@ from tiago_routine.operations.delivery_tables_detector import (
     DeliveryTablesDetector,
     TablesSettings,
 )
+from tiago_routine.operations.human_order import ask_valid_order
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.pickup_delivery_routine import (
     Detections,
@@ -66,6 +67,35 @@ class StartError(TiagoRoutineError):
     """A server Node A needs did not come up."""
 
 
+def wait_for_service(name: str, kind, timeout: float) -> rospy.ServiceProxy:
+    rospy.loginfo("node_a: waiting for %s", name)
+    try:
+        rospy.wait_for_service(name, timeout=timeout)
+    except rospy.ROSException as error:
+        raise StartError(f"no {name} service after {timeout} s") from error
+    return rospy.ServiceProxy(name, kind)
+
+
+def human_order(config: dict, valid_ids) -> list[int]:
+    """The human node's order of all objects, validated, asked again when invalid."""
+    timeouts = config["timeouts"]
+    human = wait_for_service(HUMAN_SERVICE, Objs, float(timeouts["start"]))
+
+    def ask() -> list[int]:
+        try:
+            return list(human(ready=True, all_objs=True).ids)
+        except rospy.ServiceException as error:
+            raise TiagoRoutineError(f"{HUMAN_SERVICE} failed: {error}") from error
+
+    return ask_valid_order(
+        ask,
+        valid_ids,
+        int(config["recovery"]["human_attempts"]),
+        float(timeouts["human"]),
+        lambda reason: rospy.logwarn("node_a: %s; asking again", reason),
+    )
+
+
 class RosServices:
     """RoutineServices over ROS: the proxy's clients."""
 
@@ -75,8 +105,7 @@ class RosServices:
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
-        self.human = self._service(HUMAN_SERVICE, Objs, start)
-        self.detector = self._service(DETECTION_SERVICE, DetectedObjects, start)
+        self.detector = wait_for_service(DETECTION_SERVICE, DetectedObjects, start)
         self.navigation = self._action(NAVIGATION_ACTION, NavigationAction, start)
         self.manipulation = self._action(MANIPULATION_ACTION, ObjectManipulationAction, start)
         try:
@@ -95,14 +124,6 @@ class RosServices:
         )
         colours = sorted({s.colour for s in load_catalog().specs if s.is_pickable})
         self.tables = DeliveryTablesDetector(head, self.tf, tables, colours, self._turn_to)
-
-    def _service(self, name: str, kind, timeout: float):
-        rospy.loginfo("node_a: waiting for %s", name)
-        try:
-            rospy.wait_for_service(name, timeout=timeout)
-        except rospy.ROSException as error:
-            raise StartError(f"no {name} service after {timeout} s") from error
-        return rospy.ServiceProxy(name, kind)
 
     @staticmethod
     def _action(name: str, kind, timeout: float):
@@ -218,21 +239,6 @@ class RosServices:
                 lost_since = None
         return client.get_state(), client.get_goal_status_text()
 
-    def order(self, attempts: int, valid_ids: set[int]) -> list[int]:
-        """The human's order of all objects; asked again (``attempts`` times) when invalid."""
-        reasons = []
-        for _ in range(attempts):
-            try:
-                ids = list(self.human(ready=True, all_objs=True).ids)
-            except rospy.ServiceException as error:
-                reasons.append(f"{HUMAN_SERVICE} failed: {error}")
-                continue
-            if sorted(ids) == sorted(valid_ids):
-                return ids
-            reasons.append(f"invalid order {ids} (expected each of {sorted(valid_ids)} once)")
-            rospy.logwarn("node_a: %s; asking again", reasons[-1])
-        raise StepError("no valid order from the human node: " + "; ".join(reasons))
-
 
 def main() -> None:
     rospy.init_node("node_a")
@@ -243,19 +249,27 @@ def main() -> None:
     room = yaml.safe_load(config_file("room.yaml").read_text())
     catalog = load_catalog()
     began = time.monotonic()
+
+    def finish(data: dict, text: str, code: int) -> None:
+        """Write the account (the reason included), publish the last status, exit."""
+        data.update(wall_s=time.monotonic() - began, sim_s_end=rospy.Time.now().to_sec())
+        if report_path:
+            Path(report_path).parent.mkdir(parents=True, exist_ok=True)
+            Path(report_path).write_text(json.dumps(data, indent=2))
+        (rospy.loginfo if code == 0 else rospy.logerr)("node_a: %s", text)
+        status.publish(String(data=text))
+        rospy.sleep(1.0)  # the latched status reaches late subscribers
+        sys.exit(code)
+
+    try:  # the order first: a bad answer stops the routine before anything moves
+        order = human_order(config, catalog.pickable_ids)
+    except (StartError, InvalidOrderError) as error:
+        finish({"order": [], "extra_points": extra, "error": str(error)}, f"failed: {error}", 1)
     try:
         services = RosServices(config, config["timeouts"], status)
     except StartError as error:
-        rospy.logerr("node_a: %s", error)
-        status.publish(String(data=f"failed: {error}"))
-        rospy.sleep(0.5)
-        sys.exit(1)
+        finish({"order": order, "extra_points": extra, "error": str(error)}, f"failed: {error}", 1)
     services.status(f"ready (extra points {'on' if extra else 'off'})")
-    try:
-        order = services.order(int(config["recovery"]["human_attempts"]), set(catalog.pickable_ids))
-    except StepError as error:
-        services.status(f"failed: {error}")
-        sys.exit(1)
     services.status(f"order {order}")
     routine = PickupDeliveryRoutine(
         services, RoutineConfig.from_config(config, room), catalog, extra
@@ -264,21 +278,16 @@ def main() -> None:
         report = routine.run(order)
     except Exception as error:  # a bug must still end with a status, not a silent death
         rospy.logerr("node_a: routine crashed", exc_info=True)
-        services.status(f"failed: internal error: {error!r}")
-        rospy.sleep(1.0)
-        sys.exit(1)
-    data = report.as_dict()
-    data["wall_s"] = time.monotonic() - began
-    data["sim_s_end"] = services.sim_time()
-    if report_path:
-        Path(report_path).parent.mkdir(parents=True, exist_ok=True)
-        Path(report_path).write_text(json.dumps(data, indent=2))
+        data = routine.report.as_dict() if routine.report else {"order": order}
+        finish({**data, "error": repr(error)}, f"failed: internal error: {error!r}", 1)
     done = report.delivered == len(order)
     summary = ", ".join(
         f"{o.name}: {'delivered' if o.delivered else 'NOT delivered (' + o.reason + ')'}"
         for o in report.objects
     )
     outcome = "finished" if done else "failed"
-    services.status(f"{outcome}: {report.delivered}/{len(order)} delivered; {summary}")
-    rospy.sleep(1.0)  # the latched status reaches late subscribers
-    sys.exit(0 if done else 1)
+    finish(
+        report.as_dict(),
+        f"{outcome}: {report.delivered}/{len(order)} delivered; {summary}",
+        0 if done else 1,
+    )

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import random
 import re
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
-from tiago_routine.errors import InvalidOrderError
+from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
+from tiago_routine.util.calls import call_with_timeout
 
 
 def parse_order(value: object) -> tuple[int, ...] | None:
@@ -37,6 +38,48 @@ def parse_order(value: object) -> tuple[int, ...] | None:
         else:
             raise InvalidOrderError(f"order must be a list of integer ids, got {value!r}")
     return tuple(ids)
+
+
+def order_problem(ids: Sequence[int], valid_ids: Sequence[int]) -> str:
+    """Why ``ids`` is not an order of all of ``valid_ids`` (each once); "" when it is."""
+    ids, valid = list(ids), sorted(valid_ids)
+    if not ids:
+        return "an empty order"
+    unknown = sorted(set(ids) - set(valid))
+    if unknown:
+        return f"unknown ids {unknown} in {ids} (valid: {valid})"
+    repeated = sorted({i for i in ids if ids.count(i) > 1})
+    if repeated:
+        return f"ids {repeated} more than once in {ids}"
+    missing = sorted(set(valid) - set(ids))
+    if missing:
+        return f"ids {missing} missing from {ids}"
+    return ""
+
+
+def ask_valid_order(
+    ask: Callable[[], Sequence[int]],
+    valid_ids: Sequence[int],
+    attempts: int,
+    timeout: float,
+    warn: Callable[[str], None] = lambda _: None,
+) -> list[int]:
+    """Ask (each call bounded by ``timeout`` s) until an order of all ``valid_ids`` comes, at
+    most ``attempts`` times; InvalidOrderError names every bad answer. ``ask`` raises
+    TiagoRoutineError when the service fails."""
+    reasons = []
+    for attempt in range(1, attempts + 1):
+        try:
+            ids = list(call_with_timeout(ask, timeout))
+        except (TiagoRoutineError, TimeoutError) as error:
+            reasons.append(f"ask {attempt}: {error}")
+        else:
+            problem = order_problem(ids, valid_ids)
+            if not problem:
+                return ids
+            reasons.append(f"ask {attempt}: {problem}")
+        warn(reasons[-1])
+    raise InvalidOrderError("no valid order from the human node: " + "; ".join(reasons))
 
 
 class HumanOrder:
