@@ -218,3 +218,43 @@ def test_a_blocked_corridor_stops_the_routine_with_the_reason():
     assert report.delivered == 0 and lab.placed == []
     assert "goal in collision" in report.error
     assert lab.statuses[-1].startswith("stopped:")
+
+
+def test_an_unreachable_pick_up_pose_gives_way_to_one_shifted_along_the_edge():
+    probe = Lab()
+    run(probe, order=(1, 2, 3))
+    blue_pose = next(p for p in probe.route if abs(p[0] - OBJECTS[1][0]) < 1e-6)  # in line
+    lab = Lab(blocked=[blue_pose])
+    report = run(lab, order=(1, 2, 3))
+    assert report.delivered == 3
+    assert any("pick-up pose unreachable" in s for s in lab.statuses)
+    reached = [p for p in lab.route if abs(p[1] - blue_pose[1]) < 1e-6]
+    assert any(abs(abs(p[0] - blue_pose[0]) - 0.1) < 1e-6 for p in reached)
+
+
+def test_an_unreachable_survey_side_is_skipped():
+    table = ROUTINE.table
+    north = (table.x, table.y + table.half + table.stand_off)  # the survey's north view
+    lab = Lab(blocked=[north])
+    report = run(lab, order=(2, 3, 1))
+    assert any("survey north unreachable" in s for s in lab.statuses)
+    # The triangle is seen from the south; red and blue stand at the north edge, which the
+    # lab lets the robot see only from the north: they are reported, not guessed.
+    assert lab.placed == [(2, "green")]
+    for entry in report.objects[1:]:
+        assert "was not seen from any side" in entry.reason
+
+
+def test_pick_approaches_shift_along_the_edge_within_it():
+    from tiago_routine.operations.approach_poses import pick_approaches
+
+    table = ROUTINE.table
+    x, y = table.x + table.half - 0.05, table.y + table.half - 0.02  # north, near the NE corner
+    first, *others = pick_approaches(table, x, y, open_room)
+    assert first.y == pytest.approx(table.y + table.half + table.stand_off)
+    assert sorted(round(p.x - first.x, 3) for p in others) == [-0.1, 0.05]  # clipped at the corner
+    assert all(p.y == first.y and p.yaw == first.yaw for p in others)
+
+
+def open_room(x: float, y: float) -> float:
+    return 10.0

@@ -75,6 +75,35 @@ def pick_approach(
     return pose
 
 
+def pick_approaches(
+    table: PickTable,
+    x: float,
+    y: float,
+    wall_clearance: WallClearance,
+    shift: float = 0.1,
+    side: str | None = None,
+) -> list[Approach]:
+    """``pick_approach`` first, then the same side ``shift`` to either hand along the edge
+    (the arm still reaches the object; the pose may be free when the first is not), kept
+    within the edge's length."""
+    side = side or nearest_side(table, x, y)
+    first = pick_approach(table, x, y, wall_clearance, side)
+    poses = [first]
+    nx, _ = NORMALS[side]
+    for delta in (shift, -shift):
+        if nx:  # east or west: along y
+            along = float(np.clip(y + delta, table.y - table.half, table.y + table.half))
+            poses.append(pick_approach(table, x, along, wall_clearance, side))
+        else:
+            along = float(np.clip(x + delta, table.x - table.half, table.x + table.half))
+            poses.append(pick_approach(table, along, y, wall_clearance, side))
+    unique = []
+    for pose in poses:
+        if all(math.hypot(pose.x - u.x, pose.y - u.y) > 1e-3 for u in unique):
+            unique.append(pose)
+    return unique
+
+
 def side_route(start: str, end: str) -> list[str]:
     """The corners passed going round the table from side ``start`` to side ``end`` (the
     shorter way; opposite sides go round the east end, where the room is widest)."""

@@ -36,6 +36,7 @@ from tiago_routine.operations.approach_poses import (
     delivery_approaches,
     nearest_side,
     pick_approach,
+    pick_approaches,
     side_route,
 )
 from tiago_routine.util.circle import Circle
@@ -242,12 +243,9 @@ class PickupDeliveryRoutine:
         entry = self._entry(step.target)
         try:
             self._locate(step.target, entry)
-            approach = pick_approach(
-                self.config.table, *self.seen[step.target], self.services.wall_clearance
-            )
             side = nearest_side(self.config.table, *self.seen[step.target])
             self._status(step, f"to the pick-up pose ({side} side)")
-            self._go_to_side(side, approach, step.label)
+            self._reach_pick_pose(step, side)
             for attempt in range(1, self.config.pick_attempts + 1):
                 entry.pick_attempts = attempt
                 self._status(step, f"detecting (attempt {attempt})")
@@ -272,6 +270,21 @@ class PickupDeliveryRoutine:
         self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
         return False
 
+    def _reach_pick_pose(self, step: NavigationStep, side: str) -> None:
+        """The pick-up pose in line with the object, else one shifted along the edge."""
+        reasons = []
+        table = self.config.table
+        for approach in pick_approaches(
+            table, *self.seen[step.target], self.services.wall_clearance, side=side
+        ):
+            try:
+                self._go_to_side(side, approach, step.label)
+                return
+            except StepError as error:
+                reasons.append(str(error))
+                self._status(step, f"pick-up pose unreachable ({error}); another")
+        raise StepError("no pick-up pose reached: " + " | ".join(reasons))
+
     def _locate(self, target: int, entry: ObjectReport) -> None:
         """Survey the table's sides (the current one first, then clockwise round it: one
         corner between each) until ``target``'s tag has been seen."""
@@ -283,7 +296,11 @@ class PickupDeliveryRoutine:
             table = self.config.table
             view = pick_approach(table, table.x, table.y, self.services.wall_clearance, side)
             self.services.status(f"{entry.name}: looking for it from the {side} side")
-            self._go_to_side(side, view, f"survey {side}")
+            try:
+                self._go_to_side(side, view, f"survey {side}")
+            except StepError as error:
+                self.services.status(f"survey {side} unreachable ({error}); the next side")
+                continue
             with self._phase("detection"):  # Node B sweeps for the objects still unseen
                 detections = self.services.detect(self._unseen())
             self._remember(detections)
