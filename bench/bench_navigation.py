@@ -55,7 +55,9 @@ def main() -> None:
     parser.add_argument("--json")
     args = parser.parse_args()
     goals = [g for _ in range(args.laps) for g in TOUR]
-    max_speed = 0.6
+    from tiago_routine.util.navigation_config import load_navigation_config
+
+    max_speed = float(load_navigation_config()["local_planner"]["max_linear"])
     runs = []
     with launched("tiago_routine", "navigation_sim.launch", "real_time_factor:=0", startup=4.0):
         import actionlib
@@ -120,6 +122,12 @@ def main() -> None:
                         math.degrees(math.remainder(estimate[2] - after[2], math.tau))
                     ),
                     "contacts": len(log.robot_bodies),
+                    "touched": sorted(
+                        {
+                            f"{a}-{b}"
+                            for a, b in zip(log.robot_bodies, log.other_bodies, strict=True)
+                        }
+                    ),
                 }
             )
             print(json.dumps(runs[-1]))

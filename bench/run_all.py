@@ -3,8 +3,9 @@ running them together would spoil each other's figures), then one summary.
 
 Writes each bench's figures to ``bench/results/<name>.json`` and all of them to
 ``bench/results/latest.json`` and ``bench/results/latest.md`` (a Markdown table, as the
-README shows). ``--only routine manipulation`` runs a subset; ``--routine-seeds N`` sets the
-routine's seed count (each run is several minutes).
+README shows). ``--only routine manipulation`` runs a subset (the other benches' last figures
+stay, each with its date); ``--routine-seeds N`` sets the routine's seed count (each run is
+several minutes).
 
     python bench/run_all.py [--only NAME ...] [--routine-seeds 10]
 """
@@ -75,7 +76,8 @@ def markdown(results: dict, stamp: str) -> str:
         for key, value in result["summary"].items():
             shown = f"{value:.3f}" if isinstance(value, float) else value
             lines.append(f"| {name} | {key} | {shown} |")
-        lines.append(f"| {name} | bench wall time (s) | {result['wall_s']} |")
+        when = result.get("date", stamp)
+        lines.append(f"| {name} | bench wall time (s), run on | {result['wall_s']}, {when} |")
     return "\n".join(lines) + "\n"
 
 
@@ -90,7 +92,12 @@ def main() -> None:
     RESULTS.mkdir(exist_ok=True)
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     results = {name: run(name, arguments) for name, arguments in benches.items()}
-    (RESULTS / "latest.json").write_text(json.dumps({"date": stamp, "benches": results}, indent=2))
+    for result in results.values():
+        result["date"] = stamp
+    latest = RESULTS / "latest.json"
+    if args.only and latest.exists():  # a subset refreshes its rows, the others stay
+        results = {**json.loads(latest.read_text())["benches"], **results}
+    latest.write_text(json.dumps({"date": stamp, "benches": results}, indent=2))
     table = markdown(results, stamp)
     (RESULTS / "latest.md").write_text(table)
     print(table)

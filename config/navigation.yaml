@@ -27,14 +27,14 @@ global_planner:
   tolerance: 0.2  # a goal inside cost this close to free is moved to the nearest free cell: off
 
 local_planner:
-  max_linear: 0.8
+  max_linear: 0.6
   min_linear: 0.05
   max_reverse: 0.2
   max_angular: 1.0
   linear_acceleration: 1.0
   angular_acceleration: 2.0
   lookahead: 0.6  # m along the plan
-  slow_clearance: 0.4  # below this clearance (beyond the footprint) speed scales down
+  slow_clearance: 0.6  # below this clearance (beyond the footprint) speed scales down
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm
