@@ -67,6 +67,7 @@ CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
 FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
 MAX_STEP_REQUEST = 100000
+MAX_MODEL_COORDINATE = 100.0  # m: a model placed further out is outside the world (physics breaks)
 
 
 def _stamp(sim_time: float) -> rospy.Time:
@@ -424,6 +425,11 @@ class SimBridge:
         norm = math.sqrt(q.w**2 + q.x**2 + q.y**2 + q.z**2)
         if not all(math.isfinite(v) for v in values) or norm < 1e-9:
             return SetModelStateResponse(False, f"invalid pose {values}")
+        if max(abs(p.x), abs(p.y), abs(p.z)) > MAX_MODEL_COORDINATE:
+            return SetModelStateResponse(
+                False,
+                f"position {[p.x, p.y, p.z]} beyond {MAX_MODEL_COORDINATE} m: outside the world",
+            )
         try:
             self.sim.set_model_pose(
                 state.model_name, (p.x, p.y, p.z), (q.w / norm, q.x / norm, q.y / norm, q.z / norm)

@@ -13,9 +13,12 @@ Private params: ``~seed`` (default 0), ``~actions`` and ``~requests`` (per serve
 import math
 import time
 import unittest
+import xmlrpc.client
 
 import actionlib
 import numpy as np
+import rosgraph
+import rosnode
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
@@ -49,8 +52,16 @@ ANSWER_S = {  # wall s within which each server must end a malformed goal
     "/arm_controller/follow_joint_trajectory": 2.0,
     "/head_controller/follow_joint_trajectory": 2.0,
 }
+TERMINAL = (GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.SUCCEEDED, GoalStatus.PREEMPTED)
 STILL_MM = 2.0  # the base's ground-truth drift allowed over the check (mm)
 STILL_JOINT_SPEED = 0.01  # rad/s
+
+
+SERVERS = (
+    ("/move_base", MoveBaseAction),
+    ("/navigation", NavigationAction),
+    ("/object_manipulation", ObjectManipulationAction),
+)
 
 
 class Breaker:
@@ -80,8 +91,10 @@ class Breaker:
         yaw = self.rng.uniform(-math.pi, math.pi)
         pose.orientation.x = pose.orientation.y = 0.0
         pose.orientation.z, pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        defect = self.pick(["nan", "zero_quaternion", "far", "wall", "half_quaternion", "tilted"])
-        if defect == "nan":
+        defect = self.pick(
+            ["non-finite", "zero_quaternion", "far", "wall", "half_quaternion", "tilted"]
+        )
+        if defect == "non-finite":  # or finite but absurd (1e308)
             field = self.pick(["x", "y", "z"])
             setattr(pose.position, field, self.pick(WEIRD))
         elif defect == "zero_quaternion":
@@ -178,7 +191,7 @@ class Breaker:
         elif defect == "limits":
             points[-1].positions = [1e3] * len(names)
         else:
-            points = [points[0]] * 200000
+            points = [points[0]] * 20000  # twice the controllers' bound
         goal.trajectory.joint_names = names
         goal.trajectory.points = points
         return goal, defect
@@ -189,12 +202,27 @@ class FuzzTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("fuzz_client")
         cls.breaker = Breaker(int(rospy.get_param("~seed", 0)))
-        cls.actions = int(rospy.get_param("~actions", 100))
-        cls.requests = int(rospy.get_param("~requests", 200))
+        cls.actions = int(rospy.get_param("~actions", 200))
+        cls.requests = int(rospy.get_param("~requests", 300))
         cls.joint_speeds: dict[str, float] = {}
         cls.base: list[tuple[float, float]] = []
+        for name, kind in SERVERS:  # every server up before the nodes' pids are taken
+            client = actionlib.SimpleActionClient(name, kind)
+            assert client.wait_for_server(rospy.Duration(120.0)), f"no {name}"
+        rospy.wait_for_service("/detected_objects", timeout=120.0)
+        cls.pids = cls._pids()
         rospy.Subscriber("/joint_states", JointState, cls._on_joints, queue_size=5)
         rospy.Subscriber("/sim/base_pose_ground_truth", Odometry, cls._on_base, queue_size=5)
+
+    @staticmethod
+    def _pids() -> dict[str, int]:
+        """Every node's process id (a node that crashed and was respawned has a new one)."""
+        master = rosgraph.Master(rospy.get_name())
+        return {
+            node: xmlrpc.client.ServerProxy(master.lookupNode(node)).getPid(rospy.get_name())[2]
+            for node in rosnode.get_node_names()
+            if node != rospy.get_name()
+        }
 
     @classmethod
     def _on_joints(cls, message: JointState) -> None:
@@ -216,7 +244,13 @@ class FuzzTest(unittest.TestCase):
             goal, defect = make()
             began = time.monotonic()
             client.send_goal(goal)
-            ended = client.wait_for_result(rospy.Duration(ANSWER_S[name] + 2.0))
+            ended = False  # waited in wall time: sim time runs faster here
+            while not ended and time.monotonic() - began < ANSWER_S[name] + 2.0:
+                # Ended: the result came, or the server's status says the goal is over (the
+                # result of a goal that ends within milliseconds of the last one can lag).
+                ended = client.wait_for_result(rospy.Duration(0.01)) or (
+                    client.get_state() in TERMINAL and client.get_goal_status_text()
+                )
             took = time.monotonic() - began
             if not ended:
                 client.cancel_goal()
@@ -269,7 +303,7 @@ class FuzzTest(unittest.TestCase):
             self.assertFalse(detect(is_ready=False).objects)
             state = ModelState(model_name=b.pick(["tiago", "red_cube", *names]))
             state.pose, defect = b.bad_pose()
-            if defect in ("far", "wall"):  # a finite pose: make the name the defect
+            if defect not in ("non-finite", "zero_quaternion", "far"):  # usable: a bad name
                 state.model_name = b.pick(names)
             answer = set_state(state)
             self.assertFalse(answer.success, f"{state.model_name!r} {defect}")
@@ -282,16 +316,13 @@ class FuzzTest(unittest.TestCase):
         rospy.loginfo("fuzz: services answered %d rounds of bad requests", self.requests)
 
     def test_6_nothing_moves_and_everyone_still_serves(self):
-        for name, kind in (
-            ("/move_base", MoveBaseAction),
-            ("/navigation", NavigationAction),
-            ("/object_manipulation", ObjectManipulationAction),
-        ):
+        for name, kind in SERVERS:
             self.assertTrue(
                 actionlib.SimpleActionClient(name, kind).wait_for_server(rospy.Duration(10.0)),
                 f"{name} no longer serves",
             )
         rospy.wait_for_service("/detected_objects", timeout=10.0)
+        self.assertEqual(self._pids(), self.pids, "a node died (and was respawned) or left")
         start = len(self.base)
         rospy.sleep(1.0)
         self.assertGreater(len(self.base), start + 2, "no ground truth: the bridge is stuck")

@@ -40,6 +40,7 @@ from tiago_routine.util.planar import (
     transform_points,
     yaw_of,
 )
+from tiago_routine.util.pose_checks import navigation_goal_problem
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
@@ -50,7 +51,6 @@ TF_TIMEOUT = 0.3  # s (wall)
 SETTLE_TIME = 0.3  # s (sim) standing still before an arrival is checked once more
 FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settling
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
-MAX_GOAL_TILT_DEG = 1.0  # a goal orientation tilted more than this is not a base pose
 
 
 class MoveBase:
@@ -179,16 +179,11 @@ class MoveBase:
     def execute(self, goal) -> None:
         target = goal.target_pose
         p, q = target.pose.position, target.pose.orientation
-        values = [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
-        if not all(math.isfinite(v) for v in values):
-            return self._refuse(f"goal has non-finite values: {values}")
-        if abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) > 0.01:
-            return self._refuse("goal orientation is not a unit quaternion")
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (q.x**2 + q.y**2)))))
-        if tilt > MAX_GOAL_TILT_DEG:  # as move_base: a base goal turns about z only
-            return self._refuse(f"goal orientation's z axis is {tilt:.1f} deg off vertical")
-        if target.header.frame_id not in ("", MAP_FRAME):
-            return self._refuse(f"goal frame {target.header.frame_id!r}: only 'map' is supported")
+        problem = navigation_goal_problem(
+            target.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+        )
+        if problem:
+            return self._refuse(problem)
         if self.costmap is None:
             return self._refuse("no map received on /map")
         goal_pose = (p.x, p.y, yaw_of(q))

@@ -22,6 +22,7 @@ from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.operations.scan_obstacles import scan_circles
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.pose_checks import navigation_goal_problem
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
@@ -60,6 +61,12 @@ class NavigationActionServer:
         self.server.set_aborted(result, reason)
 
     def execute(self, goal) -> None:
+        p, q = goal.target_pose.position, goal.target_pose.orientation
+        problem = navigation_goal_problem(
+            goal.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+        )
+        if problem:  # refused before the head moves
+            return self._fail(problem)
         if not self.move_base.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
             return self._fail("no /move_base server")
         move = MoveBaseGoal()

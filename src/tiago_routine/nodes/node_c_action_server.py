@@ -11,7 +11,6 @@ config/manipulation.yaml; the robot model is ``/robot_description_mjcf``.
 
 from __future__ import annotations
 
-import math
 import threading
 import time
 
@@ -31,10 +30,12 @@ from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.objects_manipulator import ManipulationConfig, ObjectsManipulator
 from tiago_routine.util.paths import config_file
+from tiago_routine.util.pose_checks import pose_problem
 
 ACTION = "/object_manipulation"
 BASE_FRAME = "base_footprint"
 DESCRIPTION_TIMEOUT = 30.0  # wall s for /robot_description_mjcf
+MAX_DETECTION_M = 5.0  # a detection further from the base than this is not one Node B made
 
 
 class GoalError(TiagoRoutineError):
@@ -43,12 +44,9 @@ class GoalError(TiagoRoutineError):
 
 def _pose(message) -> Pose:
     p, q = message.position, message.orientation
-    values = [p.x, p.y, p.z, q.x, q.y, q.z, q.w]
-    if not all(math.isfinite(v) for v in values):
-        raise GoalError(f"non-finite pose {values}")
-    norm = math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2)
-    if abs(norm - 1.0) > 0.01:
-        raise GoalError(f"orientation is not a unit quaternion (norm {norm:.3f})")
+    problem = pose_problem((p.x, p.y, p.z), (q.x, q.y, q.z, q.w), max_distance=MAX_DETECTION_M)
+    if problem:
+        raise GoalError(problem)
     return Pose.from_quaternion([p.x, p.y, p.z], [q.x, q.y, q.z, q.w])
 
 
@@ -136,8 +134,11 @@ class NodeCActionServer:
                 self.manipulator.release_held()
                 rospy.logwarn("node_c: %s", error)
                 self.server.set_preempted(self._result(False), str(error))
-            except TiagoRoutineError as error:
+            except Exception as error:  # a bug too ends the goal with its reason
                 reason = str(error)
+                if not isinstance(error, TiagoRoutineError):
+                    rospy.logerr("node_c: internal error", exc_info=True)
+                    reason = f"internal error: {error!r}"
                 self.publish_feedback(f"failed: {reason}")
                 rospy.logerr("node_c: failed: %s", reason)
                 self.server.set_aborted(self._result(False), reason)
