@@ -5,8 +5,9 @@ server, Node B and Node C; with ``~extra_points_flag`` it finds the delivery tab
 
 Publishes ``/node_a/status`` (std_msgs/String, latched): what it is doing, which object, k of 3;
 the last message starts with "finished" or "failed". ``~report`` (path) gets its own account
-of the run as JSON. Every server it needs is waited for at start with a timeout; it exits 1
-when the routine could not run or not every object was delivered.
+of the run as JSON (with the reason when it stops early). The human's order comes first (each
+answer time-bounded, a bad one asked again); then every other server is waited for with a
+timeout; it exits 1 when the routine could not run or not every object was delivered.
 Parameters: ``~extra_points_flag`` (default true), ``~report`` (default: none).
 """
 
