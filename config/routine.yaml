@@ -16,9 +16,10 @@ observation:  # the extra part: both ways from one spot (the laser sees +-110 de
   poses:
     - [11.3, -1.9, -90]
     - [11.3, -1.9, 90]  # last: facing where the default scene's tables stand
-  alternatives:  # if a pose above cannot be reached (a table on it)
-    - [11.0, -2.6, 90]
-    - [12.3, -1.9, 90]
+  alternatives:  # x, y: where to look from instead when a pose above cannot be reached (a
+    # table on it); the yaw stays the replaced pose's, so both ways are still scanned
+    - [11.0, -2.6]
+    - [12.3, -1.9]
 delivery:
   stand_off: 0.75  # m from the table's centre (Node C places 0.75 m ahead)
   attempts: 3  # docking poses tried, best first

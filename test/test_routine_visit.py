@@ -39,7 +39,7 @@ class Lab:
     """The services Node A uses, scripted: ``fail_picks[id]`` picks of that object fail,
     goals near a point in ``blocked`` are aborted."""
 
-    def __init__(self, fail_picks=None, blocked=()):
+    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0):
         self.objects = dict(OBJECTS)
         self.fail_picks = dict(fail_picks or {})
         self.blocked = list(blocked)
@@ -50,6 +50,9 @@ class Lab:
         self.place_poses: list[tuple[float, float]] = []
         self.statuses: list[str] = []
         self.asked: list[tuple[int, ...]] = []  # each detection's expected ids
+        self.hidden_tables = hidden_tables  # detect_tables calls that find too few tables
+        self.scan_poses: list[tuple[float, float]] = []
+        self.scan_yaws: list[float] = []
         self.clock = 0.0
 
     def navigate(self, x, y, yaw, label):
@@ -100,11 +103,16 @@ class Lab:
         self.held = None
 
     def scan_circles(self):
+        self.scan_poses.append(self.pose[:2])
+        self.scan_yaws.append(self.pose[2])
         radius = ROOM["delivery_table"]["radius"]
         cones = [Circle(x, y, ROOM["cone"]["radius"]) for x, y in CONES]
         return [Circle(x, y, radius) for x, y in TABLES.values()] + cones
 
     def detect_tables(self, circles):
+        if self.hidden_tables > 0:
+            self.hidden_tables -= 1
+            raise StepError("2 circle(s) of radius 0.21 m; 3 delivery tables needed")
         found = {}
         for colour, (x, y) in TABLES.items():
             found[colour] = next(c for c in circles if math.dist((c.x, c.y), (x, y)) < 0.05)
@@ -199,8 +207,31 @@ def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
     report = run(lab)
     assert report.delivered == 3
     assert any("observation pose unreachable" in s for s in lab.statuses)
-    ax, ay, _ = ROUTINE.observation_alternatives[0]
+    ax, ay = ROUTINE.observation_alternatives[0]
     assert (pytest.approx(ax), pytest.approx(ay)) in [(px, py) for px, py in lab.route]
+    # The alternative keeps the replaced pose's heading: both ways are still scanned.
+    assert sorted(round(yaw, 3) for yaw in lab.scan_yaws) == [
+        round(-math.pi / 2, 3),
+        round(math.pi / 2, 3),
+    ]
+
+
+def test_tables_missing_after_the_observation_make_the_robot_turn_round_and_look_again():
+    lab = Lab(hidden_tables=1)
+    report = run(lab)
+    assert report.delivered == 3
+    assert any("turning round to look again" in s for s in lab.statuses)
+    *_, (bx, by), (cx, cy) = lab.scan_poses[:3]
+    assert (bx, by) == (cx, cy)  # turned on the spot
+    assert abs(math.remainder(lab.scan_yaws[2] - lab.scan_yaws[1] - math.pi, math.tau)) < 1e-9
+
+
+def test_tables_still_missing_stop_the_routine_with_the_reason_for_every_object():
+    lab = Lab(hidden_tables=2)
+    report = run(lab)
+    assert report.delivered == 0 and lab.placed == []
+    assert "delivery tables not found" in report.error
+    assert all("delivery tables not found" in o.reason for o in report.objects)
 
 
 def test_without_the_extra_part_the_tables_come_from_config():

@@ -77,7 +77,7 @@ class RoutineConfig:
     table: PickTable
     first_side: str
     observation: list[tuple[float, float, float]]
-    observation_alternatives: list[tuple[float, float, float]]
+    observation_alternatives: list[tuple[float, float]]  # positions: the yaw is kept
     delivery_stand_off: float
     delivery_attempts: int
     default_tables: dict[str, tuple[float, float]]
@@ -104,7 +104,9 @@ class RoutineConfig:
             ),
             first_side=str(table["first_side"]),
             observation=[pose(p) for p in config["observation"]["poses"]],
-            observation_alternatives=[pose(p) for p in config["observation"]["alternatives"]],
+            observation_alternatives=[
+                (float(x), float(y)) for x, y in config["observation"]["alternatives"]
+            ],
             delivery_stand_off=float(config["delivery"]["stand_off"]),
             delivery_attempts=int(config["delivery"]["attempts"]),
             default_tables={
@@ -234,7 +236,13 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.OBSERVATION:
             if step.name != "O1" or self.tables:
                 return True  # O1 starts it; the other O poses are visited by _observe
-            self._observe()
+            try:
+                self._observe()
+            except StepError as error:  # nowhere to deliver anything: say so for each
+                for entry in self.report.objects:
+                    if not entry.delivered:
+                        entry.reason = entry.reason or str(error)
+                raise
             return True
         return self._deliver(step)
 
@@ -330,13 +338,17 @@ class PickupDeliveryRoutine:
 
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
-        """Drive to the observation poses, gather the circles, tell the tables' colours."""
+        """Drive to the observation poses, gather the circles, tell the tables' colours. A
+        pose that cannot be reached is replaced by an alternative spot, same heading; if the
+        tables are still not all found, the robot turns round at the last spot and looks
+        once more."""
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
         poses = list(self.config.observation)
         alternatives = list(self.config.observation_alternatives)
         with self._phase("observation"):
             self._leave_table()
+            x = y = yaw = None
             while poses:
                 x, y, yaw = poses.pop(0)
                 try:
@@ -346,13 +358,21 @@ class PickupDeliveryRoutine:
                     if not alternatives:
                         raise
                     self.services.status(f"observation pose unreachable ({error}); another")
-                    poses.insert(0, alternatives.pop(0))
-            self.obstacles = circles
+                    poses.insert(0, (*alternatives.pop(0), yaw))
             try:
                 found = self.services.detect_tables(circles)
-            except StepError as error:
-                self.report.tables_source = f"extra part failed: {error}"
-                raise StepError(f"delivery tables not found: {error}") from error
+            except StepError as first:
+                self.services.status(f"extra part: {first}; turning round to look again")
+                try:
+                    self.services.navigate(
+                        x, y, math.remainder(yaw + math.pi, math.tau), "look back"
+                    )
+                    circles += self.services.scan_circles()
+                    found = self.services.detect_tables(circles)
+                except StepError as error:
+                    self.report.tables_source = f"extra part failed: {error}"
+                    raise StepError(f"delivery tables not found: {error}") from error
+            self.obstacles = circles
         self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
         self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
         self.services.status(
