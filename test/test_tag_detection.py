@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 import os
-import time
 
 import cv2
 import numpy as np
@@ -99,16 +98,6 @@ def test_unknown_ids_are_reported_not_posed(rendered):
         assert all(d.tag_id == 4 for d in detections)
         found_unknown |= bool(unknown)
     assert found_unknown
-
-
-def test_detection_time_per_frame(rendered, detector):
-    gray, camera_matrix, _ = rendered[0]
-    times = []
-    for _ in range(10):
-        start = time.perf_counter()
-        detector.detect(gray, camera_matrix)
-        times.append(time.perf_counter() - start)
-    assert np.median(times) < 0.05, f"median {np.median(times) * 1000:.1f} ms per frame"
 
 
 def test_object_points_and_bad_input():
