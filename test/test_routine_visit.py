@@ -220,14 +220,22 @@ def test_tables_missing_after_the_observation_make_the_robot_turn_round_and_look
     lab = Lab(hidden_tables=1)
     report = run(lab)
     assert report.delivered == 3
-    assert any("turning round to look again" in s for s in lab.statuses)
+    assert sum("looking again from" in s for s in lab.statuses) == 1
     *_, (bx, by), (cx, cy) = lab.scan_poses[:3]
     assert (bx, by) == (cx, cy)  # turned on the spot
     assert abs(math.remainder(lab.scan_yaws[2] - lab.scan_yaws[1] - math.pi, math.tau)) < 1e-9
 
 
+def test_a_table_hidden_behind_another_is_looked_for_from_the_spare_spots():
+    lab = Lab(hidden_tables=2)  # turning round does not help: another spot does
+    report = run(lab)
+    assert report.delivered == 3
+    assert lab.scan_poses[3] == pytest.approx(ROUTINE.observation_alternatives[0])
+    assert lab.scan_yaws[3] == pytest.approx(ROUTINE.observation[0][2])
+
+
 def test_tables_still_missing_stop_the_routine_with_the_reason_for_every_object():
-    lab = Lab(hidden_tables=2)
+    lab = Lab(hidden_tables=99)
     report = run(lab)
     assert report.delivered == 0 and lab.placed == []
     assert "delivery tables not found" in report.error

@@ -339,39 +339,21 @@ class PickupDeliveryRoutine:
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
         """Drive to the observation poses, gather the circles, tell the tables' colours. A
-        pose that cannot be reached is replaced by an alternative spot, same heading; if the
-        tables are still not all found, the robot turns round at the last spot and looks
-        once more."""
+        pose that cannot be reached is replaced by a spare spot with the same heading. With
+        tables still missing (out of the laser's field, or hidden behind another table) the
+        robot looks again: turned round on the spot, then from the spare spots both ways."""
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
-        poses = list(self.config.observation)
-        alternatives = list(self.config.observation_alternatives)
+        spares = list(self.config.observation_alternatives)
         with self._phase("observation"):
             self._leave_table()
-            x = y = yaw = None
-            while poses:
-                x, y, yaw = poses.pop(0)
-                try:
-                    self.services.navigate(x, y, yaw, "observation")
-                    circles += self.services.scan_circles()
-                except StepError as error:
-                    if not alternatives:
-                        raise
-                    self.services.status(f"observation pose unreachable ({error}); another")
-                    poses.insert(0, (*alternatives.pop(0), yaw))
+            spot = None
+            for x, y, yaw in self.config.observation:
+                spot = self._look(x, y, yaw, spares, circles)
             try:
                 found = self.services.detect_tables(circles)
-            except StepError as first:
-                self.services.status(f"extra part: {first}; turning round to look again")
-                try:
-                    self.services.navigate(
-                        x, y, math.remainder(yaw + math.pi, math.tau), "look back"
-                    )
-                    circles += self.services.scan_circles()
-                    found = self.services.detect_tables(circles)
-                except StepError as error:
-                    self.report.tables_source = f"extra part failed: {error}"
-                    raise StepError(f"delivery tables not found: {error}") from error
+            except StepError as error:
+                found = self._look_again(spot, spares, circles, error)
             self.obstacles = circles
         self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
         self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
@@ -379,6 +361,36 @@ class PickupDeliveryRoutine:
             "extra part: "
             + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
         )
+
+    def _look(self, x, y, yaw, spares: list, circles: list[Circle]) -> tuple[float, float, float]:
+        """Scan from (x, y, yaw), or from the next spare spot with that heading; the pose
+        scanned from."""
+        while True:
+            try:
+                self.services.navigate(x, y, yaw, "observation")
+                circles += self.services.scan_circles()
+                return x, y, yaw
+            except StepError as error:
+                if not spares:
+                    raise
+                self.services.status(f"observation pose unreachable ({error}); another")
+                x, y = spares.pop(0)
+
+    def _look_again(self, spot, spares: list, circles: list[Circle], error: StepError) -> dict:
+        x, y, yaw = spot
+        headings = [h for *_, h in self.config.observation]
+        looks = [(x, y, math.remainder(yaw + math.pi, math.tau))]
+        looks += [(sx, sy, h) for sx, sy in spares for h in headings]
+        for lx, ly, lyaw in looks:
+            self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
+            try:
+                self.services.navigate(lx, ly, lyaw, "observation")
+                circles += self.services.scan_circles()
+                return self.services.detect_tables(circles)
+            except StepError as again:
+                error = again
+        self.report.tables_source = f"extra part failed: {error}"
+        raise StepError(f"delivery tables not found: {error}")
 
     def _leave_table(self) -> None:
         """From a side of the pick-up table towards the delivery half: past the first corner
