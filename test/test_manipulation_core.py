@@ -408,3 +408,5 @@ def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simula
         manipulator.pick(3, detections)
     assert manipulator.held is None and not sim.data.eq_active.any()
     assert np.linalg.norm(sim.model_pose("red_cube")[0] - resting) < 0.01
+    # The arm backed out the way it came: home again, out of the camera's view.
+    assert np.abs(manipulator._current() - config.home).max() < 0.05

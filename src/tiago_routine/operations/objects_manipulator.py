@@ -332,11 +332,24 @@ class ObjectsManipulator:
         return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
 
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp, motions: list[Motion]) -> Held:
+        """Run the pick's motions; a failure releases what is held and backs the arm out the
+        way it came (a stalled wrist or a missed grasp must not leave the arm down among the
+        objects, in the camera's view, for the next detection)."""
+        executed: list[Motion] = []
+        try:
+            return self._pick_motions(spec, grasp, motions, executed)
+        except ManipulationError:
+            self.release_held()
+            self._retreat(executed)
+            raise
+
+    def _pick_motions(self, spec, grasp: Grasp, motions: list[Motion], executed: list) -> Held:
         c = self.config
         name = object_name(spec)
         self.feedback("opening the gripper")
         self.arm.move_gripper(self._opening(grasp))
         for motion in motions[:3]:
+            executed.append(motion)
             self._run(motion)
         self._check_preempt()
         self.feedback("grasping")
@@ -352,6 +365,7 @@ class ObjectsManipulator:
         self.arm.attach(name)
         self.held = Held(spec, grasp.object_in_tool, grasp.name)
         try:
+            executed.append(motions[3])
             self._run(motions[3])  # lifting
             fingers = self.arm.move_gripper(c.gripper_closed)
             if np.any(np.abs(fingers - expected) > c.width_tolerance):
@@ -360,12 +374,31 @@ class ObjectsManipulator:
                     f"{np.round(fingers, 4).tolist()} m"
                 )
             for motion in motions[4:]:
+                executed.append(motion)
                 self._run(motion)
         except BaseException:
             self.release_held()
             raise
         self.feedback(f"picked {spec.name}")
         return self.held
+
+    def _retreat(self, executed: list[Motion]) -> None:
+        """Back along the waypoints already run (the last motion only up to where the arm
+        is) to where the pick started; a failure here is reported, not raised."""
+        if not executed:
+            return
+        current = self._current()
+        last = executed[-1].waypoints
+        reached = int(np.argmin(np.linalg.norm(last - current, axis=1)))
+        path = [current, *last[: reached + 1][::-1]]
+        for motion in reversed(executed[:-1]):
+            path += list(motion.waypoints[::-1])
+        path = np.array(path)
+        keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-6])
+        try:
+            self._run(Motion("backing out after the failure", path[keep]))
+        except TiagoRoutineError as error:
+            self.feedback(f"could not back out: {error}")
 
     def release_held(self) -> None:
         """Nothing stays attached after a failure (the original left objects stuck)."""
