@@ -297,3 +297,15 @@ def test_pick_approaches_shift_along_the_edge_within_it():
 
 def open_room(x: float, y: float) -> float:
     return 10.0
+
+
+def test_an_unreachable_crossing_pose_sends_the_robot_round_the_other_end():
+    from tiago_routine.operations.approach_poses import corner_pose
+
+    northeast = corner_pose(ROUTINE.table, "northeast", open_room)
+    lab = Lab(blocked=[northeast])  # north to east and south goes round the east end first
+    report = run(lab, order=(2, 3, 1))
+    assert report.delivered == 3
+    assert any("round the table's other end" in s for s in lab.statuses)
+    northwest = corner_pose(ROUTINE.table, "northwest", open_room)
+    assert pytest.approx(northwest) in lab.route

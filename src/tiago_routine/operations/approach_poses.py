@@ -104,9 +104,10 @@ def pick_approaches(
     return unique
 
 
-def side_route(start: str, end: str) -> list[str]:
+def side_route(start: str, end: str, other_way: bool = False) -> list[str]:
     """The corners passed going round the table from side ``start`` to side ``end`` (the
-    shorter way; opposite sides go round the east end, where the room is widest)."""
+    shorter way; opposite sides go round the east end, where the room is widest; with
+    ``other_way`` the way round the table's other end)."""
     i, j = SIDES.index(start), SIDES.index(end)
     steps = (j - i) % 4
     if steps == 0:
@@ -114,6 +115,7 @@ def side_route(start: str, end: str) -> list[str]:
     clockwise = steps == 1 or (steps == 2 and start == "north")
     if steps == 2 and start in ("east", "west"):
         clockwise = start == "west"  # round the north end, the corridor's side
+    clockwise ^= other_way
     corners = []
     k = i
     for _ in range(steps if clockwise else 4 - steps):

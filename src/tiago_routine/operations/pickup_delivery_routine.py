@@ -50,6 +50,10 @@ class StepError(TiagoRoutineError):
     """A navigation, detection, pick or place step failed; the message says why."""
 
 
+class CrossingError(StepError):
+    """A crossing pose round the pick-up table could not be reached."""
+
+
 @dataclass
 class Detections:
     """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id."""
@@ -323,18 +327,28 @@ class PickupDeliveryRoutine:
         self.seen.update(detections.positions)
 
     def _go_to_side(self, side: str, pose: Approach, label: str) -> None:
-        """Round the table's corners from the current side to ``side``, then to ``pose``."""
+        """Round the table's corners from the current side to ``side`` (the other way round
+        if a crossing pose cannot be reached: a gap beside a wall can be too narrow for the
+        marks the sensors left), then to ``pose``."""
+        start = self.side or self.config.first_side
         with self._phase("navigation"):
-            corners = side_route(self.side or self.config.first_side, side)
-            points = [
-                corner_pose(self.config.table, c, self.services.wall_clearance) for c in corners
-            ]
-            for k, (cx, cy) in enumerate(points):
-                nx, ny = points[k + 1] if k + 1 < len(points) else (pose.x, pose.y)
-                yaw = math.atan2(ny - cy, nx - cx)
-                self.services.navigate(cx, cy, yaw, f"crossing {corners[k]}")
+            try:
+                self._cross(side_route(start, side), pose)
+            except CrossingError as error:
+                self.services.status(f"{error}; round the table's other end")
+                self._cross(side_route(start, side, other_way=True), pose)
             self.services.navigate(pose.x, pose.y, pose.yaw, label)
             self.side = side
+
+    def _cross(self, corners: list[str], towards: Approach) -> None:
+        points = [corner_pose(self.config.table, c, self.services.wall_clearance) for c in corners]
+        for k, (cx, cy) in enumerate(points):
+            nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
+            yaw = math.atan2(ny - cy, nx - cx)
+            try:
+                self.services.navigate(cx, cy, yaw, f"crossing {corners[k]}")
+            except StepError as error:
+                raise CrossingError(str(error)) from error
 
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
@@ -394,11 +408,17 @@ class PickupDeliveryRoutine:
 
     def _leave_table(self) -> None:
         """From a side of the pick-up table towards the delivery half: past the first corner
-        on the way east (move_base plans the rest)."""
+        on the way east, or the other way round if it cannot be reached (move_base plans the
+        rest; with neither corner it plans it all)."""
         if self.side in SIDES and self.side != AWAY:
-            corner = side_route(self.side, AWAY)[0]
-            cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
-            self.services.navigate(cx, cy, 0.0, f"crossing {corner}")
+            for other_way in (False, True):
+                corner = side_route(self.side, AWAY, other_way)[0]
+                cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
+                try:
+                    self.services.navigate(cx, cy, 0.0, f"crossing {corner}")
+                    break
+                except StepError as error:
+                    self.services.status(f"{error}; leaving the table another way")
         self.side = AWAY
 
     # --- delivery ----------------------------------------------------------------------------
