@@ -37,6 +37,7 @@ tables_detector:
   min_fraction: 0.5
   looks: 2
   max_bearing: 1.1  # rad: tables further round are faced by turning the base
+  aim_tolerance: 0.17  # rad (10 deg) the head may aim off a table: it need only be in view
 recovery:
   pick_attempts: 2  # Node B + Node C again after a failed pick
   human_attempts: 3  # asks for a valid order

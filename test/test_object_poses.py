@@ -88,6 +88,13 @@ def test_head_pointing_aims_the_camera():
     assert pan == pytest.approx(0.0, abs=0.05) and tilt < -0.3  # straight ahead, looking down
     with pytest.raises(HeadPointingError, match="cannot look at"):
         pointing.look_at(np.array([-1.0, 0.0, 0.0]))  # behind the head
+    # A delivery table 0.7 m ahead, seen in a run: just below the tilt limit. Exactly: no;
+    # within the tables detector's tolerance (it need only be in view): yes, at the limit.
+    near_table = np.array([0.708, 0.0, -0.688])
+    with pytest.raises(HeadPointingError, match=r"1\.5 deg off"):
+        pointing.look_at(near_table)
+    pan, tilt = pointing.look_at(near_table, tolerance=math.radians(10))
+    assert tilt == pytest.approx(pointing.limits[1, 0], abs=0.01)
 
 
 def test_a_tilted_tag_on_an_upright_body_still_gives_its_centre():

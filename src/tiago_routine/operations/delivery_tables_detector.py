@@ -61,6 +61,9 @@ class TablesSettings:
     min_fraction: float = 0.5  # of a patch's pixels in the assigned colour
     looks: int = 2  # images per table before giving up on its colour
     max_bearing: float = 1.1  # rad off the robot's heading the head looks (pan limit 1.31)
+    # rad the aim may miss a table by: its patch is found by projection, it need only be in view
+    # (a table 0.7 m ahead lies 1.5 deg below the head's tilt limit)
+    aim_tolerance: float = 0.17
     timeout: float = 10.0  # wall s for an image after the head moved
 
     @classmethod
@@ -206,7 +209,7 @@ class DeliveryTablesDetector:
             target = PointStamped()
             target.header.frame_id = MAP_FRAME
             target.point.x, target.point.y, target.point.z = table.x, table.y, middle
-            self.head.look_at(target)
+            self.head.look_at(target, tolerance=self.settings.aim_tolerance)
             image, info = self._fresh_image()
             rgb = np.frombuffer(image.data, np.uint8).reshape(image.height, image.width, 3)
             if image.encoding == "bgr8":

@@ -53,10 +53,13 @@ class HeadPointing:
         ray = target - origin
         return float(np.arccos(np.clip(rotation[:, 2] @ ray / np.linalg.norm(ray), -1.0, 1.0)))
 
-    def look_at(self, target: np.ndarray) -> tuple[float, float]:
+    def look_at(
+        self, target: np.ndarray, tolerance: float = AIM_TOLERANCE_RAD
+    ) -> tuple[float, float]:
         """(pan, tilt) pointing the camera at ``target`` (torso_lift_link, metres).
 
-        Raises HeadPointingError when no pan and tilt within the limits aim within 1 degree.
+        Raises HeadPointingError when no pan and tilt within the limits aim within
+        ``tolerance`` (rad; default 1 degree).
         """
         target = np.asarray(target, dtype=float)
 
@@ -72,7 +75,7 @@ class HeadPointing:
         solution = least_squares(residual, start, bounds=(self.limits[:, 0], self.limits[:, 1]))
         pan, tilt = (float(v) for v in solution.x)
         error = self.aim_error(pan, tilt, target)
-        if error > AIM_TOLERANCE_RAD:
+        if error > tolerance:
             raise HeadPointingError(
                 f"cannot look at {np.round(target, 3).tolist()} in {PARENT_FRAME}: best aim "
                 f"is {math.degrees(error):.1f} deg off at pan {pan:.2f}, tilt {tilt:.2f} "

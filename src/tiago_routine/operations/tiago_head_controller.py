@@ -20,7 +20,13 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
-from tiago_routine.operations.head_pointing import PAN, PARENT_FRAME, TILT, HeadPointing
+from tiago_routine.operations.head_pointing import (
+    AIM_TOLERANCE_RAD,
+    PAN,
+    PARENT_FRAME,
+    TILT,
+    HeadPointing,
+)
 from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
@@ -90,8 +96,11 @@ class TiagoHeadController:
         except ValueError:
             return None
 
-    def look_at(self, point: PointStamped, timeout: float = 10.0) -> tuple[float, float]:
-        """Point the camera at ``point`` (any tf frame); returns the pan and tilt used."""
+    def look_at(
+        self, point: PointStamped, timeout: float = 10.0, tolerance: float = AIM_TOLERANCE_RAD
+    ) -> tuple[float, float]:
+        """Point the camera at ``point`` (any tf frame), aiming within ``tolerance`` (rad);
+        returns the pan and tilt used."""
         if self._tf is None:
             raise HeadControllerError("look_at needs a tf buffer")
         try:
@@ -101,7 +110,7 @@ class TiagoHeadController:
                 f"cannot express the target in {PARENT_FRAME}: {error}"
             ) from error
         pan, tilt = self._head_pointing().look_at(
-            np.array([local.point.x, local.point.y, local.point.z])
+            np.array([local.point.x, local.point.y, local.point.z]), tolerance
         )
         self.move(pan, tilt, timeout)
         return pan, tilt
