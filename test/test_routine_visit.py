@@ -15,7 +15,7 @@ import pytest
 import yaml
 
 from tiago_routine.models.object_catalog import load_catalog
-from tiago_routine.operations.approach_poses import nearest_side
+from tiago_routine.operations.approach_poses import corner_pose, nearest_side, pick_approaches
 from tiago_routine.operations.pickup_delivery_routine import (
     Detections,
     PickupDeliveryRoutine,
@@ -285,8 +285,6 @@ def test_an_unreachable_survey_side_is_skipped():
 
 
 def test_pick_approaches_shift_along_the_edge_within_it():
-    from tiago_routine.operations.approach_poses import pick_approaches
-
     table = ROUTINE.table
     x, y = table.x + table.half - 0.05, table.y + table.half - 0.02  # north, near the NE corner
     first, *others = pick_approaches(table, x, y, open_room)
@@ -300,8 +298,6 @@ def open_room(x: float, y: float) -> float:
 
 
 def test_an_unreachable_crossing_pose_sends_the_robot_round_the_other_end():
-    from tiago_routine.operations.approach_poses import corner_pose
-
     northeast = corner_pose(ROUTINE.table, "northeast", open_room)
     lab = Lab(blocked=[northeast])  # north to east and south goes round the east end first
     report = run(lab, order=(2, 3, 1))
