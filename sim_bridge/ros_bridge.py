@@ -3,10 +3,10 @@
 Offers what a Gazebo TIAGo offers: ``/clock`` from MuJoCo's time, ``/joint_states``, ``/tf``
 and ``/tf_static``, ``/scan``, the Xtion's RGB, depth and camera_info, the base's odometry and
 ``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper, the link
-attacher, and (for tests and reports, with ``~enable_sim_control``) pause/step/reset and ground
-truth. Physics runs in the main loop and never waits for the camera, which renders a copy of
-the state in a child process (MuJoCo's calls hold the GIL, so a rendering thread would stall
-physics for every frame).
+attacher, and (for tests and reports, with ``~enable_sim_control``) pause/step/reset, ground
+truth and camera outages (``/sim/set_camera``). Physics runs in the main loop and never waits
+for the camera, which renders a copy of the state in a child process (MuJoCo's calls hold the
+GIL, so a rendering thread would stall physics for every frame).
 
 Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
 (bool), camera_sync (bool: physics waits for the camera's due frames), camera_rate,
@@ -32,7 +32,7 @@ from geometry_msgs.msg import Pose, TransformStamped, Twist
 from nav_msgs.msg import Odometry as OdometryMsg
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
-from std_srvs.srv import Empty, EmptyResponse, Trigger, TriggerResponse
+from std_srvs.srv import Empty, EmptyResponse, SetBool, SetBoolResponse, Trigger, TriggerResponse
 from tf2_msgs.msg import TFMessage
 from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
@@ -317,6 +317,8 @@ class SimBridge:
         self.sim_control = bool(rospy.get_param("~enable_sim_control", False))
         rospy.Service("/sim/set_model_state", SetModelState, self.on_set_model_state)
         rospy.Service("/sim/reset", Trigger, self.on_reset)
+        self.camera_stopped = False  # a camera outage (/sim/set_camera false): no frames
+        rospy.Service("/sim/set_camera", SetBool, self.on_set_camera)
         self.measured_rtf = 0.0
         self.step_seconds = 0.0
         self.viewer = self._open_viewer() if rospy.get_param("~gui", False) else None
@@ -444,6 +446,16 @@ class SimBridge:
         self.sim.reset()
         return TriggerResponse(True, "scene reset to the scenario; sim time keeps running")
 
+    def on_set_camera(self, request) -> SetBoolResponse:
+        """A camera outage for fault tests: false stops the frames, true brings them back."""
+        if not self.sim_control:
+            return SetBoolResponse(False, "sim control is off (~enable_sim_control)")
+        if not self.camera_on:
+            return SetBoolResponse(False, "the camera is off (~camera)")
+        self.camera_stopped = not request.data
+        rospy.logwarn("sim_bridge: camera frames %s", "stopped" if self.camera_stopped else "on")
+        return SetBoolResponse(True, f"camera frames {'stopped' if self.camera_stopped else 'on'}")
+
     # --- publishing ----------------------------------------------------------------------------
     def publish_static(self) -> None:
         stamp = _stamp(self.sim.time)
@@ -478,7 +490,7 @@ class SimBridge:
             self._publish_scan(stamp)
         if self._due("model_states", now) and self.model_states_pub.get_num_connections():
             self._publish_model_states()
-        if self.camera_on:
+        if self.camera_on and not self.camera_stopped:
             self._camera_frames(now)
 
     def _start_camera(self) -> None:

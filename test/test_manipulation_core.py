@@ -39,6 +39,7 @@ from tiago_routine.operations.motion_planning import (
     cartesian_path,
 )
 from tiago_routine.operations.objects_manipulator import (
+    Held,
     ManipulationConfig,
     ManipulationError,
     ObjectsManipulator,
@@ -364,8 +365,10 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     config = ManipulationConfig.from_config(
         CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
     )
-    statuses = []
-    manipulator = ObjectsManipulator(xml, catalog, config, DirectArm(sim), statuses.append)
+    statuses, records, arm = [], [], DirectArm(sim)
+    manipulator = ObjectsManipulator(
+        xml, catalog, config, arm, statuses.append, on_held=records.append
+    )
     with pytest.raises(ManipulationError, match="nothing is held"):
         manipulator.place()
     _teleport(sim, 7.55, -2.0, -90)
@@ -380,13 +383,36 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
     assert {"approaching", "grasping", "lifting"} <= set(statuses)
     assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+    # Node C restarted while carrying (the robot is the same): it goes on from the record.
+    record = records[-1].as_dict()
+    manipulator = ObjectsManipulator(xml, catalog, config, arm, on_held=records.append)
+    assert "still holding red_cube" in manipulator.resume(Held.from_dict(record, catalog))
+    assert manipulator.held.object_in_tool.position == pytest.approx(held.object_in_tool.position)
     _teleport(sim, 10.587, -1.1, 90)
     manipulator.place()
     sim.step(500)
     position, quaternion, _, _ = sim.model_pose("red_cube")
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
-    assert manipulator.held is None and not sim.data.eq_active.any()
+    assert manipulator.held is None and not sim.data.eq_active.any() and records[-1] is None
+
+
+def test_a_restart_with_an_empty_gripper_releases_what_was_recorded(simulation, catalog, xml):
+    from sim_bridge.direct_arm import DirectArm
+
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    records = []
+    manipulator = ObjectsManipulator(
+        xml, catalog, config, DirectArm(simulation), on_held=records.append
+    )
+    cube = catalog[3]
+    finger = cube.dimensions["size"][0] / 2
+    record = Held(cube, Pose(np.zeros(3), np.eye(3)), "top", finger).as_dict()
+    assert "released" in manipulator.resume(Held.from_dict(record, catalog))
+    assert manipulator.held is None and records == [None]
+    assert not simulation.data.eq_active.any()
 
 
 def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simulation, xml):

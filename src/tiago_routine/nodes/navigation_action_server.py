@@ -7,6 +7,8 @@ sees the pick-up table's top near the robot."""
 
 from __future__ import annotations
 
+import time
+
 import actionlib
 import rospy
 import tf2_ros
@@ -23,9 +25,11 @@ from tiago_routine.operations.scan_obstacles import scan_circles
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.pose_checks import navigation_goal_problem
+from tiago_routine.util.ros_clients import wait_for_action_server
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
+WALL_SLACK = 3.0  # the wall bound on a goal is this many times its sim bound (slow machines)
 
 
 class NavigationActionServer:
@@ -67,7 +71,7 @@ class NavigationActionServer:
         )
         if problem:  # refused before the head moves
             return self._fail(problem)
-        if not self.move_base.wait_for_server(rospy.Duration(SERVER_TIMEOUT)):
+        if not wait_for_action_server(self.move_base, SERVER_TIMEOUT):
             return self._fail("no /move_base server")
         move = MoveBaseGoal()
         move.target_pose.header.frame_id = goal.header.frame_id or MAP_FRAME
@@ -76,6 +80,8 @@ class NavigationActionServer:
         self._feedback("moving")
         self._look_down()
         self.move_base.send_goal(move)
+        deadline_sim = rospy.Time.now() + rospy.Duration(self.goal_timeout)
+        deadline_wall = time.monotonic() + WALL_SLACK * self.goal_timeout  # sim time may stop
         while not self.move_base.wait_for_result(rospy.Duration(0.1)):
             if self.server.is_preempt_requested():
                 self.move_base.cancel_goal()
@@ -84,6 +90,9 @@ class NavigationActionServer:
                 return
             if rospy.is_shutdown():
                 return
+            if rospy.Time.now() > deadline_sim or time.monotonic() > deadline_wall:
+                self.move_base.cancel_goal()
+                return self._fail(f"move_base: no result within {self.goal_timeout:.0f} s")
         state = self.move_base.get_state()
         if state != GoalStatus.SUCCEEDED:
             return self._fail(f"move_base: {self.move_base.get_goal_status_text() or state}")

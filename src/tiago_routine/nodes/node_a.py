@@ -54,6 +54,12 @@ from tiago_routine.srv import DetectedObjects, Objs
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.planar import from_transform, set_pose, transform_points
+from tiago_routine.util.ros_clients import (
+    ServiceLostError,
+    call_service,
+    run_goal,
+    wait_for_action_server,
+)
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 HUMAN_SERVICE = "/human_objects_srv"
@@ -61,7 +67,6 @@ DETECTION_SERVICE = "/detected_objects"
 NAVIGATION_ACTION = "/navigation"
 MANIPULATION_ACTION = "/object_manipulation"
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
-SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
 
 
 class StartError(TiagoRoutineError):
@@ -106,7 +111,7 @@ class RosServices:
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
-        self.detector = wait_for_service(DETECTION_SERVICE, DetectedObjects, start)
+        wait_for_service(DETECTION_SERVICE, DetectedObjects, start)
         self.navigation = self._action(NAVIGATION_ACTION, NavigationAction, start)
         self.manipulation = self._action(MANIPULATION_ACTION, ObjectManipulationAction, start)
         try:
@@ -130,7 +135,7 @@ class RosServices:
     def _action(name: str, kind, timeout: float):
         rospy.loginfo("node_a: waiting for %s", name)
         client = actionlib.SimpleActionClient(name, kind)
-        if not client.wait_for_server(rospy.Duration(timeout)):
+        if not wait_for_action_server(client, timeout):
             raise StartError(f"no {name} action server after {timeout} s")
         return client
 
@@ -168,9 +173,15 @@ class RosServices:
 
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections:
         try:
-            response = self.detector(is_ready=True, expected_ids=list(expected_ids))
-        except rospy.ServiceException as error:
-            raise StepError(f"{DETECTION_SERVICE} failed: {error}") from error
+            response = call_service(
+                DETECTION_SERVICE,
+                DetectedObjects,
+                {"is_ready": True, "expected_ids": list(expected_ids)},
+                float(self.timeouts["detection"]),
+                float(self.timeouts["start"]),
+            )
+        except ServiceLostError as error:
+            raise StepError(str(error)) from error
         positions = {}
         if response.objects or response.obstacles:
             frame = response.header.frame_id or BASE_FRAME
@@ -214,31 +225,7 @@ class RosServices:
             raise StepError(str(error)) from error
 
     def _run(self, client, goal, timeout: float) -> tuple[int, str]:
-        """Wait for the server (a respawned one comes back), send, wait (wall-bounded: sim
-        time can stop), cancel on time-out; a server that goes away mid-goal (its status
-        topic loses its publisher) ends the goal at once."""
-        name = client.action_client.ns
-        start = float(self.timeouts["start"])
-        if not client.wait_for_server(rospy.Duration(start)):
-            return GoalStatus.ABORTED, f"no {name} action server within {start:.0f} s"
-        client.send_goal(goal)
-        deadline = time.monotonic() + timeout
-        lost_since = None
-        while not client.wait_for_result(rospy.Duration(0.5)):
-            if rospy.is_shutdown():
-                client.cancel_goal()
-                return GoalStatus.ABORTED, "shutting down"
-            if time.monotonic() > deadline:
-                client.cancel_goal()
-                return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
-            if client.action_client.status_sub.get_num_connections() == 0:
-                lost_since = lost_since or time.monotonic()
-                if time.monotonic() - lost_since > SERVER_LOST_S:
-                    client.stop_tracking_goal()
-                    return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
-            else:
-                lost_since = None
-        return client.get_state(), client.get_goal_status_text()
+        return run_goal(client, goal, timeout, float(self.timeouts["start"]))
 
 
 def main() -> None:

@@ -88,6 +88,9 @@ class NodeBServiceServer:
                 response.message = f"detection failed: {error}"
                 rospy.logerr("node_b: %s", response.message)
                 return response
+            finally:
+                if rospy.is_shutdown():  # killed mid-request: an error, not a poor answer
+                    raise rospy.ServiceException("node_b shut down during the detection")
         response.header.stamp = result.stamp or response.header.stamp
         response.objects = [
             PickUpObject(object_id=p.tag_id, object_position=pose_message(p))

@@ -5,6 +5,9 @@ table ahead (found in the laser scan). Feedback names each step; ``is_succeeded`
 on a verified pick or place; a failure aborts with the reason in the status text and the log,
 and leaves nothing attached. Preemption stops the arm where it is.
 
+A respawned Node C goes on with what the killed one held (``~held``, written on every change)
+when the fingers still close on it, and releases it otherwise.
+
 Parameters: ``~seed`` (IK's random seeds). The planning group, grasp and timing settings are
 config/manipulation.yaml; the robot model is ``/robot_description_mjcf``.
 """
@@ -28,13 +31,18 @@ from tiago_routine.msg import (
 from tiago_routine.operations.arm_controller import ArmController
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
-from tiago_routine.operations.objects_manipulator import ManipulationConfig, ObjectsManipulator
+from tiago_routine.operations.objects_manipulator import (
+    Held,
+    ManipulationConfig,
+    ObjectsManipulator,
+)
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.pose_checks import pose_problem
 
 ACTION = "/object_manipulation"
 BASE_FRAME = "base_footprint"
 DESCRIPTION_TIMEOUT = 30.0  # wall s for /robot_description_mjcf
+HELD_PARAM = "~held"  # what the gripper holds, kept across restarts (Held.as_dict)
 MAX_DETECTION_M = 5.0  # a detection further from the base than this is not one Node B made
 
 
@@ -96,9 +104,33 @@ class NodeCActionServer:
             self.arm,
             feedback=self.publish_feedback,
             seed=int(rospy.get_param("~seed", 0)),
+            on_held=self._record_held,
         )
+        self._resume()
         self._busy = threading.Lock()
         self.server.start()
+
+    @staticmethod
+    def _record_held(held: Held | None) -> None:
+        """What is held lives on the parameter server, where a respawned Node C finds it."""
+        if held is None:
+            if rospy.has_param(HELD_PARAM):
+                rospy.delete_param(HELD_PARAM)
+        else:
+            rospy.set_param(HELD_PARAM, held.as_dict())
+
+    def _resume(self) -> None:
+        """After a restart: go on holding what the previous run held, if it is still there."""
+        recorded = rospy.get_param(HELD_PARAM, None)
+        if not recorded:
+            return
+        try:
+            held = Held.from_dict(recorded, self.catalog)
+        except (KeyError, TypeError, ValueError) as error:
+            rospy.logerr("node_c: unreadable %s %r: %s", HELD_PARAM, recorded, error)
+            rospy.delete_param(HELD_PARAM)
+            return
+        rospy.logwarn("node_c: restarted: %s", self.manipulator.resume(held))
 
     @staticmethod
     def _description() -> str:
@@ -136,7 +168,9 @@ class NodeCActionServer:
                 self.server.set_preempted(self._result(False), str(error))
             except Exception as error:  # a bug too ends the goal with its reason
                 reason = str(error)
-                if not isinstance(error, TiagoRoutineError):
+                if rospy.is_shutdown():  # the cause, not the symptom (topics gone)
+                    reason = f"Node C shut down mid-goal ({reason})"
+                elif not isinstance(error, TiagoRoutineError):
                     rospy.logerr("node_c: internal error", exc_info=True)
                     reason = f"internal error: {error!r}"
                 self.publish_feedback(f"failed: {reason}")

@@ -21,6 +21,7 @@ from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectory
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
+from tiago_routine.util.ros_clients import wait_for_action_server
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
@@ -58,7 +59,7 @@ class ArmController:
             client = actionlib.SimpleActionClient(
                 f"/{name}/follow_joint_trajectory", FollowJointTrajectoryAction
             )
-            if not client.wait_for_server(rospy.Duration(server_timeout)):
+            if not wait_for_action_server(client, server_timeout):
                 raise ArmControllerError(f"no controller at /{name}/follow_joint_trajectory")
             self._clients[name] = client
         self._attach = rospy.ServiceProxy("/link_attacher_node/attach", Attach)

@@ -138,6 +138,22 @@ class Held:
     spec: ObjectSpec
     object_in_tool: Pose
     grasp: str
+    finger: float  # each finger's position while it holds the object (m)
+
+    def as_dict(self) -> dict:
+        """Plain numbers (a ROS parameter): what a restarted Node C needs to go on."""
+        return {
+            "id": self.spec.id,
+            "grasp": self.grasp,
+            "finger": self.finger,
+            "position": self.object_in_tool.position.tolist(),
+            "rotation": self.object_in_tool.rotation.ravel().tolist(),
+        }
+
+    @classmethod
+    def from_dict(cls, data: dict, catalog: ObjectCatalog) -> Held:
+        pose = Pose(np.array(data["position"], float), np.reshape(data["rotation"], (3, 3)))
+        return cls(catalog[int(data["id"])], pose, str(data["grasp"]), float(data["finger"]))
 
 
 @dataclass
@@ -167,6 +183,7 @@ class ObjectsManipulator:
         arm: ArmInterface,
         feedback: Callable[[str], None] = lambda status: None,
         seed: int = 0,
+        on_held: Callable[[Held | None], None] = lambda held: None,
     ) -> None:
         self.robot_xml = robot_xml
         self.catalog = catalog
@@ -174,13 +191,37 @@ class ObjectsManipulator:
         self.arm = arm
         self.feedback = feedback
         self.rng = np.random.default_rng(seed)
-        self.held: Held | None = None
+        self._held: Held | None = None
+        self.on_held = on_held
         self.figures = Figures()
         bare = self._arm_model(PlanningScene(), config.gripper_open)
         self.fingers = _finger_geometry(bare, config.home)
         self.max_velocity = bare.velocity * config.velocity_scale
         self.max_acceleration = np.where(
             bare.prismatic, config.acceleration["prismatic"], config.acceleration["revolute"]
+        )
+
+    @property
+    def held(self) -> Held | None:
+        return self._held
+
+    @held.setter
+    def held(self, held: Held | None) -> None:
+        self._held = held
+        self.on_held(held)
+
+    def resume(self, held: Held) -> str:
+        """Go on holding ``held`` (recorded by a Node C that was restarted) if the fingers
+        still close on it; otherwise release it. Returns what was decided, for the log."""
+        fingers = self.arm.move_gripper(self.config.gripper_closed)
+        if np.all(np.abs(fingers - held.finger) <= self.config.width_tolerance):
+            self.held = held
+            return f"still holding {held.spec.name}: fingers at {np.round(fingers, 4).tolist()} m"
+        self._held = held  # released (detached, gripper opened) and forgotten
+        self.release_held()
+        return (
+            f"{held.spec.name} was recorded as held but the fingers close to "
+            f"{np.round(fingers, 4).tolist()} m (expected {held.finger:.4f}): released"
         )
 
     # --- planning helpers --------------------------------------------------------------------
@@ -363,7 +404,7 @@ class ObjectsManipulator:
             )
         self.feedback(f"holding {spec.name}: fingers at {np.round(fingers, 4).tolist()} m")
         self.arm.attach(name)
-        self.held = Held(spec, grasp.object_in_tool, grasp.name)
+        self.held = Held(spec, grasp.object_in_tool, grasp.name, expected)
         try:
             executed.append(motions[3])
             self._run(motions[3])  # lifting

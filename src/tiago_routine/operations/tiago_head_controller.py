@@ -27,6 +27,7 @@ from tiago_routine.operations.head_pointing import (
     TILT,
     HeadPointing,
 )
+from tiago_routine.util.ros_clients import wait_for_action_server
 from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
@@ -46,7 +47,7 @@ class TiagoHeadController:
         self, tf_buffer: tf2_ros.Buffer | None = None, server_timeout: float = 30.0
     ) -> None:
         self._client = actionlib.SimpleActionClient(ACTION, FollowJointTrajectoryAction)
-        if not self._client.wait_for_server(rospy.Duration(server_timeout)):
+        if not wait_for_action_server(self._client, server_timeout):
             raise HeadControllerError(f"no head controller at {ACTION} after {server_timeout} s")
         self._tf = tf_buffer
         self._pointing = None

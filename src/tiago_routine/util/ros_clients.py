@@ -1,0 +1,83 @@
+"""Client calls that outlive their server: a node killed mid-request and respawned by its
+launch must cost the caller one failed step, never a hang. Node A's proxies (and the fault
+tests, which kill the servers) go through these."""
+
+from __future__ import annotations
+
+import time
+
+import rospy
+from actionlib_msgs.msg import GoalStatus
+
+from tiago_routine.util.calls import CallTimeoutError, call_with_timeout
+
+SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
+POLL_S = 0.5  # wall s between checks while a goal runs
+
+
+def wait_for_action_server(client, timeout: float) -> bool:
+    """``client.wait_for_server`` bounded in wall s: its own bound is sim time, which at a
+    high real-time factor runs out before a starting server has connected."""
+    deadline = time.monotonic() + timeout
+    while not client.wait_for_server(rospy.Duration(POLL_S)):
+        if time.monotonic() > deadline or rospy.is_shutdown():
+            return False
+    return True
+
+
+def run_goal(client, goal, timeout: float, server_timeout: float) -> tuple[int, str]:
+    """Send ``goal`` through ``client`` (a SimpleActionClient) and wait for its end: the
+    final state and status text. Waits first for the server (a respawned one comes back);
+    the wait for the result is wall-bounded (sim time can stop) and cancels on time-out; a
+    server that goes away mid-goal (its status topic loses its publisher) ends the goal at
+    once instead of after ``timeout``."""
+    name = client.action_client.ns
+    if not wait_for_action_server(client, server_timeout):
+        return GoalStatus.ABORTED, f"no {name} action server within {server_timeout:.0f} s"
+    client.send_goal(goal)
+    deadline = time.monotonic() + timeout
+    lost_since = None
+    while not client.wait_for_result(rospy.Duration(POLL_S)):
+        if rospy.is_shutdown():
+            client.cancel_goal()
+            return GoalStatus.ABORTED, "shutting down"
+        if time.monotonic() > deadline:
+            client.cancel_goal()
+            return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
+        if client.action_client.status_sub.get_num_connections() == 0:
+            lost_since = lost_since or time.monotonic()
+            if time.monotonic() - lost_since > SERVER_LOST_S:
+                client.stop_tracking_goal()
+                return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
+        else:
+            lost_since = None
+    return client.get_state(), client.get_goal_status_text()
+
+
+class ServiceLostError(RuntimeError):
+    """The service was not there, died mid-call, or did not answer in time."""
+
+
+def call_service(
+    name: str, kind, request: dict, timeout: float, server_timeout: float, attempts: int = 2
+):
+    """``name``'s answer to ``request`` (the request's fields). Waits (bounded) for the
+    service before each attempt, so a respawned server is found again; a call the server
+    dropped (it died) is made again, up to ``attempts`` in all; each answer is bounded by
+    ``timeout`` wall s (rospy's calls have none). Only for requests that may be repeated."""
+    proxy = rospy.ServiceProxy(name, kind)
+    reasons = []
+    for _ in range(attempts):
+        try:
+            rospy.wait_for_service(name, timeout=server_timeout)
+        except rospy.ROSException:
+            reasons.append(f"no {name} service within {server_timeout:.0f} s")
+            continue
+        try:
+            return call_with_timeout(proxy, timeout, **request)
+        except CallTimeoutError as error:
+            raise ServiceLostError(f"{name}: {error}") from error
+        except rospy.ServiceException as error:
+            reasons.append(f"{name} failed: {error}")
+            rospy.logwarn("%s; calling again", reasons[-1])
+    raise ServiceLostError("; ".join(reasons))
