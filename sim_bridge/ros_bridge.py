@@ -274,6 +274,7 @@ class SimBridge:
         }
         self.next_due = dict.fromkeys(self.periods, 0.0)
         self.camera_on = bool(rospy.get_param("~camera", scenario.camera))
+        self.slipping_grasps = scenario.slipping_grasps
         self.camera_sync = bool(rospy.get_param("~camera_sync", False))
         self.paused = False
         self.pending_steps = 0
@@ -337,10 +338,16 @@ class SimBridge:
         self.sim.drive.command(twist.linear.x, twist.angular.z, self.sim.time)
 
     def on_attach(self, request) -> AttachResponse:
+        hold = self.slipping_grasps <= 0  # the scenario's fault: answered as done, not welded
         ok, reason = self.sim.attach(
-            request.model_name_1, request.link_name_1, request.model_name_2, request.link_name_2
+            request.model_name_1,
+            request.link_name_1,
+            request.model_name_2,
+            request.link_name_2,
+            hold=hold,
         )
-        (rospy.loginfo if ok else rospy.logwarn)("attach: %s", reason)
+        self.slipping_grasps -= int(ok and not hold)
+        (rospy.loginfo if ok and hold else rospy.logwarn)("attach: %s", reason)
         return AttachResponse(ok=ok)
 
     def on_detach(self, request) -> AttachResponse:

@@ -103,6 +103,7 @@ class Scenario:
     human_order: tuple[int, ...] | None = None
     laser_noise_stddev: float = 0.01
     camera: bool = True
+    slipping_grasps: int = 0  # a fault: this many first attaches do not hold (the object slips)
     odometry: dict = field(default_factory=dict)
     seed: int | None = None
 
@@ -189,6 +190,7 @@ def parse_scenario(data: dict, name: str = "scenario") -> Scenario:
         human_order=None if order is None else tuple(int(i) for i in order),
         laser_noise_stddev=float(sensors.get("laser_noise_stddev", 0.01)),
         camera=bool(sensors.get("camera", True)),
+        slipping_grasps=int((data.get("faults") or {}).get("slipping_grasps", 0)),
         odometry=dict(data.get("odometry") or {}),
         seed=None if data.get("seed") is None else int(data["seed"]),
     )

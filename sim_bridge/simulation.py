@@ -324,8 +324,11 @@ class Simulation:
             self.drive.stop()
             self.odometry.follow_teleport(before, self.base_pose())
 
-    def attach(self, model_1: str, link_1: str, model_2: str, link_2: str) -> tuple[bool, str]:
-        """gazebo_ros_link_attacher's attach: the robot's gripper and an object, either order."""
+    def attach(
+        self, model_1: str, link_1: str, model_2: str, link_2: str, hold: bool = True
+    ) -> tuple[bool, str]:
+        """gazebo_ros_link_attacher's attach: the robot's gripper and an object, either order.
+        ``hold`` false (a slipping-grasp fault) checks the request and welds nothing."""
         pair = {(model_1, link_1), (model_2, link_2)}
         robot = [p for p in pair if p[0] == ROBOT_NAME]
         held = [p for p in pair if p[0] != ROBOT_NAME]
@@ -335,6 +338,8 @@ class Simulation:
             return False, f"the robot attaches at {ATTACH_LINK!r}, not {robot[0][1]!r}"
         if held[0][0] not in self.world.welds:
             return False, f"unknown object {held[0][0]!r}; objects: {sorted(self.world.welds)}"
+        if not hold:
+            return True, f"{held[0][0]} not attached to {ATTACH_LINK}: the grasp slips (a fault)"
         with self.lock:
             self.world.attach(self.data, held[0][0])
         return True, f"{held[0][0]} attached to {ATTACH_LINK}"

@@ -30,6 +30,14 @@ def test_default_scenario_is_the_world_of_the_facts():
     assert scenario.seed is None
 
 
+def test_the_slipping_scene_is_the_default_one_with_one_slipping_grasp():
+    default, slipping = load_scenario(), load_scenario("slipping")
+    assert (default.slipping_grasps, slipping.slipping_grasps) == (0, 1)
+    assert slipping.objects == default.objects
+    assert slipping.delivery_tables == default.delivery_tables
+    assert (slipping.pick_table, slipping.cones) == (default.pick_table, default.cones)
+
+
 def test_seeds_0_to_99_are_valid_and_all_different():
     scenes = [load_scenario(seed=seed) for seed in range(100)]
     signatures = set()

@@ -203,8 +203,10 @@ def test_teleport_attach_detach_and_reset(world):
     assert (sim.odometry.x, sim.odometry.y) == pytest.approx((7.52, -1.96))
     ok, reason = sim.attach("tiago", "gripper_link", "purple_ball", "link")
     assert not ok and "unknown object" in reason
+    ok, reason = sim.attach("tiago", "gripper_link", "red_cube", "red_cube", hold=False)
+    assert ok and "slips" in reason and not sim.data.eq_active.any()
     ok, _ = sim.attach("tiago", "gripper_link", "red_cube", "red_cube")
-    assert ok
+    assert ok and sim.data.eq_active.any()
     ok, _ = sim.detach("tiago", "gripper_link", "red_cube", "red_cube")
     assert ok
     now = sim.time

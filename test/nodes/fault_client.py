@@ -6,11 +6,14 @@ detector and Node C (each respawned by its launch), at the red cube's pick-up po
    them out and finds the cube.
 2. Node B killed mid-request: the call is made again once the respawned Node B serves, and
    answers.
-3. Node C killed while the arm moves to pick: the goal ends at once with the reason (not after
-   its time-out); the same pick, sent again to the respawned Node C, lifts the cube (ground
-   truth).
+3. The first grasp slips (the scenario's fault: the link attacher does not hold): the pick
+   fails with the reason, the cube is back on the table, nothing is recorded as held; the
+   pick again lifts it (ground truth).
 4. Node C killed while it carries the cube: the respawned one goes on holding it and puts it
    upright on the red table.
+5. Node C killed while the arm moves to pick the hexagon: the goal ends at once with the
+   reason (not after its time-out); the same pick, sent again to the respawned Node C, lifts
+   it.
 The calls go through ``tiago_routine.util.ros_clients``, as Node A's do.
 """
 
@@ -41,6 +44,7 @@ from tiago_routine.util.ros_clients import SERVER_LOST_S, call_service, run_goal
 
 NODE_B, NODE_C = "/node_b_service_server", "/node_c_action_server"
 TARGET, TARGET_NAME, TARGET_COLOUR = 3, "red_cube", "red"
+SECOND, SECOND_NAME = 1, "blue_hexagon"  # picked in the last test
 OUTAGE_S = 5.0  # sim s without camera frames
 START_S = 60.0  # wall s for a (re)started server
 CALL_S = 120.0  # wall s for one detection
@@ -78,15 +82,19 @@ class FaultTest(unittest.TestCase):
             "/object_manipulation", ObjectManipulationAction
         )
         assert cls.manipulation.wait_for_server(rospy.Duration(START_S)), "no Node C"
-        cls.scenario, cls.room = load_scenario(), load_room()
-        x, y, yaw = pick_approach(cls.scenario, cls.room, TARGET)
+        cls.scenario, cls.room = load_scenario("slipping"), load_room()
+        cls.set_state = rospy.ServiceProxy("/sim/set_model_state", SetModelState)
+        cls.teleport(*pick_approach(cls.scenario, cls.room, TARGET))
+
+    # --- helpers ------------------------------------------------------------------------------
+    @classmethod
+    def teleport(cls, x: float, y: float, yaw: float) -> None:
         state = ModelState(model_name="tiago")
         state.pose.position.x, state.pose.position.y = x, y
         state.pose.orientation.z, state.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        assert rospy.ServiceProxy("/sim/set_model_state", SetModelState)(state).success
+        assert cls.set_state(state).success
         rospy.sleep(0.5)
 
-    # --- helpers ------------------------------------------------------------------------------
     def position(self, name: str) -> np.ndarray:
         p = self.truth(model_name=name, relative_entity_name="world").pose.position
         return np.array([p.x, p.y, p.z])
@@ -100,12 +108,12 @@ class FaultTest(unittest.TestCase):
             START_S,
         )
 
-    def pick_goal(self) -> ObjectManipulationGoal:
+    def pick_goal(self, tag_id: int = TARGET) -> ObjectManipulationGoal:
         response = call_service(
             "/detected_objects", DetectedObjects, {"is_ready": True}, CALL_S, START_S
         )
-        target = [o for o in response.objects if o.object_id == TARGET]
-        self.assertTrue(target, f"Node B did not find the cube: {response.message}")
+        target = [o for o in response.objects if o.object_id == tag_id]
+        self.assertTrue(target, f"Node B did not find id {tag_id}: {response.message}")
         goal = ObjectManipulationGoal(modality=True, objects=response.objects)
         goal.header.frame_id = "base_footprint"
         goal.obstacles, goal.target_object = response.obstacles, target[0]
@@ -152,9 +160,47 @@ class FaultTest(unittest.TestCase):
         response = answer["response"]
         self.assertIn(TARGET, [o.object_id for o in response.objects], response.message)
 
-    def test_3_node_c_killed_mid_pick_then_the_pick_again(self):
-        goal = self.pick_goal()
+    def test_3_a_slipping_grasp_fails_and_the_pick_again_holds(self):
         resting = self.position(TARGET_NAME)
+        state, text = run_goal(self.manipulation, self.pick_goal(), GOAL_S, START_S)
+        rospy.loginfo("faults: the slipping pick: %s", text)
+        self.assertEqual(state, GoalStatus.ABORTED, text)
+        self.assertIn("slipped", text)
+        dropped = self.position(TARGET_NAME)
+        self.assertLess(
+            abs(dropped[2] - resting[2]), 0.01, f"the cube is not on the table: {dropped}"
+        )
+        self.assertFalse(rospy.has_param(f"{NODE_C}/held"), "a slipped object recorded as held")
+        state, text = run_goal(self.manipulation, self.pick_goal(), GOAL_S, START_S)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, text)
+        carried = self.position(TARGET_NAME)  # at home, beside the robot
+        self.assertGreater(np.linalg.norm(carried - dropped), 0.1, "the cube was not taken")
+        self.assertGreater(carried[2], resting[2] + 0.02, "the cube was not lifted")
+
+    def test_4_node_c_killed_while_carrying_then_places(self):
+        self.assertTrue(rospy.has_param(f"{NODE_C}/held"), "Node C does not record what it holds")
+        killed = kill(NODE_C)
+        self.wait_respawned(NODE_C, killed)
+        self.teleport(*delivery_approach(self.scenario, self.room, TARGET_COLOUR))
+        goal = ObjectManipulationGoal(modality=False)
+        goal.target_object.object_id = TARGET
+        status, text = run_goal(self.manipulation, goal, GOAL_S, START_S)
+        self.assertEqual(status, GoalStatus.SUCCEEDED, text)
+        rospy.sleep(1.0)
+        table = next(t for t in self.scenario.delivery_tables if t.colour == TARGET_COLOUR)
+        pose = self.truth(model_name=TARGET_NAME, relative_entity_name="world").pose
+        q = pose.orientation
+        tilt = math.acos(min(1.0, abs(1 - 2 * (q.x**2 + q.y**2))))
+        offset = math.hypot(pose.position.x - table.x, pose.position.y - table.y)
+        rospy.loginfo("faults: placed after the restart %.1f mm off", offset * 1000)
+        self.assertLess(offset, PLACE_TOLERANCE)
+        self.assertLess(tilt, TILT_TOLERANCE)
+        self.assertFalse(rospy.has_param(f"{NODE_C}/held"), "still recorded as held")
+
+    def test_5_node_c_killed_mid_pick_then_the_pick_again(self):
+        self.teleport(*pick_approach(self.scenario, self.room, SECOND))
+        goal = self.pick_goal(SECOND)
+        resting = self.position(SECOND_NAME)
         statuses: list[str] = []
         outcome: dict = {}
         sub = rospy.Subscriber(
@@ -182,37 +228,12 @@ class FaultTest(unittest.TestCase):
         self.assertIn("went away", text)
         self.assertLess(outcome["at"] - at, NOTICE_S, "the dead server was noticed late")
         self.wait_respawned(NODE_C, killed)
-        state, text = run_goal(self.manipulation, self.pick_goal(), GOAL_S, START_S)
+        state, text = run_goal(self.manipulation, goal, GOAL_S, START_S)  # nothing moved
         self.assertEqual(state, GoalStatus.SUCCEEDED, text)
         self.assertTrue(self.manipulation.get_result().is_succeeded, text)
-        lifted = self.position(TARGET_NAME)
-        self.assertGreater(np.linalg.norm(lifted - resting), 0.1, "the cube was not taken")
-        self.assertGreater(lifted[2], 0.6, "the cube fell")
-
-    def test_4_node_c_killed_while_carrying_then_places(self):
-        self.assertTrue(rospy.has_param(f"{NODE_C}/held"), "Node C does not record what it holds")
-        killed = kill(NODE_C)
-        self.wait_respawned(NODE_C, killed)
-        x, y, yaw = delivery_approach(self.scenario, self.room, TARGET_COLOUR)
-        state = ModelState(model_name="tiago")
-        state.pose.position.x, state.pose.position.y = x, y
-        state.pose.orientation.z, state.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        self.assertTrue(rospy.ServiceProxy("/sim/set_model_state", SetModelState)(state).success)
-        rospy.sleep(0.5)
-        goal = ObjectManipulationGoal(modality=False)
-        goal.target_object.object_id = TARGET
-        status, text = run_goal(self.manipulation, goal, GOAL_S, START_S)
-        self.assertEqual(status, GoalStatus.SUCCEEDED, text)
-        rospy.sleep(1.0)
-        table = next(t for t in self.scenario.delivery_tables if t.colour == TARGET_COLOUR)
-        pose = self.truth(model_name=TARGET_NAME, relative_entity_name="world").pose
-        q = pose.orientation
-        tilt = math.acos(min(1.0, abs(1 - 2 * (q.x**2 + q.y**2))))
-        offset = math.hypot(pose.position.x - table.x, pose.position.y - table.y)
-        rospy.loginfo("faults: placed after the restart %.1f mm off", offset * 1000)
-        self.assertLess(offset, PLACE_TOLERANCE)
-        self.assertLess(tilt, TILT_TOLERANCE)
-        self.assertFalse(rospy.has_param(f"{NODE_C}/held"), "still recorded as held")
+        lifted = self.position(SECOND_NAME)
+        self.assertGreater(np.linalg.norm(lifted - resting), 0.1, "the hexagon was not taken")
+        self.assertGreater(lifted[2], 0.6, "the hexagon fell")
 
 
 if __name__ == "__main__":

@@ -424,20 +424,27 @@ class ObjectsManipulator:
         return self.held
 
     def _retreat(self, executed: list[Motion]) -> None:
-        """Back along the waypoints already run (the last motion only up to where the arm
-        is) to where the pick started; a failure here is reported, not raised."""
+        """Back along the motions already run (the last one only from where the arm is), each
+        reversed and timed as it was (a Cartesian line through its points, not stopping at
+        each), to where the pick started; a failure here is reported, not raised."""
         if not executed:
             return
         current = self._current()
-        last = executed[-1].waypoints
-        reached = int(np.argmin(np.linalg.norm(last - current, axis=1)))
-        path = [current, *last[: reached + 1][::-1]]
-        for motion in reversed(executed[:-1]):
-            path += list(motion.waypoints[::-1])
-        path = np.array(path)
-        keep = np.concatenate([[True], np.linalg.norm(np.diff(path, axis=0), axis=1) > 1e-6])
+        last = executed[-1]
+        reached = int(np.argmin(np.linalg.norm(last.waypoints - current, axis=1)))
+        partial = np.array([current, *last.waypoints[: reached + 1][::-1]])
+        steps = [Motion(last.status, partial, last.dense)] + [
+            Motion(m.status, m.waypoints[::-1], m.dense) for m in executed[-2::-1]
+        ]
         try:
-            self._run(Motion("backing out after the failure", path[keep]))
+            for step in steps:
+                keep = np.concatenate(
+                    [[True], np.linalg.norm(np.diff(step.waypoints, axis=0), axis=1) > 1e-6]
+                )
+                if keep.sum() > 1:
+                    self._run(
+                        Motion(f"backing out: {step.status}", step.waypoints[keep], step.dense)
+                    )
         except TiagoRoutineError as error:
             self.feedback(f"could not back out: {error}")
 
