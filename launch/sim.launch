@@ -11,8 +11,12 @@
   <arg name="enable_sim_control" default="false"
        doc="offer /sim/set_model_state and /sim/reset (tests and benchmarks)"/>
 
+  <arg name="respawn" default="false"
+       doc="restart the bridge when it dies (fault tests); false: the launch ends with it"/>
+
   <param name="/use_sim_time" value="true"/>
-  <node pkg="tiago_routine" type="sim_bridge" name="sim_bridge" output="screen" required="true">
+  <node pkg="tiago_routine" type="sim_bridge" name="sim_bridge" output="screen"
+        required="$(eval not respawn)" respawn="$(arg respawn)">
     <param name="scenario" value="$(arg scenario)"/>
     <param name="seed" value="$(arg seed)" type="str"/>
     <param name="real_time_factor" value="$(arg real_time_factor)"/>

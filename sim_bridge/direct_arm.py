@@ -81,7 +81,8 @@ class DirectArm:
         ok, reason = self.sim.detach(ROBOT_NAME, "arm_7_link", name, "link")
         if not ok:
             raise DirectArmError(reason)
-        self.attached.remove(name)
+        if name in self.attached:  # as the bridge's: detaching what is not attached is a no-op
+            self.attached.remove(name)
 
     def scan_points(self) -> np.ndarray:
         ranges = self.sim.scan()

@@ -672,4 +672,9 @@ def main() -> None:
         rospy.logfatal("sim_bridge: cannot start: %s", error)
         raise SystemExit(1) from error
     rospy.loginfo("sim_bridge: running at real_time_factor %s", bridge.rtf_target)
-    bridge.run()
+    try:
+        bridge.run()
+    except rospy.ROSException:
+        if not rospy.is_shutdown():
+            raise
+        # Shut down between the loop's check and a publish: the topics are closed already.

@@ -19,3 +19,7 @@ class InvalidOrderError(ConfigError):
 
 class Preempted(TiagoRoutineError):  # noqa: N818 - actionlib's word for the state
     """The client of an action asked it to stop."""
+
+
+class SimRestartedError(TiagoRoutineError):
+    """Sim time moved back: the simulator restarted, and a goal in flight means nothing now."""

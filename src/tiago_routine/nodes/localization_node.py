@@ -58,7 +58,8 @@ class Localization:
         rospy.Subscriber("/localization_map", OccupancyGrid, self.on_map, queue_size=1)
         rospy.Subscriber("/initialpose", PoseWithCovarianceStamped, self.on_initial_pose)
         rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
-        rospy.Timer(rospy.Duration(1.0 / TF_RATE), self.publish_transform)
+        # reset: a restarted simulator (sim time moving back) must not stop the timer
+        rospy.Timer(rospy.Duration(1.0 / TF_RATE), self.publish_transform, reset=True)
 
     def on_map(self, message: OccupancyGrid) -> None:
         self.matcher = ScanMatcher(grid_from_message(message), self.settings)
@@ -134,6 +135,9 @@ class Localization:
         transform.header.frame_id, transform.child_frame_id = MAP_FRAME, ODOM_FRAME
         # Future-dated as amcl does, so lookups at "now" succeed between updates.
         transform.header.stamp = rospy.Time.now() + self.tolerance
+        if transform.header.stamp + self.tolerance < self.last_sent:
+            rospy.logwarn("localization: sim time moved back (the simulator restarted)")
+            self.last_sent = rospy.Time(0)
         if transform.header.stamp <= self.last_sent:
             return  # sim time has not moved since the last one (tf2 would warn)
         self.last_sent = transform.header.stamp

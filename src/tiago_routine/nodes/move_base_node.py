@@ -32,6 +32,7 @@ from sensor_msgs.msg import CameraInfo, Image, LaserScan
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import PlanningError, plan
 from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings, wrap
+from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.planar import (
     from_transform,
@@ -82,6 +83,7 @@ class MoveBase:
         # Brake the moment a cancel arrives, not at the control loop's next turn.
         self.server.register_preempt_callback(self._stop)
         self.server.start()
+        keep_status_through_clock_jumps(self.server)
 
     # --- sensors -----------------------------------------------------------------------------
     def on_map(self, message: OccupancyGrid) -> None:
@@ -224,6 +226,8 @@ class MoveBase:
         self._camera(True)
         try:
             self._drive(goal_pose, path)
+        except rospy.ROSTimeMovedBackwardsException:
+            self._refuse("sim time moved back: the simulator restarted")
         finally:
             self._stop()
             self._camera(False)

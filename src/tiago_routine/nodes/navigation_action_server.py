@@ -17,19 +17,19 @@ from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
 
-from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.errors import SimRestartedError, TiagoRoutineError
 from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.operations.scan_obstacles import scan_circles
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.pose_checks import navigation_goal_problem
-from tiago_routine.util.ros_clients import wait_for_action_server
+from tiago_routine.util.ros_clients import WALL_SLACK, wait_for_action_server, wait_for_result
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
-WALL_SLACK = 3.0  # the wall bound on a goal is this many times its sim bound (slow machines)
 
 
 class NavigationActionServer:
@@ -48,6 +48,7 @@ class NavigationActionServer:
             "/navigation", NavigationAction, execute_cb=self.execute, auto_start=False
         )
         self.server.start()
+        keep_status_through_clock_jumps(self.server)
 
     def on_map(self, message: OccupancyGrid) -> None:
         self.walls = ScanMatcher(grid_from_message(message))  # its field: distance to walls
@@ -82,17 +83,21 @@ class NavigationActionServer:
         self.move_base.send_goal(move)
         deadline_sim = rospy.Time.now() + rospy.Duration(self.goal_timeout)
         deadline_wall = time.monotonic() + WALL_SLACK * self.goal_timeout  # sim time may stop
-        while not self.move_base.wait_for_result(rospy.Duration(0.1)):
-            if self.server.is_preempt_requested():
-                self.move_base.cancel_goal()
-                self.move_base.wait_for_result(rospy.Duration(2.0))
-                self.server.set_preempted(NavigationResult(), "preempted")
-                return
-            if rospy.is_shutdown():
-                return
-            if rospy.Time.now() > deadline_sim or time.monotonic() > deadline_wall:
-                self.move_base.cancel_goal()
-                return self._fail(f"move_base: no result within {self.goal_timeout:.0f} s")
+        try:
+            while not wait_for_result(self.move_base, 0.1):
+                if self.server.is_preempt_requested():
+                    self.move_base.cancel_goal()
+                    wait_for_result(self.move_base, 2.0)
+                    self.server.set_preempted(NavigationResult(), "preempted")
+                    return
+                if rospy.is_shutdown():
+                    return
+                if rospy.Time.now() > deadline_sim or time.monotonic() > deadline_wall:
+                    self.move_base.cancel_goal()
+                    return self._fail(f"move_base: no result within {self.goal_timeout:.0f} s")
+        except SimRestartedError as error:
+            self.move_base.cancel_goal()
+            return self._fail(str(error))
         state = self.move_base.get_state()
         if state != GoalStatus.SUCCEEDED:
             return self._fail(f"move_base: {self.move_base.get_goal_status_text() or state}")

@@ -36,6 +36,7 @@ from tiago_routine.operations.objects_manipulator import (
     ManipulationConfig,
     ObjectsManipulator,
 )
+from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.pose_checks import pose_problem
 
@@ -109,6 +110,7 @@ class NodeCActionServer:
         self._resume()
         self._busy = threading.Lock()
         self.server.start()
+        keep_status_through_clock_jumps(self.server)
 
     @staticmethod
     def _record_held(held: Held | None) -> None:

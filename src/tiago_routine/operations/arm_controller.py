@@ -21,7 +21,7 @@ from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectory
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
-from tiago_routine.util.ros_clients import wait_for_action_server
+from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
@@ -137,7 +137,7 @@ class ArmController:
         deadline = rospy.Time.now() + rospy.Duration.from_sec(duration + self.goal_time_margin)
         for name in controllers:
             client = self._clients[name]
-            while not client.wait_for_result(rospy.Duration(0.05)):
+            while not wait_for_result(client, 0.05):
                 if self.preempted() or rospy.Time.now() > deadline or rospy.is_shutdown():
                     for other in controllers:
                         self._clients[other].cancel_goal()

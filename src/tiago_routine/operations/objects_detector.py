@@ -19,6 +19,7 @@ import rospy
 import tf2_ros
 from scipy.spatial.transform import Rotation
 
+from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
@@ -126,7 +127,8 @@ class ObjectsDetector:
     ) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
         """Up to ``wanted`` frames in base_footprint, from images taken after now (the head
         has stopped), bounded in sim and wall time."""
-        start = rospy.Time.now() + rospy.Duration(self.settings.settle)
+        begun = rospy.Time.now()
+        start = begun + rospy.Duration(self.settings.settle)
         deadline_sim = start + rospy.Duration(self.settings.timeout)
         deadline_wall = time.monotonic() + self.settings.wall_timeout
 
@@ -139,6 +141,8 @@ class ObjectsDetector:
             and time.monotonic() < deadline_wall
             and not rospy.is_shutdown()
         ):
+            if rospy.Time.now() < begun:  # no frame would be fresh until sim time caught up
+                raise SimRestartedError("sim time moved back: the simulator restarted")
             arrived.wait(0.05)
             arrived.clear()
         taken = fresh()[:wanted]

@@ -27,7 +27,7 @@ from tiago_routine.operations.head_pointing import (
     TILT,
     HeadPointing,
 )
-from tiago_routine.util.ros_clients import wait_for_action_server
+from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
 from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
@@ -72,7 +72,7 @@ class TiagoHeadController:
             )
         ]
         self._client.send_goal(goal)
-        if not self._client.wait_for_result(rospy.Duration(timeout)):
+        if not wait_for_result(self._client, timeout):
             self._client.cancel_goal()
             raise HeadControllerError(
                 f"head did not reach pan {pan:.2f}, tilt {tilt:.2f} within {timeout} s"

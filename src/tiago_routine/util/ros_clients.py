@@ -7,12 +7,36 @@ from __future__ import annotations
 import time
 
 import rospy
+from actionlib import SimpleGoalState
 from actionlib_msgs.msg import GoalStatus
 
+from tiago_routine.errors import SimRestartedError
 from tiago_routine.util.calls import CallTimeoutError, call_with_timeout
 
 SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
 POLL_S = 0.5  # wall s between checks while a goal runs
+WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
+RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
+
+
+def wait_for_result(client, timeout: float) -> bool:
+    """True once ``client``'s goal is done, False after ``timeout`` sim s (or WALL_SLACK times
+    that in wall s, when sim time stops). Raises SimRestartedError when sim time moves back:
+    actionlib's own wait then loops until the result, however long."""
+    start = rospy.Time.now()
+    wall_end = time.monotonic() + WALL_SLACK * timeout + 1.0
+    while client.simple_state != SimpleGoalState.DONE:
+        now = rospy.Time.now()
+        if now < start:
+            raise SimRestartedError(
+                f"sim time moved back {(start - now).to_sec():.1f} s: the simulator restarted"
+            )
+        if (now - start).to_sec() >= timeout or time.monotonic() > wall_end:
+            return False
+        if rospy.is_shutdown():
+            return False
+        time.sleep(RESULT_POLL_S)
+    return True
 
 
 def wait_for_action_server(client, timeout: float) -> bool:
@@ -37,7 +61,7 @@ def run_goal(client, goal, timeout: float, server_timeout: float) -> tuple[int, 
     client.send_goal(goal)
     deadline = time.monotonic() + timeout
     lost_since = None
-    while not client.wait_for_result(rospy.Duration(POLL_S)):
+    while not _done_or_restarted(client):
         if rospy.is_shutdown():
             client.cancel_goal()
             return GoalStatus.ABORTED, "shutting down"
@@ -51,7 +75,17 @@ def run_goal(client, goal, timeout: float, server_timeout: float) -> tuple[int, 
                 return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
         else:
             lost_since = None
+    if client.simple_state != SimpleGoalState.DONE:  # the simulator restarted
+        client.cancel_goal()
+        return GoalStatus.ABORTED, "sim time moved back: the simulator restarted"
     return client.get_state(), client.get_goal_status_text()
+
+
+def _done_or_restarted(client) -> bool:
+    try:
+        return wait_for_result(client, POLL_S)
+    except SimRestartedError:
+        return True
 
 
 class ServiceLostError(RuntimeError):
