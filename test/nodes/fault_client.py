@@ -12,8 +12,8 @@ detector and Node C (each respawned by its launch), at the red cube's pick-up po
 4. Node C killed while it carries the cube: the respawned one goes on holding it and puts it
    upright on the red table.
 5. Node C killed while the arm moves to pick the hexagon: the goal ends at once with the
-   reason (not after its time-out); the same pick, sent again to the respawned Node C, lifts
-   it.
+   reason (not after its time-out); as Node A would, the test detects again and picks with
+   the respawned Node C (up to Node A's pick attempts), which lifts it.
 The calls go through ``tiago_routine.util.ros_clients``, as Node A's do.
 """
 
@@ -29,6 +29,7 @@ import rosgraph
 import rosnode
 import rospy
 import rostest
+import yaml
 from actionlib_msgs.msg import GoalStatus
 from std_srvs.srv import SetBool
 
@@ -40,6 +41,7 @@ from tiago_routine.msg import (
     ObjectManipulationGoal,
 )
 from tiago_routine.srv import DetectedObjects, GetModelState, SetModelState
+from tiago_routine.util.paths import config_file
 from tiago_routine.util.ros_clients import SERVER_LOST_S, call_service, run_goal
 
 NODE_B, NODE_C = "/node_b_service_server", "/node_c_action_server"
@@ -51,6 +53,7 @@ CALL_S = 120.0  # wall s for one detection
 GOAL_S = 300.0  # wall s for one pick or place
 NOTICE_S = SERVER_LOST_S + 3.0  # wall s within which a dead server must end the goal
 PLACE_TOLERANCE = 0.05  # m from the table's centre
+PICK_ATTEMPTS = yaml.safe_load(config_file("routine.yaml").read_text())["recovery"]["pick_attempts"]
 TILT_TOLERANCE = math.radians(5.0)
 
 
@@ -228,7 +231,14 @@ class FaultTest(unittest.TestCase):
         self.assertIn("went away", text)
         self.assertLess(outcome["at"] - at, NOTICE_S, "the dead server was noticed late")
         self.wait_respawned(NODE_C, killed)
-        state, text = run_goal(self.manipulation, goal, GOAL_S, START_S)  # nothing moved
+        moved = np.linalg.norm(self.position(SECOND_NAME) - resting)
+        rospy.loginfo("faults: the killed pick moved the hexagon %.1f mm", moved * 1000)
+        # As Node A: detect again and pick, up to its pick attempts.
+        for attempt in range(1, PICK_ATTEMPTS + 1):
+            state, text = run_goal(self.manipulation, self.pick_goal(SECOND), GOAL_S, START_S)
+            rospy.loginfo("faults: the pick again, attempt %d: %s", attempt, text)
+            if state == GoalStatus.SUCCEEDED:
+                break
         self.assertEqual(state, GoalStatus.SUCCEEDED, text)
         self.assertTrue(self.manipulation.get_result().is_succeeded, text)
         lifted = self.position(SECOND_NAME)

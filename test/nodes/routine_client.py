@@ -2,7 +2,8 @@
 """rostest node: the whole routine. Waits for Node A's last status while watching the ground
 truth, then asserts that every object stands upright on the delivery table of its colour,
 that they arrived there in the human node's order, and (extra part) that the tables Node A
-found are within 5 cm of the true ones, and that no obstacle was pushed 5 cm or more."""
+found are within 5 cm of the true ones, and that no obstacle was pushed 5 cm or more. With
+``~expected_faults``, that the fault injector injected that many faults."""
 
 import json
 import math
@@ -73,6 +74,11 @@ class RoutineTest(unittest.TestCase):
                 error = math.hypot(x - table.x, y - table.y)
                 self.assertLess(error, TABLE_TOLERANCE, f"{table.colour} table {error:.3f} m off")
         rospy.loginfo("routine test: phases %s", account["phases"])
+        faults = int(rospy.get_param("~expected_faults", 0))
+        if faults:  # test/routine/routine_faults.test: the faults really happened
+            injected = rospy.get_param("/fault_injector/injected", [])
+            rospy.loginfo("routine test: faults injected %s", injected)
+            self.assertEqual(len(injected), faults, f"faults injected: {injected}")
         for name, after in obstacle_positions(truth, catalog).items():
             pushed = math.dist(after, obstacles_before[name])
             self.assertLess(pushed, PUSH_TOLERANCE, f"{name} pushed {pushed:.3f} m")
