@@ -23,7 +23,7 @@ TEST_DIR = Path(__file__).resolve().parent
 ROSTESTS = sorted(TEST_DIR.glob("*.test"))
 ROUTINE_TESTS = sorted((TEST_DIR / "routine").glob("*.test"))
 # Upper bound on one .test file (each test inside also has its own time-limit).
-ROSTEST_TIMEOUT_S = 1500
+ROSTEST_TIMEOUT_S = 3000  # wall s: a hang guard; the routine took 1100 s on a slow day
 
 
 def _junit_totals(results_dir: Path) -> tuple[int, list[str]]:

@@ -29,7 +29,7 @@ POLL_S = 1.0  # wall s between ground-truth samples
 class RoutineTest(unittest.TestCase):
     def test_the_routine_delivers_every_object_in_order(self):
         rospy.init_node("routine_client_test")
-        timeout = float(rospy.get_param("~timeout", 1300.0))
+        timeout = float(rospy.get_param("~timeout", 2400.0))  # wall s: a hang guard
         seed = str(rospy.get_param("~seed", "") or "")
         human_seed = int(rospy.get_param("~human_seed"))
         extra = bool(rospy.get_param("~extra_points_flag", True))

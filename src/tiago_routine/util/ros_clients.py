@@ -14,7 +14,7 @@ from tiago_routine.errors import SimRestartedError
 from tiago_routine.util.calls import CallTimeoutError, call_with_timeout
 
 SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
-POLL_S = 0.5  # wall s between checks while a goal runs
+POLL_S = 0.5  # s between checks while a goal runs (sim s; wall s if sim time stops)
 WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
 RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
 
