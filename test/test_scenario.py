@@ -1,6 +1,7 @@
 """Scenario files and randomized scenes: valid, reproducible, different, and bad input named."""
 
 import math
+import re
 
 import pytest
 import yaml
@@ -112,7 +113,9 @@ def test_invalid_scenarios_name_the_offending_entry(tmp_path, change, message):
 
 
 def test_unknown_scenario_file_lists_the_known_ones():
-    with pytest.raises(ScenarioError, match=r"known scenarios: \['default', 'occluded'\]"):
+    known = sorted(path.stem for path in SCENARIO_DIR.glob("*.yaml"))
+    assert {"default", "occluded", "slipping"} <= set(known)
+    with pytest.raises(ScenarioError, match=re.escape(f"known scenarios: {known}")):
         load_scenario("nowhere")
 
 

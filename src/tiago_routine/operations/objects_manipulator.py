@@ -217,7 +217,7 @@ class ObjectsManipulator:
         if np.all(np.abs(fingers - held.finger) <= self.config.width_tolerance):
             self.held = held
             return f"still holding {held.spec.name}: fingers at {np.round(fingers, 4).tolist()} m"
-        self._held = held  # released (detached, gripper opened) and forgotten
+        self._held = held  # for release_held: detach it, open the gripper, forget it
         self.release_held()
         return (
             f"{held.spec.name} was recorded as held but the fingers close to "
