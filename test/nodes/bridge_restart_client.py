@@ -9,15 +9,14 @@ import math
 import threading
 import time
 import unittest
-import xmlrpc.client
 
 import actionlib
-import rosgraph
 import rosnode
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from nav_msgs.msg import Odometry
+from node_pids import node_pids
 from rosgraph_msgs.msg import Clock
 
 from tiago_routine.msg import (
@@ -40,20 +39,6 @@ NEAR = (1.0, 0.0, 0.0)  # after the restart (the robot is back at the start)
 XY_TOLERANCE = 0.10  # m: localization had to follow the world's reset
 
 
-def pids() -> dict[str, int]:
-    master = rosgraph.Master(rospy.get_name())
-    found = {}
-    for node in rosnode.get_node_names():
-        if node == rospy.get_name():
-            continue
-        try:
-            uri = master.lookupNode(node)
-            found[node] = xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())[2]
-        except (rosgraph.MasterError, OSError):
-            pass
-    return found
-
-
 def navigation_goal(x: float, y: float, yaw: float) -> NavigationGoal:
     goal = NavigationGoal()
     goal.header.frame_id = "map"
@@ -71,7 +56,7 @@ class BridgeRestartTest(unittest.TestCase):
         for client in (navigation, manipulation):
             self.assertTrue(client.wait_for_server(rospy.Duration(START_S)))
         rospy.wait_for_service("/detected_objects", timeout=START_S)
-        before = pids()
+        before = node_pids()
 
         statuses: list[str] = []
         rospy.Subscriber(
@@ -131,7 +116,7 @@ class BridgeRestartTest(unittest.TestCase):
         rospy.loginfo("bridge restart: then navigation reached %.3f m from its goal", error)
         self.assertLess(error, XY_TOLERANCE)
 
-        after = pids()
+        after = node_pids()
         for node, pid in before.items():
             if node != BRIDGE:
                 self.assertEqual(after.get(node), pid, f"{node} died or restarted")

@@ -21,16 +21,15 @@ import math
 import threading
 import time
 import unittest
-import xmlrpc.client
 
 import actionlib
 import numpy as np
-import rosgraph
 import rosnode
 import rospy
 import rostest
 import yaml
 from actionlib_msgs.msg import GoalStatus
+from node_pids import node_pid as pid
 from std_srvs.srv import SetBool
 
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
@@ -55,14 +54,6 @@ NOTICE_S = SERVER_LOST_S + 3.0  # wall s within which a dead server must end the
 PLACE_TOLERANCE = 0.05  # m from the table's centre
 PICK_ATTEMPTS = yaml.safe_load(config_file("routine.yaml").read_text())["recovery"]["pick_attempts"]
 TILT_TOLERANCE = math.radians(5.0)
-
-
-def pid(node: str) -> int | None:
-    try:
-        uri = rosgraph.Master(rospy.get_name()).lookupNode(node)
-        return xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())[2]
-    except (rosgraph.MasterError, OSError):
-        return None
 
 
 def kill(node: str) -> int:

@@ -13,18 +13,16 @@ Private params: ``~seed`` (default 0), ``~actions`` and ``~requests`` (per serve
 import math
 import time
 import unittest
-import xmlrpc.client
 
 import actionlib
 import numpy as np
-import rosgraph
-import rosnode
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
+from node_pids import node_pids
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
@@ -211,19 +209,9 @@ class FuzzTest(unittest.TestCase):
             client = actionlib.SimpleActionClient(name, kind)
             assert client.wait_for_server(rospy.Duration(120.0)), f"no {name}"
         rospy.wait_for_service("/detected_objects", timeout=120.0)
-        cls.pids = cls._pids()
+        cls.pids = node_pids()
         rospy.Subscriber("/joint_states", JointState, cls._on_joints, queue_size=5)
         rospy.Subscriber("/sim/base_pose_ground_truth", Odometry, cls._on_base, queue_size=5)
-
-    @staticmethod
-    def _pids() -> dict[str, int]:
-        """Every node's process id (a node that crashed and was respawned has a new one)."""
-        master = rosgraph.Master(rospy.get_name())
-        return {
-            node: xmlrpc.client.ServerProxy(master.lookupNode(node)).getPid(rospy.get_name())[2]
-            for node in rosnode.get_node_names()
-            if node != rospy.get_name()
-        }
 
     @classmethod
     def _on_joints(cls, message: JointState) -> None:
@@ -325,7 +313,7 @@ class FuzzTest(unittest.TestCase):
                 f"{name} no longer serves",
             )
         rospy.wait_for_service("/detected_objects", timeout=10.0)
-        self.assertEqual(self._pids(), self.pids, "a node died (and was respawned) or left")
+        self.assertEqual(node_pids(), self.pids, "a node died (and was respawned) or left")
         start = len(self.base)
         rospy.sleep(1.0)
         self.assertGreater(len(self.base), start + 2, "no ground truth: the bridge is stuck")

@@ -61,31 +61,25 @@ def run_goal(client, goal, timeout: float, server_timeout: float) -> tuple[int, 
     client.send_goal(goal)
     deadline = time.monotonic() + timeout
     lost_since = None
-    while not _done_or_restarted(client):
-        if rospy.is_shutdown():
-            client.cancel_goal()
-            return GoalStatus.ABORTED, "shutting down"
-        if time.monotonic() > deadline:
-            client.cancel_goal()
-            return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
-        if client.action_client.status_sub.get_num_connections() == 0:
-            lost_since = lost_since or time.monotonic()
-            if time.monotonic() - lost_since > SERVER_LOST_S:
-                client.stop_tracking_goal()
-                return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
-        else:
-            lost_since = None
-    if client.simple_state != SimpleGoalState.DONE:  # the simulator restarted
-        client.cancel_goal()
-        return GoalStatus.ABORTED, "sim time moved back: the simulator restarted"
-    return client.get_state(), client.get_goal_status_text()
-
-
-def _done_or_restarted(client) -> bool:
     try:
-        return wait_for_result(client, POLL_S)
-    except SimRestartedError:
-        return True
+        while not wait_for_result(client, POLL_S):
+            if rospy.is_shutdown():
+                client.cancel_goal()
+                return GoalStatus.ABORTED, "shutting down"
+            if time.monotonic() > deadline:
+                client.cancel_goal()
+                return GoalStatus.ABORTED, f"no result within {timeout:.0f} s (wall)"
+            if client.action_client.status_sub.get_num_connections() == 0:
+                lost_since = lost_since or time.monotonic()
+                if time.monotonic() - lost_since > SERVER_LOST_S:
+                    client.stop_tracking_goal()
+                    return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
+            else:
+                lost_since = None
+    except SimRestartedError as error:
+        client.cancel_goal()
+        return GoalStatus.ABORTED, str(error)
+    return client.get_state(), client.get_goal_status_text()
 
 
 class ServiceLostError(RuntimeError):
