@@ -315,3 +315,19 @@ def test_a_goal_in_a_narrow_bay_is_reached_with_the_goal_margin_only():
     assert path[-1].tolist() == [2.3, 1.46]
     with pytest.raises(PlanningError, match="in collision"):
         plan(costmap, (0.5, 1.46), (2.3, 1.3))  # 0.225 m from the bay's side
+
+
+def test_a_3d_pose_goes_through_a_planar_frame_and_back():
+    from scipy.spatial.transform import Rotation
+
+    from tiago_routine.util.planar import inverse, transform_pose3d
+
+    frame = (7.5, -2.0, -math.pi / 2)
+    tag = Rotation.from_euler("xz", [0.3, 0.4])  # tilted: the rotation must compose, not add
+    position, quaternion = transform_pose3d(frame, (0.66, 0.0, 0.8), tag.as_quat())
+    assert np.allclose(position, (7.5, -2.66, 0.8))
+    expected = Rotation.from_euler("z", -math.pi / 2) * tag
+    assert Rotation.from_quat(quaternion).approx_equal(expected)
+    back, back_q = transform_pose3d(inverse(frame), position, quaternion)
+    assert np.allclose(back, (0.66, 0.0, 0.8))
+    assert Rotation.from_quat(back_q).approx_equal(tag)

@@ -50,6 +50,7 @@ class Lab:
         self.place_poses: list[tuple[float, float]] = []
         self.statuses: list[str] = []
         self.asked: list[tuple[int, ...]] = []  # each detection's expected ids
+        self.remembered: dict[int, set[int]] = {}  # each pick's ids from earlier views
         self.hidden_tables = hidden_tables  # detect_tables calls that find too few tables
         self.scan_poses: list[tuple[float, float]] = []
         self.scan_yaws: list[float] = []
@@ -81,9 +82,11 @@ class Lab:
         }
         return Detections(raw=None, positions=seen, message="" if seen else "no tags seen")
 
-    def pick(self, target, detections):
+    def pick(self, target, detections, remembered):
         self.clock += 30.0
         assert target in detections.positions and self.held is None
+        assert not set(remembered) & set(detections.positions)
+        self.remembered[target] = set(remembered)
         if self.fail_picks.get(target, 0) > 0:
             self.fail_picks[target] -= 1
             raise StepError("no grasp candidate could be executed")
@@ -157,6 +160,17 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
     assert sum("extra part: looking" in s for s in lab.statuses) == 1
     assert set(report.phases) >= {"navigation", "detection", "pick", "observation", "place"}
+
+
+def test_each_pick_has_the_objects_seen_from_earlier_views_in_its_scene():
+    # A CI run: the cube, seen from the survey but out of view at the hexagon's pick-up pose,
+    # was not in that pick's planning scene, and the arm knocked it over.
+    lab = Lab()
+    run(lab, order=(2, 3, 1))
+    # The triangle is picked from the south; the north side's objects were seen surveying.
+    assert lab.remembered[2] == {1, 3}
+    assert lab.remembered[3] == set()  # the cube's pick sees the hexagon; the triangle is gone
+    assert lab.remembered[1] == set()
 
 
 def test_no_leg_of_the_route_crosses_the_pick_up_table():

@@ -19,7 +19,7 @@ from sim_bridge.routine_report import judge, obstacle_positions, true_poses
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.human_order import HumanOrder
-from tiago_routine.srv import GetModelState
+from tiago_routine.srv import GetContacts, GetModelState
 
 TABLE_TOLERANCE = 0.05  # m between a detected delivery table and the true one
 PUSH_TOLERANCE = 0.05  # m an obstacle may be nudged (a knocked one moves far more)
@@ -61,6 +61,9 @@ class RoutineTest(unittest.TestCase):
                 arrivals.append(verdict["id"])
             rospy.loginfo("routine test: %s", verdict)
         rospy.loginfo("routine test: last status %r; arrivals %s", statuses[-1], arrivals)
+        log = rospy.ServiceProxy("/sim/get_contacts", GetContacts)(clear=False)
+        touched = zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True)
+        rospy.loginfo("routine test: robot contacts (body, other, first s) %s", list(touched))
         self.assertTrue(statuses[-1].startswith("finished"), statuses[-1])
         wrong = [v for v in verdicts if not v["correct"]]
         self.assertEqual(wrong, [], f"not upright on the table of their colour: {wrong}")

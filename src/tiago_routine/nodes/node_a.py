@@ -24,6 +24,7 @@ import rospy
 import tf2_ros
 import yaml
 from actionlib_msgs.msg import GoalStatus
+from geometry_msgs.msg import Point, Pose, Quaternion
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import String
 
@@ -34,6 +35,8 @@ from tiago_routine.msg import (
     NavigationGoal,
     ObjectManipulationAction,
     ObjectManipulationGoal,
+    PickUpObject,
+    PickUpObstacle,
 )
 from tiago_routine.operations.delivery_tables_detector import (
     DeliveryTablesDetector,
@@ -53,7 +56,7 @@ from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import DetectedObjects, Objs
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.planar import from_transform, set_pose, transform_points
+from tiago_routine.util.planar import from_transform, inverse, set_pose, transform_pose3d
 from tiago_routine.util.ros_clients import (
     ServiceLostError,
     call_service,
@@ -108,6 +111,8 @@ class RosServices:
     def __init__(self, config: dict, timeouts: dict, status: rospy.Publisher) -> None:
         self.timeouts = timeouts
         self._status = status
+        self.catalog = load_catalog()
+        self.known: dict[int, tuple[tuple, tuple]] = {}  # map pose of every tag seen, by id
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
@@ -128,7 +133,7 @@ class RosServices:
         tables = TablesSettings.from_config(
             {**config["tables_detector"], "radius": room["delivery_table"]["radius"]}
         )
-        colours = sorted({s.colour for s in load_catalog().specs if s.is_pickable})
+        colours = sorted({s.colour for s in self.catalog.specs if s.is_pickable})
         self.tables = DeliveryTablesDetector(head, self.tf, tables, colours, self._turn_to)
 
     @staticmethod
@@ -183,6 +188,7 @@ class RosServices:
         except ServiceLostError as error:
             raise StepError(str(error)) from error
         positions = {}
+        robot = None
         if response.objects or response.obstacles:
             frame = response.header.frame_id or BASE_FRAME
             try:
@@ -194,17 +200,30 @@ class RosServices:
             entries = [(o.object_id, o.object_position) for o in response.objects]
             entries += [(o.obstacle_id, o.obstacle_position) for o in response.obstacles]
             for tag_id, pose in entries:
-                point = np.array([[pose.position.x, pose.position.y]])
-                ((mx, my),) = transform_points(robot, point)
-                positions[int(tag_id)] = (float(mx), float(my))
-        return Detections(response, positions, response.message)
+                p, q = pose.position, pose.orientation
+                self.known[int(tag_id)] = transform_pose3d(
+                    robot, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+                )
+                positions[int(tag_id)] = self.known[int(tag_id)][0][:2]
+        return Detections(response, positions, response.message, robot)
 
-    def pick(self, target: int, detections: Detections) -> None:
+    def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None:
         response = detections.raw
-        goal = ObjectManipulationGoal(modality=True, objects=response.objects)
+        goal = ObjectManipulationGoal(modality=True, objects=list(response.objects))
         goal.header.frame_id = response.header.frame_id or BASE_FRAME
-        goal.obstacles = response.obstacles
+        goal.obstacles = list(response.obstacles)
         goal.target_object = next(o for o in response.objects if o.object_id == target)
+        to_frame = inverse(detections.frame_in_map)
+        for tag_id in remembered:
+            (x, y, z), (qx, qy, qz, qw) = transform_pose3d(to_frame, *self.known[tag_id])
+            pose = Pose(position=Point(x, y, z), orientation=Quaternion(qx, qy, qz, qw))
+            if self.catalog[tag_id].is_pickable:
+                goal.objects.append(PickUpObject(object_id=tag_id, object_position=pose))
+            else:
+                goal.obstacles.append(PickUpObstacle(obstacle_id=tag_id, obstacle_position=pose))
+        if remembered:
+            rospy.loginfo("node_a: the planning scene also has ids %s from earlier views",
+                          list(remembered))  # fmt: skip
         self._manipulate(goal, "pick")
 
     def place(self, target: int) -> None:

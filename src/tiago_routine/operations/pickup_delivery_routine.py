@@ -56,18 +56,21 @@ class CrossingError(StepError):
 
 @dataclass
 class Detections:
-    """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id."""
+    """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id;
+    ``frame_in_map`` is the planar map pose of the frame ``raw`` is in (for the proxy)."""
 
     raw: Any
     positions: dict[int, tuple[float, float]]
     message: str = ""
+    frame_in_map: tuple[float, float, float] | None = None
 
 
 class RoutineServices(Protocol):
     def navigate(self, x: float, y: float, yaw: float, label: str) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
-    def pick(self, target: int, detections: Detections) -> None: ...
+    # remembered: tags seen from earlier views, not in this one; they join the planning scene
+    def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None: ...
     def place(self, target: int) -> None: ...
     def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
     def wall_clearance(self, x: float, y: float) -> float: ...
@@ -268,9 +271,11 @@ class PickupDeliveryRoutine:
                     entry.reason = f"not seen at its pick-up pose: {detections.message}"
                     continue
                 self._status(step, f"picking (attempt {attempt})")
+                # what this view misses is still on the table: the arm must not sweep it
+                remembered = tuple(i for i in self.seen if i not in detections.positions)
                 try:
                     with self._phase("pick"):
-                        self.services.pick(step.target, detections)
+                        self.services.pick(step.target, detections, remembered)
                 except StepError as error:
                     entry.reason = f"pick: {error}"
                     continue

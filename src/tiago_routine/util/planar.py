@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 
 def compose(a: tuple, b: tuple) -> tuple[float, float, float]:
@@ -20,6 +21,14 @@ def compose(a: tuple, b: tuple) -> tuple[float, float, float]:
 def inverse(a: tuple) -> tuple[float, float, float]:
     c, s = math.cos(a[2]), math.sin(a[2])
     return (-c * a[0] - s * a[1], s * a[0] - c * a[1], -a[2])
+
+
+def transform_pose3d(pose: tuple, position, quaternion) -> tuple[tuple, tuple]:
+    """A 3-D pose (position, quaternion x y z w) from the frame at planar ``pose`` into its
+    parent: the frames share the vertical, so z stays and the rotation turns by the yaw."""
+    ((x, y),) = transform_points(pose, np.array([position[:2]]))
+    turned = Rotation.from_euler("z", pose[2]) * Rotation.from_quat(quaternion)
+    return (float(x), float(y), float(position[2])), tuple(float(v) for v in turned.as_quat())
 
 
 def transform_points(pose: tuple, points: np.ndarray) -> np.ndarray:
