@@ -3,7 +3,9 @@
 MuJoCo's Python calls hold the GIL: a 60 ms software-rendered frame in a thread would stall
 the physics loop for 60 ms. Here a spawned process owns the EGL context and renders from a copy
 of ``qpos`` placed in shared memory; the bridge hands over a state when the renderer is idle
-and collects the pixels when they are ready, never blocking.
+and collects the pixels when they are ready, never blocking. Each request names the images it
+wants (a driver renders only the streams someone subscribes to, as openni2_camera does): a
+software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need.
 """
 
 from __future__ import annotations
@@ -23,9 +25,8 @@ from sim_bridge.sensors import CameraRenderer, camera_matrix
 from sim_bridge.tiago import CAMERA_HEIGHT, CAMERA_NAME, CAMERA_WIDTH
 
 START_TIMEOUT_S = 60.0
-
-
 GL_STRING_SIZE = 256
+HEADER = 3  # the state's leading slots: sim time, want RGB, want depth
 
 
 def _worker(
@@ -46,7 +47,7 @@ def _worker(
     model = mujoco.MjModel.from_binary_path(model_path)
     data = mujoco.MjData(model)
     memory = {key: shared_memory.SharedMemory(name=name) for key, name in names.items()}
-    state = np.ndarray((nq + 1,), np.float64, memory["state"].buf)
+    state = np.ndarray((nq + HEADER,), np.float64, memory["state"].buf)
     rgb = np.ndarray((height, width, 3), np.uint8, memory["rgb"].buf)
     depth = np.ndarray((height, width), np.float32, memory["depth"].buf)
     renderer = CameraRenderer(model, width, height)
@@ -63,11 +64,13 @@ def _worker(
             continue
         events["request"].clear()
         start = time.perf_counter()
-        data.qpos[:] = state[1:]
+        data.qpos[:] = state[HEADER:]
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)  # camera poses are not part of kinematics
-        rgb[:] = renderer.rgb(data)
-        depth[:] = renderer.depth(data)
+        if state[1]:
+            rgb[:] = renderer.rgb(data)
+        if state[2]:
+            depth[:] = renderer.depth(data)
         render_seconds.value = time.perf_counter() - start
         events["done"].set()
     renderer.close()
@@ -87,14 +90,14 @@ class RenderProcess:
         os.close(handle)
         mujoco.mj_saveModel(model, self._model_path, None)
         sizes = {
-            "state": (model.nq + 1) * 8,
+            "state": (model.nq + HEADER) * 8,
             "rgb": height * width * 3,
             "depth": height * width * 4,
         }
         self._memory = {
             key: shared_memory.SharedMemory(create=True, size=size) for key, size in sizes.items()
         }
-        self._state = np.ndarray((model.nq + 1,), np.float64, self._memory["state"].buf)
+        self._state = np.ndarray((model.nq + HEADER,), np.float64, self._memory["state"].buf)
         self._rgb = np.ndarray((height, width, 3), np.uint8, self._memory["rgb"].buf)
         self._depth = np.ndarray((height, width), np.float32, self._memory["depth"].buf)
         context = mp.get_context("spawn")
@@ -104,6 +107,7 @@ class RenderProcess:
         self._busy = False
         self._closed = False
         self._stamp = 0.0
+        self._wanted = (True, True)
         self.frames = 0
         self._process = context.Process(
             target=_worker,
@@ -148,13 +152,14 @@ class RenderProcess:
     def render_seconds(self) -> float:
         return float(self._render_seconds.value)
 
-    def submit(self, data: mujoco.MjData) -> bool:
-        """Hand over the current state if the renderer is idle; never blocks."""
+    def submit(self, data: mujoco.MjData, rgb: bool = True, depth: bool = True) -> bool:
+        """Hand over the current state, to render the images asked for, if the renderer is
+        idle; never blocks."""
         if self._busy or not self._process.is_alive():
             return False
-        self._state[0] = data.time
-        self._state[1:] = data.qpos
-        self._stamp = float(data.time)
+        self._state[:HEADER] = (data.time, rgb, depth)
+        self._state[HEADER:] = data.qpos
+        self._stamp, self._wanted = float(data.time), (rgb, depth)
         self._events["done"].clear()
         self._busy = True
         self._events["request"].set()
@@ -164,13 +169,19 @@ class RenderProcess:
         """Block until the submitted frame is rendered (True), or ``timeout`` wall s passed."""
         return not self._busy or self._events["done"].wait(timeout)
 
-    def collect(self) -> tuple[float, np.ndarray, np.ndarray] | None:
-        """(sim time of the state, RGB, depth) once a submitted frame is done, else None."""
+    def collect(self) -> tuple[float, np.ndarray | None, np.ndarray | None] | None:
+        """(sim time of the state, RGB, depth) once a submitted frame is done, else None; an
+        image not asked for is None."""
         if not self._busy or not self._events["done"].is_set():
             return None
         self._busy = False
         self.frames += 1
-        return self._stamp, self._rgb.copy(), self._depth.copy()
+        rgb, depth = self._wanted
+        return (
+            self._stamp,
+            self._rgb.copy() if rgb else None,
+            self._depth.copy() if depth else None,
+        )
 
     def close(self) -> None:
         """Stop the child and free the shared memory (safe to call twice)."""

@@ -523,29 +523,38 @@ class SimBridge:
         )
 
     def _camera_frames(self, now: float) -> None:
-        """Publish a finished frame; hand the renderer a new state when one is due. With
-        ``~camera_sync`` physics waits for a frame that is due (the camera keeps its rate in
-        sim time, the real-time factor drops to what the renderer allows while subscribed);
+        """Publish a finished frame; hand the renderer a new state when one is due, to render
+        the images someone subscribes to (camera_info alone is published without rendering).
+        With ``~camera_sync`` physics waits for a frame that is due (the camera keeps its rate
+        in sim time, the real-time factor drops to what the renderer allows while subscribed);
         without it a busy renderer delays the next frame instead."""
-        due = now + 1e-9 >= self.next_due["camera"] and any(
-            p.get_num_connections() for p in self.camera_publishers.values()
-        )
-        if due and self.camera_sync and not self.camera.wait_done(CAMERA_SYNC_TIMEOUT_S):
+        publishers = self.camera_publishers
+        wanted = {key: publishers[key].get_num_connections() > 0 for key in ("rgb", "depth")}
+        due = now + 1e-9 >= self.next_due["camera"]
+        render = due and any(wanted.values())
+        if render and self.camera_sync and not self.camera.wait_done(CAMERA_SYNC_TIMEOUT_S):
             rospy.logwarn_throttle(10.0, "sim_bridge: camera frame late; not waiting longer")
         frame = self.camera.collect()
         if frame is not None:
             sim_time, rgb, depth = frame
             stamp = _stamp(sim_time)
-            depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
-            self.camera_info.header.stamp = stamp
-            self.camera_publishers["rgb"].publish(_image(rgb, "rgb8", stamp))
-            self.camera_publishers["info"].publish(self.camera_info)
-            self.camera_publishers["depth"].publish(_image(depth, "32FC1", stamp))
-            self.camera_publishers["depth_info"].publish(self.camera_info)
-        if due:
+            if rgb is not None:
+                publishers["rgb"].publish(_image(rgb, "rgb8", stamp))
+            if depth is not None:
+                depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
+                publishers["depth"].publish(_image(depth, "32FC1", stamp))
+            self._publish_camera_info(stamp)
+        if render:
             with self.sim.lock:
-                if self.camera.submit(self.sim.data):
+                if self.camera.submit(self.sim.data, **wanted):
                     self._due("camera", now)
+        elif due and self._due("camera", now):
+            self._publish_camera_info(_stamp(now))
+
+    def _publish_camera_info(self, stamp) -> None:
+        self.camera_info.header.stamp = stamp
+        self.camera_publishers["info"].publish(self.camera_info)
+        self.camera_publishers["depth_info"].publish(self.camera_info)
 
     def _publish_tf_and_odom(self, stamp) -> None:
         odometry = self.sim.odometry

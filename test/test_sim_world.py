@@ -315,3 +315,27 @@ def test_attach_keeps_the_relative_pose_and_detach_releases(world):
     assert data.body(name).xpos[2] == pytest.approx(cube[2], abs=0.005), (
         "detached cube did not drop"
     )
+
+
+def test_the_render_process_renders_only_the_images_asked_for(world):
+    from sim_bridge.render_process import RenderProcess
+
+    data = mujoco.MjData(world.model)
+    mujoco.mj_forward(world.model, data)
+    camera = RenderProcess(world.model)
+    try:
+        assert camera.wait_ready()
+        frames = {}
+        for wanted in ((True, True), (False, True), (True, False)):
+            assert camera.submit(data, *wanted)
+            assert camera.wait_done(30.0)
+            stamp, rgb, depth = camera.collect()
+            assert stamp == data.time
+            frames[wanted] = (rgb, depth)
+            assert (rgb is not None, depth is not None) == wanted
+        both_rgb, both_depth = frames[(True, True)]
+        assert both_rgb.std() > 10 and np.nanmin(both_depth) > 0.0  # a real picture
+        assert np.array_equal(frames[(True, False)][0], both_rgb)  # the same state, same image
+        assert np.allclose(frames[(False, True)][1], both_depth, equal_nan=True)
+    finally:
+        camera.close()
