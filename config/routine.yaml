@@ -12,6 +12,9 @@ pick_table:
   stand_off_min: 0.45  # nearer when a wall behind leaves no room
   wall_clearance: 0.45  # m from the robot's centre to a wall (navigation's lethal radius)
   crossing_offset: 0.65  # crossing poses this far beyond the table's edges
+  # m: an object this far in from another edge is also picked from there when the nearest
+  # edge's poses cannot be reached (Node C's IK reaches 0.25 m in at these stand-offs)
+  reach_depth: 0.2
 observation:  # the extra part: both ways from one spot (the laser sees +-110 deg)
   poses:
     - [11.3, -1.9, -90]

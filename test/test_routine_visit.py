@@ -15,7 +15,13 @@ import pytest
 import yaml
 
 from tiago_routine.models.object_catalog import load_catalog
-from tiago_routine.operations.approach_poses import corner_pose, nearest_side, pick_approaches
+from tiago_routine.operations.approach_poses import (
+    corner_pose,
+    edge_depth,
+    nearest_side,
+    pick_approaches,
+    pick_sides,
+)
 from tiago_routine.operations.pickup_delivery_routine import (
     Detections,
     PickupDeliveryRoutine,
@@ -37,9 +43,11 @@ ROBOT_RADIUS = 0.275
 
 class Lab:
     """The services Node A uses, scripted: ``fail_picks[id]`` picks of that object fail,
-    goals near a point in ``blocked`` are aborted."""
+    goals near a point in ``blocked`` are aborted; a side sees the objects whose nearest edge
+    it is, and those within ``view_depth`` of its own edge."""
 
-    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0):
+    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0, view_depth=0.0):
+        self.view_depth = view_depth
         self.objects = dict(OBJECTS)
         self.fail_picks = dict(fail_picks or {})
         self.blocked = list(blocked)
@@ -50,6 +58,7 @@ class Lab:
         self.place_poses: list[tuple[float, float]] = []
         self.statuses: list[str] = []
         self.asked: list[tuple[int, ...]] = []  # each detection's expected ids
+        self.pick_poses: dict[int, tuple[float, float, float]] = {}
         self.remembered: dict[int, set[int]] = {}  # each pick's ids from earlier views
         self.hidden_tables = hidden_tables  # detect_tables calls that find too few tables
         self.scan_poses: list[tuple[float, float]] = []
@@ -78,7 +87,11 @@ class Lab:
         seen = {
             tag_id: position
             for tag_id, position in self.objects.items()
-            if side and nearest_side(ROUTINE.table, *position) == side
+            if side
+            and (
+                nearest_side(ROUTINE.table, *position) == side
+                or edge_depth(ROUTINE.table, *position, side) <= self.view_depth
+            )
         }
         return Detections(raw=None, positions=seen, message="" if seen else "no tags seen")
 
@@ -87,6 +100,7 @@ class Lab:
         assert target in detections.positions and self.held is None
         assert not set(remembered) & set(detections.positions)
         self.remembered[target] = set(remembered)
+        self.pick_poses[target] = self.pose
         if self.fail_picks.get(target, 0) > 0:
             self.fail_picks[target] -= 1
             raise StepError("no grasp candidate could be executed")
@@ -283,6 +297,20 @@ def test_an_unreachable_pick_up_pose_gives_way_to_one_shifted_along_the_edge():
     assert any("pick-up pose unreachable" in s for s in lab.statuses)
     reached = [p for p in lab.route if abs(p[1] - blue_pose[1]) < 1e-6]
     assert any(abs(abs(p[0] - blue_pose[0]) - 0.1) < 1e-6 for p in reached)
+
+
+def test_an_object_near_a_corner_is_picked_from_the_other_edge_when_its_side_is_blocked():
+    table = ROUTINE.table
+    assert pick_sides(table, *OBJECTS[3]) == ["north", "west"]  # 0.13 and 0.15 m in
+    assert pick_sides(table, *OBJECTS[2]) == ["south"]  # 0.10 m from the south edge only
+    north = pick_approaches(table, *OBJECTS[3], lambda x, y: 10.0, side="north")
+    lab = Lab(blocked=[(p.x, p.y) for p in north], view_depth=table.reach_depth)
+    report = run(lab, order=(3, 1, 2))
+    assert report.delivered == 3
+    x, y, yaw = lab.pick_poses[3]
+    assert nearest_side(table, x, y) == "west" and y == pytest.approx(OBJECTS[3][1])
+    assert yaw == pytest.approx(0.0)  # facing east, into the table
+    assert any("to the pick-up pose (west side)" in s for s in lab.statuses)
 
 
 def test_an_unreachable_survey_side_is_skipped():

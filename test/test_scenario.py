@@ -31,6 +31,29 @@ def test_default_scenario_is_the_world_of_the_facts():
     assert scenario.seed is None
 
 
+def test_the_blocked_pick_scene_has_a_cone_on_the_cubes_north_poses_only():
+    from tiago_routine.operations.approach_poses import PickTable, pick_approach, pick_approaches
+    from tiago_routine.util.navigation_config import load_navigation_config
+
+    default, blocked = load_scenario(), load_scenario("blocked_pick")
+    assert blocked.objects == default.objects and blocked.cones[:2] == default.cones
+    (cone,) = blocked.cones[2:]
+    navigation = load_navigation_config()
+    near = navigation["robot"]["radius"] + navigation["costmap"]["goal_margin"]  # refused nearer
+    table = PickTable(*default.pick_table, ROOM.table_half)
+    cube = default.object(3)
+
+    def gap(pose) -> float:
+        return math.dist((pose.x, pose.y), cone) - ROOM.cone["radius"]
+
+    def walls(x, y):
+        return 10.0
+
+    assert all(gap(p) < near for p in pick_approaches(table, cube.x, cube.y, walls, side="north"))
+    assert all(gap(p) > near for p in pick_approaches(table, cube.x, cube.y, walls, side="west"))
+    assert gap(pick_approach(table, table.x, table.y, walls, "north")) > near  # the survey's
+
+
 def test_the_slipping_scene_is_the_default_one_with_one_slipping_grasp():
     default, slipping = load_scenario(), load_scenario("slipping")
     assert (default.slipping_grasps, slipping.slipping_grasps) == (0, 1)
@@ -114,7 +137,7 @@ def test_invalid_scenarios_name_the_offending_entry(tmp_path, change, message):
 
 def test_unknown_scenario_file_lists_the_known_ones():
     known = sorted(path.stem for path in SCENARIO_DIR.glob("*.yaml"))
-    assert {"default", "occluded", "slipping"} <= set(known)
+    assert {"default", "occluded", "slipping", "blocked_pick"} <= set(known)
     with pytest.raises(ScenarioError, match=re.escape(f"known scenarios: {known}")):
         load_scenario("nowhere")
 

@@ -3,10 +3,12 @@
 truth, then asserts that every object stands upright on the delivery table of its colour,
 that they arrived there in the human node's order, and (extra part) that the tables Node A
 found are within 5 cm of the true ones, and that no obstacle was pushed 5 cm or more. With
-``~expected_faults``, that the fault injector injected that many faults."""
+``~expected_faults``, that the fault injector injected that many faults; with
+``~expected_statuses`` (regular expressions), that Node A said each of them."""
 
 import json
 import math
+import re
 import time
 import unittest
 from pathlib import Path
@@ -34,7 +36,7 @@ class RoutineTest(unittest.TestCase):
         human_seed = int(rospy.get_param("~human_seed"))
         extra = bool(rospy.get_param("~extra_points_flag", True))
         report_path = Path(rospy.get_param("~report"))
-        scenario = load_scenario(seed=int(seed) if seed else None)
+        scenario = load_scenario(rospy.get_param("~scenario", None), int(seed) if seed else None)
         room, catalog = load_room(), load_catalog()
         expected = HumanOrder(catalog.pickable_ids, seed=human_seed).all_objects()
         statuses = []
@@ -82,6 +84,8 @@ class RoutineTest(unittest.TestCase):
             injected = rospy.get_param("/fault_injector/injected", [])
             rospy.loginfo("routine test: faults injected %s", injected)
             self.assertEqual(len(injected), faults, f"faults injected: {injected}")
+        for pattern in rospy.get_param("~expected_statuses", []):
+            self.assertTrue(any(re.search(pattern, s) for s in statuses), f"no {pattern!r}")
         for name, after in obstacle_positions(truth, catalog).items():
             pushed = math.dist(after, obstacles_before[name])
             self.assertLess(pushed, PUSH_TOLERANCE, f"{name} pushed {pushed:.3f} m")

@@ -2,7 +2,8 @@
 
 - A pick-up pose stands outside the pick-up table's edge nearest the object, facing the table,
   in line with the object (the arm reaches it square-on); nearer the table when a wall close
-  behind leaves no room.
+  behind leaves no room. An object near a corner can also be picked from the other edge near it
+  (when something stands on the first side's poses).
 - Going from one side of the table to another, the route passes the corners in between through
   crossing poses (the original's navigation tree did): driving round a corner, the table top
   (which only the depth camera sees) stays out of view.
@@ -45,14 +46,29 @@ class PickTable:
     stand_off_min: float = 0.45
     wall_clearance: float = 0.45  # the robot's centre from a wall (navigation's lethal radius)
     crossing_offset: float = 0.65  # crossing poses this far beyond the edges
+    reach_depth: float = 0.2  # how far in from an edge the arm picks from that side
+
+
+def edge_depth(table: PickTable, x: float, y: float, side: str) -> float:
+    """How far the point (x, y) lies in from the edge of ``side``."""
+    nx, ny = NORMALS[side]
+    return table.half - (nx * (x - table.x) + ny * (y - table.y))
 
 
 def nearest_side(table: PickTable, x: float, y: float) -> str:
     """The side of the table whose edge is nearest the point (x, y)."""
-    dx, dy = x - table.x, y - table.y
-    if abs(dx) > abs(dy):
-        return "east" if dx > 0 else "west"
-    return "north" if dy > 0 else "south"
+    return min(SIDES, key=lambda side: edge_depth(table, x, y, side))
+
+
+def pick_sides(table: PickTable, x: float, y: float) -> list[str]:
+    """The sides to pick the object at (x, y) from: the nearest edge's, then any other edge
+    within the arm's ``reach_depth``, nearest first."""
+    nearest = nearest_side(table, x, y)
+    others = sorted(
+        (s for s in SIDES if s != nearest and edge_depth(table, x, y, s) <= table.reach_depth),
+        key=lambda side: edge_depth(table, x, y, side),
+    )
+    return [nearest, *others]
 
 
 def pick_approach(

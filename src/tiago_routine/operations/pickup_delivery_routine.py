@@ -34,9 +34,9 @@ from tiago_routine.operations.approach_poses import (
     PickTable,
     corner_pose,
     delivery_approaches,
-    nearest_side,
     pick_approach,
     pick_approaches,
+    pick_sides,
     side_route,
 )
 from tiago_routine.util.circle import Circle
@@ -108,6 +108,7 @@ class RoutineConfig:
                 float(table["stand_off_min"]),
                 float(table["wall_clearance"]),
                 float(table["crossing_offset"]),
+                float(table["reach_depth"]),
             ),
             first_side=str(table["first_side"]),
             observation=[pose(p) for p in config["observation"]["poses"]],
@@ -258,9 +259,7 @@ class PickupDeliveryRoutine:
         entry = self._entry(step.target)
         try:
             self._locate(step.target, entry)
-            side = nearest_side(self.config.table, *self.seen[step.target])
-            self._status(step, f"to the pick-up pose ({side} side)")
-            self._reach_pick_pose(step, side)
+            self._reach_pick_pose(step, pick_sides(self.config.table, *self.seen[step.target]))
             for attempt in range(1, self.config.pick_attempts + 1):
                 entry.pick_attempts = attempt
                 self._status(step, f"detecting (attempt {attempt})")
@@ -287,19 +286,21 @@ class PickupDeliveryRoutine:
         self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
         return False
 
-    def _reach_pick_pose(self, step: NavigationStep, side: str) -> None:
-        """The pick-up pose in line with the object, else one shifted along the edge."""
+    def _reach_pick_pose(self, step: NavigationStep, sides: list[str]) -> None:
+        """The pick-up pose in line with the object, else one shifted along the edge; then the
+        same at the next side the arm reaches the object from."""
         reasons = []
-        table = self.config.table
-        for approach in pick_approaches(
-            table, *self.seen[step.target], self.services.wall_clearance, side=side
-        ):
-            try:
-                self._go_to_side(side, approach, step.label)
-                return
-            except StepError as error:
-                reasons.append(str(error))
-                self._status(step, f"pick-up pose unreachable ({error}); another")
+        for side in sides:
+            self._status(step, f"to the pick-up pose ({side} side)")
+            for approach in pick_approaches(
+                self.config.table, *self.seen[step.target], self.services.wall_clearance, side=side
+            ):
+                try:
+                    self._go_to_side(side, approach, step.label)
+                    return
+                except StepError as error:
+                    reasons.append(f"{side}: {error}")
+                    self._status(step, f"pick-up pose unreachable ({error}); another")
         raise StepError("no pick-up pose reached: " + " | ".join(reasons))
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
