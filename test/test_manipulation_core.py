@@ -436,3 +436,42 @@ def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simula
     assert np.linalg.norm(sim.model_pose("red_cube")[0] - resting) < 0.01
     # The arm backed out the way it came: home again, out of the camera's view.
     assert np.abs(manipulator._current() - config.home).max() < 0.05
+
+
+def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simulation, xml):
+    """A CI run: the arm stalled on its way home with the cube; the gripper let go where the
+    arm stopped and the cube fell to the floor. Now the arm carries it back down first."""
+    from sim_bridge.direct_arm import DirectArm, DirectArmError
+
+    class StallingArm(DirectArm):
+        """Fails the ``stall``-th trajectory (counted from 0), once."""
+
+        def __init__(self, sim, stall: int) -> None:
+            super().__init__(sim)
+            self.stall, self.count = stall, 0
+
+        def execute(self, joints, trajectory) -> None:
+            self.count += 1
+            if self.count - 1 == self.stall:
+                raise DirectArmError("arm_5_joint stalled")
+            super().execute(joints, trajectory)
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    statuses = []
+    manipulator = ObjectsManipulator(
+        xml, load_catalog(), config, StallingArm(sim, stall=5), statuses.append
+    )
+    _teleport(sim, 7.55, -2.0, -90)
+    resting = sim.model_pose("red_cube")[0]
+    with pytest.raises(ManipulationError, match="moving home: arm_5_joint stalled"):
+        manipulator.pick(3, _detections(sim))
+    sim.step(500)
+    assert manipulator.held is None and not sim.data.eq_active.any()
+    position, quaternion, _, _ = sim.model_pose("red_cube")
+    assert np.linalg.norm(position - resting) < 0.01  # on the table where it stood, upright
+    assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
+    assert "backing out: lifting" in statuses
+    assert np.abs(manipulator._current() - config.home).max() < 0.05

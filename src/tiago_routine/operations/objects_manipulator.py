@@ -61,6 +61,7 @@ DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x 
 # The planning scene hangs a held object on this link: the fingers are its children, so
 # MuJoCo's parent-child rule keeps them from colliding with what they hold.
 CARRYING_LINK = "gripper_link"
+GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
 
 
 class ManipulationError(TiagoRoutineError):
@@ -373,15 +374,18 @@ class ObjectsManipulator:
         return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
 
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp, motions: list[Motion]) -> Held:
-        """Run the pick's motions; a failure releases what is held and backs the arm out the
-        way it came (a stalled wrist or a missed grasp must not leave the arm down among the
-        objects, in the camera's view, for the next detection)."""
+        """Run the pick's motions; a failure backs the arm out the way it came (a stalled wrist
+        or a missed grasp must not leave the arm down among the objects, in the camera's view,
+        for the next detection), carrying a held object back down to where it was grasped and
+        letting go of it there (released where the arm stopped, it fell off the table)."""
         executed: list[Motion] = []
         try:
             return self._pick_motions(spec, grasp, motions, executed)
         except ManipulationError:
-            self.release_held()
-            self._retreat(executed)
+            try:
+                self._retreat(executed, grasped_after=GRASP_AFTER)
+            finally:
+                self.release_held()
             raise
 
     def _pick_motions(self, spec, grasp: Grasp, motions: list[Motion], executed: list) -> Held:
@@ -389,7 +393,7 @@ class ObjectsManipulator:
         name = object_name(spec)
         self.feedback("opening the gripper")
         self.arm.move_gripper(self._opening(grasp))
-        for motion in motions[:3]:
+        for motion in motions[:GRASP_AFTER]:
             executed.append(motion)
             self._run(motion)
         self._check_preempt()
@@ -406,10 +410,11 @@ class ObjectsManipulator:
         self.arm.attach(name)
         self.held = Held(spec, grasp.object_in_tool, grasp.name, expected)
         try:
-            executed.append(motions[3])
-            self._run(motions[3])  # lifting
+            executed.append(motions[GRASP_AFTER])
+            self._run(motions[GRASP_AFTER])  # lifting
             fingers = self.arm.move_gripper(c.gripper_closed)
             if np.any(np.abs(fingers - expected) > c.width_tolerance):
+                self.release_held()  # nothing to carry back: the fingers open before going down
                 raise ManipulationError(
                     f"{spec.name} slipped out while lifting: fingers at "
                     f"{np.round(fingers, 4).tolist()} m"
@@ -417,16 +422,20 @@ class ObjectsManipulator:
             for motion in motions[4:]:
                 executed.append(motion)
                 self._run(motion)
+        except ManipulationError:
+            raise  # still held: _execute_pick carries it back
         except BaseException:
             self.release_held()
             raise
         self.feedback(f"picked {spec.name}")
         return self.held
 
-    def _retreat(self, executed: list[Motion]) -> None:
+    def _retreat(self, executed: list[Motion], grasped_after: int = 0) -> None:
         """Back along the motions already run (the last one only from where the arm is), each
         reversed and timed as it was (a Cartesian line through its points, not stopping at
-        each), to where the pick started; a failure here is reported, not raised."""
+        each), to where the pick started; what is held is let go of before backing through
+        the first ``grasped_after`` motions (those before the grasp). A failure here is
+        reported, not raised."""
         if not executed:
             return
         current = self._current()
@@ -437,7 +446,9 @@ class ObjectsManipulator:
             Motion(m.status, m.waypoints[::-1], m.dense) for m in executed[-2::-1]
         ]
         try:
-            for step in steps:
+            for index, step in zip(range(len(executed) - 1, -1, -1), steps, strict=True):
+                if index < grasped_after:
+                    self.release_held()
                 keep = np.concatenate(
                     [[True], np.linalg.norm(np.diff(step.waypoints, axis=0), axis=1) > 1e-6]
                 )
