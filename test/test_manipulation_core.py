@@ -475,3 +475,41 @@ def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simu
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert "backing out: lifting" in statuses
     assert np.abs(manipulator._current() - config.home).max() < 0.05
+
+
+def test_a_restarted_node_c_tucks_an_arm_left_above_the_table(simulation, xml):
+    """Node C killed mid-pick leaves the arm above the objects, where the next detection would
+    see it; the respawned one brings it home first, touching nothing."""
+    from sim_bridge.direct_arm import DirectArm
+
+    class Killed(BaseException):
+        pass
+
+    class DyingArm(DirectArm):
+        def __init__(self, sim, die_at: int) -> None:
+            super().__init__(sim)
+            self.die_at, self.count = die_at, 0
+
+        def execute(self, joints, trajectory) -> None:
+            if self.count == self.die_at:
+                raise Killed
+            self.count += 1
+            super().execute(joints, trajectory)
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    catalog = load_catalog()
+    _teleport(sim, 7.55, -2.0, -90)
+    resting = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values()}
+    with pytest.raises(Killed):  # above the cube, about to go down
+        ObjectsManipulator(xml, catalog, config, DyingArm(sim, die_at=2)).pick(3, _detections(sim))
+    restarted = ObjectsManipulator(xml, catalog, config, DirectArm(sim))
+    assert np.abs(restarted._current() - config.home).max() > 0.5
+    assert "tucked" in restarted.tuck()
+    assert np.abs(restarted._current() - config.home).max() < 0.05
+    assert restarted.tuck() == "the arm is home"
+    for body, position in resting.items():
+        assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.002, body
+    assert not sim.contacts, sim.contacts

@@ -122,17 +122,22 @@ class NodeCActionServer:
             rospy.set_param(HELD_PARAM, held.as_dict())
 
     def _resume(self) -> None:
-        """After a restart: go on holding what the previous run held, if it is still there."""
+        """After a restart: go on holding what the previous run held, if it is still there;
+        with nothing held, tuck an arm left away from home."""
         recorded = rospy.get_param(HELD_PARAM, None)
-        if not recorded:
-            return
-        try:
-            held = Held.from_dict(recorded, self.catalog)
-        except (KeyError, TypeError, ValueError) as error:
-            rospy.logerr("node_c: unreadable %s %r: %s", HELD_PARAM, recorded, error)
-            rospy.delete_param(HELD_PARAM)
-            return
-        rospy.logwarn("node_c: restarted: %s", self.manipulator.resume(held))
+        if recorded:
+            try:
+                held = Held.from_dict(recorded, self.catalog)
+            except (KeyError, TypeError, ValueError) as error:
+                rospy.logerr("node_c: unreadable %s %r: %s", HELD_PARAM, recorded, error)
+                rospy.delete_param(HELD_PARAM)
+            else:
+                rospy.logwarn("node_c: restarted: %s", self.manipulator.resume(held))
+        if self.manipulator.held is None:
+            try:
+                rospy.loginfo("node_c: %s", self.manipulator.tuck())
+            except TiagoRoutineError as error:
+                rospy.logwarn("node_c: could not tuck the arm: %s", error)
 
     @staticmethod
     def _description() -> str:
@@ -150,7 +155,8 @@ class NodeCActionServer:
         feedback = ObjectManipulationFeedback()
         feedback.header.stamp = rospy.Time.now()
         feedback.status = status
-        self.server.publish_feedback(feedback)
+        if self.server.is_active():  # not while tucking at start-up
+            self.server.publish_feedback(feedback)
         rospy.loginfo("node_c: %s", status)
 
     def _result(self, succeeded: bool) -> ObjectManipulationResult:

@@ -113,6 +113,19 @@ def find_table_column(
     return best
 
 
+def table_disc(
+    table_centre: np.ndarray, top: float, table_size: float, settings: SceneSettings
+) -> CollisionObject:
+    """The pick-up table's top as the slab that holds the square top at any yaw, around the
+    centre of its column (seen by the laser), ``table_thickness`` thick under ``top``."""
+    return CollisionObject(
+        PICK_TABLE,
+        "cylinder",
+        (table_size / math.sqrt(2) + settings.padding, settings.table_thickness / 2),
+        (float(table_centre[0]), float(table_centre[1]), top - settings.table_thickness / 2),
+    )
+
+
 def pick_scene(
     detections: list[Detection],
     catalog: ObjectCatalog,
@@ -130,16 +143,7 @@ def pick_scene(
     objects = [collision_object(catalog[d.id], d.pose, settings.padding) for d in detections]
     z = top - settings.table_thickness / 2
     if table_centre is not None:
-        radius = table_size / math.sqrt(2) + settings.padding
-        objects.append(
-            CollisionObject(
-                PICK_TABLE,
-                "cylinder",
-                (radius, settings.table_thickness / 2),
-                (float(table_centre[0]), float(table_centre[1]), z),
-            )
-        )
-        return objects
+        return [*objects, table_disc(table_centre, top, table_size, settings)]
     xy = np.array([d.pose.position[:2] for d in detections])
     low, high = xy.min(axis=0) - settings.table_margin, xy.max(axis=0) + settings.table_margin
     centre = np.concatenate([(low + high) / 2, [z]])

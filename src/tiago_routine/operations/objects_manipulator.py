@@ -48,6 +48,7 @@ from tiago_routine.operations.manipulation_scene import (
     find_table_column,
     object_name,
     pick_scene,
+    table_disc,
 )
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
@@ -62,6 +63,7 @@ DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x 
 # MuJoCo's parent-child rule keeps them from colliding with what they hold.
 CARRYING_LINK = "gripper_link"
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
+HOME_TOLERANCE = 0.05  # rad or m: a restarted Node C leaves an arm this near home alone
 
 
 class ManipulationError(TiagoRoutineError):
@@ -102,6 +104,7 @@ class ManipulationConfig:
     delivery_radius: float
     delivery_height: float
     table_size: float
+    table_top: float  # the pick-up table's (furniture that never moves, as the walls)
     column_size: float
 
     @classmethod
@@ -128,6 +131,7 @@ class ManipulationConfig:
             delivery_radius=float(room["delivery_table"]["radius"]),
             delivery_height=float(room["delivery_table"]["height"]),
             table_size=float(room["pick_table"]["top_size"][0]),
+            table_top=float(room["pick_table"]["top_surface_z"]),
             column_size=float(room["pick_table"]["column_size"][0]),
         )
 
@@ -224,6 +228,31 @@ class ObjectsManipulator:
             f"{held.spec.name} was recorded as held but the fingers close to "
             f"{np.round(fingers, 4).tolist()} m (expected {held.finger:.4f}): released"
         )
+
+    def tuck(self) -> str:
+        """Home from wherever a restarted Node C finds the arm with nothing held (a pick or a
+        place cut short; a detection would see the arm): the gripper opens, the tool goes
+        straight up to the safe height (clear of the objects, not known yet), then a plan home
+        against the pick-up table the laser sees. Returns what was done, for the log."""
+        c = self.config
+        current = self._current()
+        if np.abs(current - c.home).max() <= HOME_TOLERANCE:
+            return "the arm is home"
+        self.arm.move_gripper(c.gripper_open)
+        scene = PlanningScene()
+        column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
+        if column is not None:
+            scene.add(table_disc(column, c.table_top, c.table_size, c.scene))
+        planner = self._planner(scene, c.gripper_open)
+        position, rotation = planner.arm.forward(current)
+        if position[2] < c.safe_pick[2]:
+            up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
+            try:
+                self._run(self._line(planner, current, up, "tucking: up", frozenset()))
+            except MotionPlanningError as error:  # beneath the table top: plan from here
+                self.feedback(f"tucking: not straight up ({error})")
+        self._run(self._plan(planner, self._current(), c.home, "tucking: moving home"))
+        return f"the arm was {np.abs(current - c.home).max():.2f} rad from home: tucked"
 
     # --- planning helpers --------------------------------------------------------------------
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
