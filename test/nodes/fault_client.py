@@ -41,7 +41,12 @@ from tiago_routine.msg import (
 )
 from tiago_routine.srv import DetectedObjects, GetModelState, SetModelState
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.ros_clients import SERVER_LOST_S, call_service, run_goal
+from tiago_routine.util.ros_clients import (
+    SERVER_LOST_S,
+    call_service,
+    run_goal,
+    wait_for_action_server,
+)
 
 NODE_B, NODE_C = "/node_b_service_server", "/node_c_action_server"
 TARGET, TARGET_NAME, TARGET_COLOUR = 3, "red_cube", "red"
@@ -224,7 +229,9 @@ class FaultTest(unittest.TestCase):
         self.wait_respawned(NODE_C, killed)
         moved = np.linalg.norm(self.position(SECOND_NAME) - resting)
         rospy.loginfo("faults: the killed pick moved the hexagon %.1f mm", moved * 1000)
-        # As Node A: detect again and pick, up to its pick attempts.
+        # As Node A: once Node C serves again (its arm tucked), detect again and pick, up to
+        # its pick attempts.
+        self.assertTrue(wait_for_action_server(self.manipulation, START_S), "no Node C again")
         for attempt in range(1, PICK_ATTEMPTS + 1):
             state, text = run_goal(self.manipulation, self.pick_goal(SECOND), GOAL_S, START_S)
             rospy.loginfo("faults: the pick again, attempt %d: %s", attempt, text)

@@ -177,6 +177,10 @@ class RosServices:
             raise StepError(f"obstacles detector: {error}") from error
 
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections:
+        # Only while Node C serves: a respawned one tucks an arm left in the view first.
+        start = float(self.timeouts["start"])
+        if not wait_for_action_server(self.manipulation, start):
+            raise StepError(f"no {MANIPULATION_ACTION} action server within {start:.0f} s")
         try:
             response = call_service(
                 DETECTION_SERVICE,

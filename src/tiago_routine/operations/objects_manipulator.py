@@ -245,11 +245,11 @@ class ObjectsManipulator:
             scene.add(table_disc(column, c.table_top, c.table_size, c.scene))
         planner = self._planner(scene, c.gripper_open)
         position, rotation = planner.arm.forward(current)
-        if position[2] < c.safe_pick[2]:
+        if position[2] < c.safe_pick[2] - c.planner.cartesian_step:
             up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
             try:
                 self._run(self._line(planner, current, up, "tucking: up", frozenset()))
-            except MotionPlanningError as error:  # beneath the table top: plan from here
+            except TiagoRoutineError as error:  # beneath the table top, say: plan from here
                 self.feedback(f"tucking: not straight up ({error})")
         self._run(self._plan(planner, self._current(), c.home, "tucking: moving home"))
         return f"the arm was {np.abs(current - c.home).max():.2f} rad from home: tucked"
@@ -310,6 +310,8 @@ class ObjectsManipulator:
             self.config.sample_period,
             stop_at_waypoints=not motion.dense,
         )
+        if len(trajectory.times) < 2:
+            return  # already there (controllers refuse a trajectory without points)
         try:
             self.arm.execute(self.config.joints, trajectory)
         except Preempted:
