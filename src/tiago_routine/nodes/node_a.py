@@ -29,7 +29,7 @@ from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import String
 
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
-from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.models.object_catalog import ObjectCatalog, load_catalog
 from tiago_routine.msg import (
     NavigationAction,
     NavigationGoal,
@@ -108,10 +108,12 @@ def human_order(config: dict, valid_ids) -> list[int]:
 class RosServices:
     """RoutineServices over ROS: the proxy's clients."""
 
-    def __init__(self, config: dict, timeouts: dict, status: rospy.Publisher) -> None:
+    def __init__(
+        self, config: dict, timeouts: dict, status: rospy.Publisher, catalog: ObjectCatalog
+    ) -> None:
         self.timeouts = timeouts
         self._status = status
-        self.catalog = load_catalog()
+        self.catalog = catalog
         self.known: dict[int, tuple[tuple, tuple]] = {}  # map pose of every tag seen, by id
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
@@ -277,7 +279,7 @@ def main() -> None:
     except (StartError, InvalidOrderError) as error:
         finish({"order": [], "extra_points": extra, "error": str(error)}, f"failed: {error}", 1)
     try:
-        services = RosServices(config, config["timeouts"], status)
+        services = RosServices(config, config["timeouts"], status, catalog)
     except StartError as error:
         finish({"order": order, "extra_points": extra, "error": str(error)}, f"failed: {error}", 1)
     services.status(f"ready (extra points {'on' if extra else 'off'})")

@@ -245,7 +245,7 @@ class ObjectsManipulator:
             scene.add(table_disc(column, c.table_top, c.table_size, c.scene))
         planner = self._planner(scene, c.gripper_open)
         position, rotation = planner.arm.forward(current)
-        if position[2] < c.safe_pick[2] - c.planner.cartesian_step:
+        if position[2] < c.safe_pick[2]:
             up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
             try:
                 self._run(self._line(planner, current, up, "tucking: up", frozenset()))
@@ -414,7 +414,7 @@ class ObjectsManipulator:
             return self._pick_motions(spec, grasp, motions, executed)
         except ManipulationError:
             try:
-                self._retreat(executed, grasped_after=GRASP_AFTER)
+                self._retreat(executed)
             finally:
                 self.release_held()
             raise
@@ -461,12 +461,12 @@ class ObjectsManipulator:
         self.feedback(f"picked {spec.name}")
         return self.held
 
-    def _retreat(self, executed: list[Motion], grasped_after: int = 0) -> None:
+    def _retreat(self, executed: list[Motion]) -> None:
         """Back along the motions already run (the last one only from where the arm is), each
         reversed and timed as it was (a Cartesian line through its points, not stopping at
-        each), to where the pick started; what is held is let go of before backing through
-        the first ``grasped_after`` motions (those before the grasp). A failure here is
-        reported, not raised."""
+        each), to where the pick started; what is held is let go of where it was grasped,
+        before backing through the motions that led there. A failure here is reported, not
+        raised."""
         if not executed:
             return
         current = self._current()
@@ -477,8 +477,8 @@ class ObjectsManipulator:
             Motion(m.status, m.waypoints[::-1], m.dense) for m in executed[-2::-1]
         ]
         try:
-            for index, step in zip(range(len(executed) - 1, -1, -1), steps, strict=True):
-                if index < grasped_after:
+            for index, step in zip(reversed(range(len(executed))), steps, strict=True):
+                if index < GRASP_AFTER:
                     self.release_held()
                 keep = np.concatenate(
                     [[True], np.linalg.norm(np.diff(step.waypoints, axis=0), axis=1) > 1e-6]
