@@ -15,6 +15,9 @@ pick_table:
   # m: an object this far in from another edge is also picked from there when the nearest
   # edge's poses cannot be reached (Node C's IK reaches 0.25 m in at these stand-offs)
   reach_depth: 0.2
+  # m: at a pick-up pose Node B looks (sweeping the head) until it has found the target and
+  # the tags seen this near it; those further away join the planning scene from memory
+  view_radius: 0.5
 observation:  # the extra part: both ways from one spot (the laser sees +-110 deg)
   poses:
     - [11.3, -1.9, -90]

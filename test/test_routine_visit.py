@@ -167,8 +167,9 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     # The triangle stands at the south edge: the survey goes clockwise from the north side.
     looked = [s.split("from the ")[1] for s in lab.statuses if "looking for it" in s]
     assert looked == ["north side", "east side", "south side"]
-    # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for all.
-    assert lab.asked[:4] == [(2, 3, 1), (2,), (2,), ()]
+    # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for the
+    # target and what was seen near it (the hexagon and the cube are over 0.7 m away).
+    assert lab.asked[:4] == [(2, 3, 1), (2,), (2,), (2,)]
     steps = report.steps
     assert steps.index("*P1") < steps.index("*O1") < steps.index("*D1") < steps.index("*P2")
     assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
@@ -185,6 +186,17 @@ def test_each_pick_has_the_objects_seen_from_earlier_views_in_its_scene():
     assert lab.remembered[2] == {1, 3}
     assert lab.remembered[3] == set()  # the cube's pick sees the hexagon; the triangle is gone
     assert lab.remembered[1] == set()
+
+
+def test_a_pick_up_pose_looks_for_the_target_and_the_tags_seen_near_it():
+    lab = Lab()
+    lab.objects[3] = (7.75, -2.66)  # the cube 0.35 m from the hexagon (the view radius 0.5)
+    run(lab, order=(1, 3, 2))
+    picks = [asked for asked in lab.asked if asked and asked[0] in (1, 3)]
+    # Surveying asks for all three; at the hexagon's pose for it and the cube; then the cube
+    # alone (the hexagon is gone); the triangle (0.7 m off) never with them.
+    assert picks[1:] == [(1, 3), (3,)]
+    assert ROUTINE.pick_view_radius == 0.5
 
 
 def test_no_leg_of_the_route_crosses_the_pick_up_table():

@@ -38,6 +38,7 @@ from tiago_routine.msg import (
     PickUpObstacle,
 )
 from tiago_routine.srv import Attach, DetectedObjects, GetModelState, SetModelState
+from tiago_routine.util.ros_clients import goal_done
 
 WEIRD = (math.nan, math.inf, -math.inf, 1e308, -1e308)
 ARM = [f"arm_{i}_joint" for i in range(1, 8)]
@@ -51,7 +52,6 @@ ANSWER_S = {  # wall s within which each server must end a malformed goal
     "/head_controller/follow_joint_trajectory": 2.0,
 }
 HUGE_TRANSFER_S = 2.0  # wall s allowed for sending and receiving an enormous goal
-TERMINAL = (GoalStatus.ABORTED, GoalStatus.REJECTED, GoalStatus.SUCCEEDED, GoalStatus.PREEMPTED)
 STILL_MM = 2.0  # the base's ground-truth drift allowed over the check (mm)
 STILL_JOINT_SPEED = 0.01  # rad/s
 
@@ -233,13 +233,13 @@ class FuzzTest(unittest.TestCase):
             goal, defect = make()
             began = time.monotonic()
             client.send_goal(goal)
-            ended = False  # waited in wall time: sim time runs faster here
-            while not ended and time.monotonic() - began < ANSWER_S[name] + 2.0 + HUGE_TRANSFER_S:
-                # Ended: the result came, or the server's status says the goal is over (the
-                # result of a goal that ends within milliseconds of the last one can lag).
-                ended = client.wait_for_result(rospy.Duration(0.01)) or (
-                    client.get_state() in TERMINAL and client.get_goal_status_text()
-                )
+            # goal_done, not actionlib's wait: a result that comes before send_goal has
+            # returned never ends SimpleActionClient's own wait (util/ros_clients). Waited in
+            # wall time: sim time runs faster here.
+            while not (ended := goal_done(client)) and (
+                time.monotonic() - began < ANSWER_S[name] + 2.0 + HUGE_TRANSFER_S
+            ):
+                time.sleep(0.005)
             took = time.monotonic() - began
             if defect == "huge":  # rospy (de)serializes 20000 points in Python: ~1 s each way
                 took -= HUGE_TRANSFER_S

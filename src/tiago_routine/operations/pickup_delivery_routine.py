@@ -91,6 +91,7 @@ class RoutineConfig:
     table_radius: float
     cone_radius: float
     pick_attempts: int
+    pick_view_radius: float  # m round the target: the tags a pick-up pose's look must find
 
     @classmethod
     def from_config(cls, config: dict, room: dict) -> RoutineConfig:
@@ -124,6 +125,7 @@ class RoutineConfig:
             table_radius=float(room["delivery_table"]["radius"]),
             cone_radius=float(room["cone"]["radius"]),
             pick_attempts=int(config["recovery"]["pick_attempts"]),
+            pick_view_radius=float(table["view_radius"]),
         )
 
 
@@ -264,7 +266,7 @@ class PickupDeliveryRoutine:
                 entry.pick_attempts = attempt
                 self._status(step, f"detecting (attempt {attempt})")
                 with self._phase("detection"):
-                    detections = self.services.detect()
+                    detections = self.services.detect(self._neighbourhood(step.target))
                 self._remember(detections)
                 if step.target not in detections.positions:
                     entry.reason = f"not seen at its pick-up pose: {detections.message}"
@@ -324,6 +326,14 @@ class PickupDeliveryRoutine:
             self._remember(detections)
         if target not in self.seen:
             raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
+
+    def _neighbourhood(self, target: int) -> tuple[int, ...]:
+        """The target and the tags seen within ``pick_view_radius`` of it: Node B sweeps the
+        head until it has found them (what is further away is remembered, not looked for)."""
+        tx, ty = self.seen[target]
+        radius = self.config.pick_view_radius
+        near = (i for i, (x, y) in self.seen.items() if math.hypot(x - tx, y - ty) <= radius)
+        return (target, *sorted(i for i in near if i != target))
 
     def _unseen(self) -> tuple[int, ...]:
         """The objects still to pick whose tags have not been seen yet."""

@@ -8,6 +8,7 @@ import time
 
 import rospy
 from actionlib import SimpleGoalState
+from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
 
 from tiago_routine.errors import SimRestartedError
@@ -19,13 +20,25 @@ WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim
 RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
 
 
+def goal_done(client) -> bool:
+    """Whether ``client``'s (a SimpleActionClient) goal has ended. Asks the goal handle too:
+    when the result comes before ``send_goal`` has stored the handle (a server that refuses
+    at once, on a loaded machine), SimpleActionClient drops the transition ("Got a transition
+    callback on a goal handle that we're not tracking") and its own state never becomes DONE,
+    though the handle's is."""
+    if client.simple_state == SimpleGoalState.DONE:
+        return True
+    handle = client.gh
+    return handle is not None and handle.get_comm_state() == CommState.DONE
+
+
 def wait_for_result(client, timeout: float) -> bool:
-    """True once ``client``'s goal is done, False after ``timeout`` sim s (or WALL_SLACK times
-    that in wall s, when sim time stops). Raises SimRestartedError when sim time moves back:
-    actionlib's own wait then loops until the result, however long."""
+    """True once ``client``'s goal is done (``goal_done``), False after ``timeout`` sim s (or
+    WALL_SLACK times that in wall s, when sim time stops). Raises SimRestartedError when sim
+    time moves back: actionlib's own wait then loops until the result, however long."""
     start = rospy.Time.now()
     wall_end = time.monotonic() + WALL_SLACK * timeout + 1.0
-    while client.simple_state != SimpleGoalState.DONE:
+    while not goal_done(client):
         now = rospy.Time.now()
         if now < start:
             raise SimRestartedError(

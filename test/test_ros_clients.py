@@ -1,0 +1,71 @@
+"""The client waits of util/ros_clients against actionlib's own client classes (no master)."""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+import rospy
+from actionlib import SimpleActionClient, SimpleGoalState
+from actionlib.action_client import GoalManager
+from actionlib_msgs.msg import GoalStatus
+
+from tiago_routine.msg import NavigationAction, NavigationActionResult, NavigationGoal
+from tiago_routine.util.ros_clients import goal_done, wait_for_result
+
+
+class InstantServer:
+    """Stands in for actionlib's ActionClient (its real GoalManager) with a server that
+    refuses each goal before ``send_goal`` has returned: the race a loaded machine makes
+    when a server answers within a millisecond (the fuzz's /navigation -> /move_base)."""
+
+    def __init__(self) -> None:
+        self.manager = GoalManager(NavigationAction)
+        self.manager.register_send_goal_fn(self._refuse)
+        self.manager.register_cancel_fn(lambda _goal_id: None)
+        self.ns = "/instant"
+
+    def send_goal(self, goal, transition_cb=None, feedback_cb=None):
+        return self.manager.init_goal(goal, transition_cb, feedback_cb)
+
+    def _refuse(self, action_goal) -> None:
+        result = NavigationActionResult()
+        result.status.goal_id = action_goal.goal_id
+        result.status.status = GoalStatus.ABORTED
+        result.status.text = "refused at once"
+        self.manager.update_results(result)
+
+
+@pytest.fixture
+def sim_clock():
+    """rospy's clock set without a master (restored afterwards)."""
+    was = rospy.rostime.is_rostime_initialized()
+    rospy.rostime.set_rostime_initialized(True)
+    rospy.rostime._set_rostime(rospy.Time(100))
+    yield
+    rospy.rostime.set_rostime_initialized(was)
+
+
+def instant_client() -> SimpleActionClient:
+    client = SimpleActionClient.__new__(SimpleActionClient)  # no topics: no master needed
+    client.action_client = InstantServer()
+    client.simple_state, client.gh = SimpleGoalState.DONE, None
+    client.done_condition = threading.Condition()
+    return client
+
+
+def test_a_result_before_send_goal_returns_still_ends_the_wait(sim_clock):
+    client = instant_client()
+    client.send_goal(NavigationGoal())
+    # actionlib dropped the transition: its own wait would block until its timeout
+    assert client.simple_state != SimpleGoalState.DONE
+    assert goal_done(client)
+    assert wait_for_result(client, 1.0)
+    assert client.get_state() == GoalStatus.ABORTED
+    assert client.get_goal_status_text() == "refused at once"
+
+
+def test_no_goal_is_not_done(sim_clock):
+    client = instant_client()
+    client.simple_state = SimpleGoalState.PENDING
+    assert not goal_done(client)
