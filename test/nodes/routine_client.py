@@ -2,7 +2,9 @@
 """rostest node: the whole routine. Waits for Node A's last status while watching the ground
 truth, then asserts that every object stands upright on the delivery table of its colour,
 that they arrived there in the human node's order, and (extra part) that the tables Node A
-found are within 5 cm of the true ones, and that no obstacle was pushed 5 cm or more. With
+found are within 5 cm of the true ones, that no obstacle was pushed 5 cm or more, and that the
+robot touched nothing but the objects it picked, with its fingers (the simulator's contact
+log). With
 ``~expected_faults``, that the fault injector injected that many faults; with
 ``~expected_statuses`` (regular expressions), that Node A said each of them."""
 
@@ -26,6 +28,7 @@ from tiago_routine.srv import GetContacts, GetModelState
 TABLE_TOLERANCE = 0.05  # m between a detected delivery table and the true one
 PUSH_TOLERANCE = 0.05  # m an obstacle may be nudged (a knocked one moves far more)
 POLL_S = 1.0  # wall s between ground-truth samples
+FINGER_LINKS = ("gripper_left_finger_link", "gripper_right_finger_link")  # facts/robot.md
 
 
 class RoutineTest(unittest.TestCase):
@@ -64,8 +67,14 @@ class RoutineTest(unittest.TestCase):
             rospy.loginfo("routine test: %s", verdict)
         rospy.loginfo("routine test: last status %r; arrivals %s", statuses[-1], arrivals)
         log = rospy.ServiceProxy("/sim/get_contacts", GetContacts)(clear=False)
-        touched = zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True)
-        rospy.loginfo("routine test: robot contacts (body, other, first s) %s", list(touched))
+        touched = list(zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True))
+        rospy.loginfo("routine test: robot contacts (body, other, first s) %s", touched)
+        picked = {catalog[i].name for i in catalog.pickable_ids}
+        stray = [
+            (body, other, round(t, 1))
+            for body, other, t in touched
+            if not (body in FINGER_LINKS and other in picked)
+        ]
         self.assertTrue(statuses[-1].startswith("finished"), statuses[-1])
         wrong = [v for v in verdicts if not v["correct"]]
         self.assertEqual(wrong, [], f"not upright on the table of their colour: {wrong}")
@@ -89,6 +98,7 @@ class RoutineTest(unittest.TestCase):
         for name, after in obstacle_positions(truth, catalog).items():
             pushed = math.dist(after, obstacles_before[name])
             self.assertLess(pushed, PUSH_TOLERANCE, f"{name} pushed {pushed:.3f} m")
+        self.assertEqual(stray, [], "the robot touched (body, other, first sim s)")
 
 
 if __name__ == "__main__":

@@ -276,8 +276,9 @@ class MoveBase:
                         f"no progress after {recoveries - 1} recoveries "
                         f"({distance:.2f} m from the goal)"
                     )
+                why = "blocked" if blocked else f"no progress ({command_state})"
                 try:
-                    path = self._recover(recoveries, pose, goal_pose)
+                    path = self._recover(recoveries, pose, goal_pose, why)
                 except PlanningError as error:
                     return self._refuse(f"recovery {recoveries} could not replan: {error}")
                 local.set_plan(path, goal_pose[2])
@@ -345,21 +346,22 @@ class MoveBase:
                 return
             time.sleep(0.01)
 
-    def _recover(self, attempt: int, pose: tuple, goal_pose: tuple) -> np.ndarray:
+    def _recover(self, attempt: int, pose: tuple, goal_pose: tuple, why: str) -> np.ndarray:
         """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: back up and clear the
-        obstacle layers); returns a fresh plan."""
+        obstacle layers) for ``why``, logged with where; returns a fresh plan."""
         self._stop()
+        where = f"at ({pose[0]:.2f}, {pose[1]:.2f}, {math.degrees(pose[2]):.0f} deg), {why}"
         if attempt == 1:
-            rospy.logwarn("move_base: recovery 1: replanning on the current costmap")
+            rospy.logwarn("move_base: recovery 1 %s: replanning on the current costmap", where)
         elif attempt == 2:
-            rospy.logwarn("move_base: recovery 2: rotating in place")
+            rospy.logwarn("move_base: recovery 2 %s: rotating in place", where)
             self._timed(
                 0.0,
                 self.local_settings.max_angular * 0.6,
                 float(self.recovery["rotate_angle"]) / (self.local_settings.max_angular * 0.6),
             )
         else:
-            rospy.logwarn("move_base: recovery %d: backing up", attempt)
+            rospy.logwarn("move_base: recovery %d %s: backing up", attempt, where)
             speed = 0.1
             self._timed(-speed, 0.0, float(self.recovery["backup_distance"]) / speed)
             with self.lock:
