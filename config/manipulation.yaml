@@ -39,6 +39,11 @@ scene:
   # m: the range band in front where the laser scan is searched for the tables (the pick-up
   # table's column, a delivery table)
   laser_search: [0.3, 1.5]
+  # Everything else the laser sees this near (m) joins the scene as columns this far apart
+  # along the scan, each as wide in radius and this tall (the cones are 1.46 m, walls 1.2 m)
+  laser_reach: 1.3
+  laser_spacing: 0.05
+  laser_height: 1.5
 
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top

@@ -28,9 +28,12 @@ from tiago_routine.operations.manipulation_scene import (
     Detection,
     SceneError,
     SceneSettings,
+    delivery_scene,
     find_delivery_tables,
     find_table_column,
+    laser_obstacles,
     pick_scene,
+    table_disc,
 )
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
@@ -45,6 +48,7 @@ from tiago_routine.operations.objects_manipulator import (
     ObjectsManipulator,
 )
 from tiago_routine.operations.trajectory_timing import time_parameterize
+from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
 
 CONFIG = yaml.safe_load(config_file("manipulation.yaml").read_text())
@@ -328,6 +332,45 @@ def test_table_column_found_among_walls_and_round_tables():
     disc = slab[PICK_TABLE]
     assert disc.shape == "cylinder" and disc.size[0] >= 0.913 / math.sqrt(2)
     assert disc.position[2] + disc.size[1] == pytest.approx(0.775)
+
+
+def test_the_laser_fences_walls_and_cones_but_leaves_the_tables_to_their_shapes():
+    wall = np.column_stack([np.linspace(0.0, 1.0, 101), np.full(101, 0.6)])  # 1 cm apart
+    angles = np.linspace(math.pi * 0.6, math.pi * 1.4, 30)
+    table = np.column_stack([0.75 + 0.21 * np.cos(angles), -0.3 + 0.21 * np.sin(angles)])
+    far = np.array([[2.0, 0.0]])
+    settings = SceneSettings()
+    tables = [delivery_scene(Circle(0.75, -0.3, 0.21), 0.21, 0.69, settings.delivery_padding)]
+    fence = laser_obstacles(np.vstack([table, wall, far]), settings, tables)
+    centres = np.array([o.position for o in fence])
+    assert np.allclose(centres[:, 1], 0.6)  # only the wall: the table's arc and the far point
+    steps = np.diff(centres[:, 0])  # are left out; a column per 5 cm or so, each 5 cm in
+    assert np.all(steps >= settings.laser_spacing - 1e-9)  # radius: they overlap, no gap
+    assert np.all(steps < 2 * settings.laser_spacing) and centres[-1, 0] > 0.95
+    assert all(o.shape == "cylinder" and o.size[0] == settings.laser_spacing for o in fence)
+    assert all(o.position[2] - o.size[1] == pytest.approx(0.0) for o in fence)  # from the floor
+    assert fence[0].size[1] * 2 == pytest.approx(settings.laser_height)
+
+
+def test_the_cone_beside_the_west_pick_pose_is_in_the_scene():
+    """blocked_pick, the cube picked from the west: going home, a planner's detour swung the
+    gripper into the cone 0.98 m to the north-east, which the scene did not hold."""
+    from sim_bridge.direct_arm import DirectArm
+    from sim_bridge.scenario import load_scenario
+    from sim_bridge.simulation import Simulation
+    from sim_bridge.world import build_world
+
+    sim = Simulation(build_world(load_scenario("blocked_pick")), seed=0)
+    _teleport(sim, 6.88, -2.66, 0.0)
+    settings = SceneSettings.from_config(CONFIG["scene"])
+    points = DirectArm(sim).scan_points()
+    column = find_table_column(points, 0.042, settings)
+    disc = table_disc(column, 0.775, 0.913, settings)
+    fence = laser_obstacles(points, settings, [disc])
+    cone = np.array([7.25 - 6.88, -1.75 + 2.66])  # cone_2 in base_footprint (yaw 0)
+    gaps = [np.linalg.norm(np.array(o.position[:2]) - cone) - 0.183 for o in fence]
+    assert min(gaps) < 0.02  # a column stands on the cone's face
+    assert all(np.linalg.norm(np.array(o.position[:2]) - column) > disc.size[0] for o in fence)
 
 
 # --- the sequence against the simulator ---------------------------------------------------------

@@ -1,8 +1,9 @@
 """Collision objects from what the sensors found (the original's planning-scene building):
 each detection as its shape slightly enlarged, the pick-up table's top as a slab under them
 (centred on the table's column the laser sees), the delivery table as a cylinder found in the
-laser scan. Furniture sizes are known (config/room.yaml), not where it stands. All in
-base_footprint. No ROS."""
+laser scan, and whatever else the laser sees within the arm's reach (walls, cones) as columns.
+Furniture sizes are known (config/room.yaml), not where it stands. All in base_footprint.
+No ROS."""
 
 from __future__ import annotations
 
@@ -35,6 +36,9 @@ class SceneSettings:
     table_margin: float = 0.3
     delivery_padding: float = 0.03
     laser_search: tuple[float, float] = (0.3, 1.5)
+    laser_reach: float = 1.3
+    laser_spacing: float = 0.05
+    laser_height: float = 1.5
 
     @classmethod
     def from_config(cls, config: dict) -> SceneSettings:
@@ -150,6 +154,33 @@ def pick_scene(
     half = np.concatenate([(high - low) / 2, [settings.table_thickness / 2]])
     objects.append(CollisionObject(PICK_TABLE, "box", tuple(half), tuple(centre)))
     return objects
+
+
+def laser_obstacles(
+    points: np.ndarray, settings: SceneSettings, tables: list[CollisionObject] = ()
+) -> list[CollisionObject]:
+    """What the laser sees within ``laser_reach`` (walls, cones: nothing the detections give)
+    as columns from the floor to ``laser_height``, one per ``laser_spacing`` along the scan,
+    each that wide in radius, so that they overlap into a fence on the side facing the robot.
+    Points under a table of the scene (a column, a pedestal: modelled by the table's own
+    shape) are left to it. Without them a planner's detour can swing the arm into a cone."""
+    points = np.asarray(points, float).reshape(-1, 2)
+    points = points[np.linalg.norm(points, axis=1) <= settings.laser_reach]
+    for table in tables:
+        reach = table.size[0] if table.shape == "cylinder" else math.hypot(*table.size[:2])
+        offset = points - np.asarray(table.position[:2])
+        points = points[np.linalg.norm(offset, axis=1) > reach + settings.laser_spacing]
+    kept: list[np.ndarray] = []
+    for point in points:
+        if not kept or np.linalg.norm(point - kept[-1]) >= settings.laser_spacing:
+            kept.append(point)
+    half = settings.laser_height / 2
+    return [
+        CollisionObject(
+            f"laser_{k}", "cylinder", (settings.laser_spacing, half), (float(x), float(y), half)
+        )
+        for k, (x, y) in enumerate(kept)
+    ]
 
 
 def find_delivery_tables(

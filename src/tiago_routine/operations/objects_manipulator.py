@@ -46,6 +46,7 @@ from tiago_routine.operations.manipulation_scene import (
     delivery_scene,
     find_delivery_tables,
     find_table_column,
+    laser_obstacles,
     object_name,
     pick_scene,
     table_disc,
@@ -255,6 +256,11 @@ class ObjectsManipulator:
         return f"the arm was {np.abs(current - c.home).max():.2f} rad from home: tucked"
 
     # --- planning helpers --------------------------------------------------------------------
+    def _add_laser_obstacles(self, scene: PlanningScene, tables: list[CollisionObject]) -> None:
+        """The laser's walls and cones near the arm (not the ``tables``' own points)."""
+        for obj in laser_obstacles(self.arm.scan_points(), self.config.scene, tables):
+            scene.add(obj)
+
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
         return ArmModel(
             scene.compile(self.robot_xml, self.config.planner.clearance),
@@ -348,6 +354,7 @@ class ObjectsManipulator:
             self.feedback("the table's column is not in the scan: the slab covers the detections")
         for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size):
             scene.add(obj)
+        self._add_laser_obstacles(scene, [scene.objects[PICK_TABLE]])
         start = self._current()
         reasons = []
         for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
@@ -525,6 +532,7 @@ class ObjectsManipulator:
         start = self._current()
         finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
         scene = PlanningScene(dict(tables))
+        self._add_laser_obstacles(scene, list(tables.values()))
         held_model = self._arm_model(PlanningScene(), finger)
         scene.attach(
             _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
