@@ -15,7 +15,7 @@ setup:  ## install apt + pip packages and build the catkin workspace (idempotent
 test: setup  ## run every test: pytest unit tests and every rostest (test/*.test)
 	@$(ENV) python -m pytest -m "not routine" $(PYTEST_ARGS)
 
-test-routines: setup  ## the full routine on more scenes (test/routine/*.test, ~6 min each)
+test-routines: setup  ## the full routine on more scenes (test/routine/*.test, ~7-15 min each)
 	@$(ENV) python -m pytest -m routine $(PYTEST_ARGS)
 
 unit: setup  ## run only the tests that need no ROS master

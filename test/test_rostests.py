@@ -3,7 +3,7 @@
 One pytest run thus covers the unit tests and the rostests, with one summary. Each ``.test``
 file starts its own roscore (rostest's private port), real nodes, and test nodes that assert on
 ground truth; their results come back as JUnit XML, which is read here. The full-routine
-rostests beyond the default scene (``test/routine/*.test``, ~6 min each) are marked
+rostests beyond the default scene (``test/routine/*.test``, ~7-15 min each) are marked
 ``routine``: ``make test-routines`` runs them, ``make test`` leaves them out.
 """
 
