@@ -23,12 +23,12 @@ from sim_bridge.routine_report import judge, obstacle_positions, true_poses
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.human_order import HumanOrder
+from tiago_routine.operations.objects_manipulator import FINGER_LINKS
 from tiago_routine.srv import GetContacts, GetModelState
 
 TABLE_TOLERANCE = 0.05  # m between a detected delivery table and the true one
 PUSH_TOLERANCE = 0.05  # m an obstacle may be nudged (a knocked one moves far more)
 POLL_S = 1.0  # wall s between ground-truth samples
-FINGER_LINKS = ("gripper_left_finger_link", "gripper_right_finger_link")  # facts/robot.md
 
 
 class RoutineTest(unittest.TestCase):
@@ -69,12 +69,6 @@ class RoutineTest(unittest.TestCase):
         log = rospy.ServiceProxy("/sim/get_contacts", GetContacts)(clear=False)
         touched = list(zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True))
         rospy.loginfo("routine test: robot contacts (body, other, first s) %s", touched)
-        picked = {catalog[i].name for i in catalog.pickable_ids}
-        stray = [
-            (body, other, round(t, 1))
-            for body, other, t in touched
-            if not (body in FINGER_LINKS and other in picked)
-        ]
         self.assertTrue(statuses[-1].startswith("finished"), statuses[-1])
         wrong = [v for v in verdicts if not v["correct"]]
         self.assertEqual(wrong, [], f"not upright on the table of their colour: {wrong}")
@@ -98,6 +92,12 @@ class RoutineTest(unittest.TestCase):
         for name, after in obstacle_positions(truth, catalog).items():
             pushed = math.dist(after, obstacles_before[name])
             self.assertLess(pushed, PUSH_TOLERANCE, f"{name} pushed {pushed:.3f} m")
+        picked = {catalog[i].name for i in catalog.pickable_ids}
+        stray = [
+            (body, other, round(t, 1))
+            for body, other, t in touched
+            if not (body in FINGER_LINKS and other in picked)
+        ]
         self.assertEqual(stray, [], "the robot touched (body, other, first sim s)")
 
 

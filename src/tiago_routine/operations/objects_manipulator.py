@@ -60,6 +60,7 @@ from tiago_routine.operations.motion_planning import (
 from tiago_routine.operations.trajectory_timing import TimedTrajectory, time_parameterize
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
+FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies
 # The planning scene hangs a held object on this link: the fingers are its children, so
 # MuJoCo's parent-child rule keeps them from colliding with what they hold.
 CARRYING_LINK = "gripper_link"
@@ -256,11 +257,6 @@ class ObjectsManipulator:
         return f"the arm was {np.abs(current - c.home).max():.2f} rad from home: tucked"
 
     # --- planning helpers --------------------------------------------------------------------
-    def _add_laser_obstacles(self, scene: PlanningScene, tables: list[CollisionObject]) -> None:
-        """The laser's walls and cones near the arm (not the ``tables``' own points)."""
-        for obj in laser_obstacles(self.arm.scan_points(), self.config.scene, tables):
-            scene.add(obj)
-
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
         return ArmModel(
             scene.compile(self.robot_xml, self.config.planner.clearance),
@@ -349,12 +345,14 @@ class ObjectsManipulator:
         c = self.config
         self.feedback("planning")
         scene = PlanningScene()
-        column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
+        points = self.arm.scan_points()
+        column = find_table_column(points, c.column_size, c.scene)
         if column is None:
             self.feedback("the table's column is not in the scan: the slab covers the detections")
         for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size):
             scene.add(obj)
-        self._add_laser_obstacles(scene, [scene.objects[PICK_TABLE]])
+        for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
+            scene.add(obj)
         start = self._current()
         reasons = []
         for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
@@ -520,7 +518,8 @@ class ObjectsManipulator:
         name = object_name(spec)
         self.feedback("planning")
         # The table straight ahead is the one to place on; its neighbours are obstacles.
-        circles = find_delivery_tables(self.arm.scan_points(), c.delivery_radius, c.scene)
+        points = self.arm.scan_points()
+        circles = find_delivery_tables(points, c.delivery_radius, c.scene)
         names = [DELIVERY_TABLE] + [f"{DELIVERY_TABLE}_{k}" for k in range(1, len(circles))]
         tables = {
             name: delivery_scene(
@@ -532,7 +531,8 @@ class ObjectsManipulator:
         start = self._current()
         finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
         scene = PlanningScene(dict(tables))
-        self._add_laser_obstacles(scene, list(tables.values()))
+        for obj in laser_obstacles(points, c.scene, list(tables.values())):
+            scene.add(obj)
         held_model = self._arm_model(PlanningScene(), finger)
         scene.attach(
             _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
@@ -597,7 +597,7 @@ def _finger_geometry(arm: ArmModel, q: np.ndarray) -> FingerGeometry:
     position, rotation = arm.forward(q)
     reach = []
     model, data = arm.model, arm.data
-    for body in ("gripper_right_finger_link", "gripper_left_finger_link"):
+    for body in FINGER_LINKS:
         for geom in range(model.ngeom):
             if model.geom_bodyid[geom] != model.body(body).id:
                 continue
