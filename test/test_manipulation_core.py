@@ -45,7 +45,10 @@ from tiago_routine.operations.objects_manipulator import (
     Held,
     ManipulationConfig,
     ManipulationError,
+    Motion,
     ObjectsManipulator,
+    distance_to_path,
+    way_back,
 )
 from tiago_routine.operations.trajectory_timing import time_parameterize
 from tiago_routine.util.circle import Circle
@@ -520,21 +523,34 @@ def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simu
     assert np.abs(manipulator._current() - config.home).max() < 0.05
 
 
-def test_a_restarted_node_c_tucks_an_arm_left_above_the_table(simulation, xml):
-    """Node C killed mid-pick leaves the arm above the objects, where the next detection would
-    see it; the respawned one brings it home first, touching nothing."""
+@pytest.mark.parametrize(
+    ("die_at", "fraction"), [(2, 0.5), (1, 0.6)], ids=["halfway-down-to-the-cube", "moving-above"]
+)
+def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_came(
+    simulation, xml, die_at, fraction
+):
+    """Node C killed mid-pick leaves the arm among the objects, where the next detection would
+    see it; the respawned one, given the route the dead one recorded, backs out along it (the
+    route touched nothing on the way in) to home, touching nothing. A plan home could not: its
+    scene does not know the objects yet (it knocked a gold obstacle over in 1 run of 3)."""
     from sim_bridge.direct_arm import DirectArm
+    from tiago_routine.operations.trajectory_timing import TimedTrajectory
 
     class Killed(BaseException):
         pass
 
     class DyingArm(DirectArm):
-        def __init__(self, sim, die_at: int) -> None:
-            super().__init__(sim)
-            self.die_at, self.count = die_at, 0
+        """Runs the ``die_at``-th trajectory (from 0) for ``fraction`` of its time, then dies."""
 
         def execute(self, joints, trajectory) -> None:
-            if self.count == self.die_at:
+            if self.count == die_at:
+                cut = max(2, int(len(trajectory.times) * fraction))
+                velocities = trajectory.velocities[:cut].copy()
+                velocities[-1] = 0.0
+                part = TimedTrajectory(
+                    trajectory.times[:cut], trajectory.positions[:cut], velocities
+                )
+                super().execute(joints, part)
                 raise Killed
             self.count += 1
             super().execute(joints, trajectory)
@@ -546,13 +562,59 @@ def test_a_restarted_node_c_tucks_an_arm_left_above_the_table(simulation, xml):
     catalog = load_catalog()
     _teleport(sim, 7.55, -2.0, -90)
     resting = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values()}
-    with pytest.raises(Killed):  # above the cube, about to go down
-        ObjectsManipulator(xml, catalog, config, DyingArm(sim, die_at=2)).pick(3, _detections(sim))
-    restarted = ObjectsManipulator(xml, catalog, config, DirectArm(sim))
+    recorded: list = []
+    dying = DyingArm(sim)
+    dying.count = 0
+    dead = ObjectsManipulator(xml, catalog, config, dying, on_route=recorded.append)
+    with pytest.raises(Killed):
+        dead.pick(3, _detections(sim))
+    route = [Motion.from_dict(m.as_dict()) for m in recorded[-1]]  # as the parameter keeps it
+    assert len(route) == die_at + 1
+    statuses = []
+    restarted = ObjectsManipulator(xml, catalog, config, DirectArm(sim), statuses.append)
     assert np.abs(restarted._current() - config.home).max() > 0.5
-    assert "tucked" in restarted.tuck()
+    restarted.route = route
+    assert "backed out the way it came" in restarted.tuck()
     assert np.abs(restarted._current() - config.home).max() < 0.05
-    assert restarted.tuck() == "the arm is home"
+    assert restarted.route == [] and restarted.tuck() == "the arm is home"
+    assert not any("tucking" in s for s in statuses), statuses  # no plan: the route
     for body, position in resting.items():
         assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.002, body
     assert not sim.contacts, sim.contacts
+
+
+def test_a_restarted_node_c_off_its_recorded_route_plans_the_arm_home(simulation, xml):
+    """With no route that passes where the arm is (a stale record), the tuck plans home."""
+    from sim_bridge.direct_arm import DirectArm
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    _teleport(sim, 9.0, -1.0, 180)  # the big room, nothing within the arm's reach
+    manipulator = ObjectsManipulator(xml, load_catalog(), config, DirectArm(sim))
+    out = config.home + np.array([0.1, 0.6, 0.5, 0.0, -0.6, 0.0, 0.0, 0.0])
+    manipulator._run(Motion("out", np.array([config.home, out])), record=False)
+    stale = Motion("elsewhere", np.array([config.home, config.home - 0.4]))
+    manipulator.route = [stale]
+    assert "tucked" in manipulator.tuck()
+    assert np.abs(manipulator._current() - config.home).max() < 0.05
+    assert manipulator.route == []
+    assert not sim.contacts, sim.contacts
+
+
+def test_the_way_back_reverses_the_route_from_where_the_arm_is():
+    a, b, c = np.zeros(2), np.array([1.0, 0.0]), np.array([1.0, 1.0])
+    route = [Motion("out", np.array([a, b])), Motion("up", np.array([b, (b + c) / 2, c]))]
+    # Between the line's first two points: back to the first, then along "out" reversed.
+    steps = way_back(route, np.array([1.01, 0.3]), 0.05)
+    assert [s.status for s in steps] == ["backing out: up", "backing out: out"]
+    np.testing.assert_allclose(steps[0].waypoints, [[1.01, 0.3], (b + c) / 2, b])
+    np.testing.assert_allclose(steps[1].waypoints, [b, a])
+    # Halfway along "out": only that motion, from there.
+    steps = way_back(route, np.array([0.4, 0.0]), 0.05)
+    assert len(steps) == 1
+    np.testing.assert_allclose(steps[0].waypoints, [[0.4, 0.0], a])
+    assert way_back(route, np.array([0.4, 0.2]), 0.05) is None  # off the route: stale
+    assert way_back([], a, 0.05) is None
+    assert distance_to_path(route[1].waypoints, np.array([1.3, 0.5])) == pytest.approx(0.3)

@@ -232,6 +232,8 @@ class FaultTest(unittest.TestCase):
         # As Node A: once Node C serves again (its arm tucked), detect again and pick, up to
         # its pick attempts.
         self.assertTrue(wait_for_action_server(self.manipulation, START_S), "no Node C again")
+        # It backed out along the route its predecessor recorded: home, the record gone.
+        self.assertFalse(rospy.has_param(f"{NODE_C}/route"), "the route is still recorded")
         for attempt in range(1, PICK_ATTEMPTS + 1):
             state, text = run_goal(self.manipulation, self.pick_goal(SECOND), GOAL_S, START_S)
             rospy.loginfo("faults: the pick again, attempt %d: %s", attempt, text)

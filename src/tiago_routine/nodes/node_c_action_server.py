@@ -34,6 +34,7 @@ from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.objects_manipulator import (
     Held,
     ManipulationConfig,
+    Motion,
     ObjectsManipulator,
 )
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
@@ -44,6 +45,7 @@ ACTION = "/object_manipulation"
 BASE_FRAME = "base_footprint"
 DESCRIPTION_TIMEOUT = 30.0  # wall s for /robot_description_mjcf
 HELD_PARAM = "~held"  # what the gripper holds, kept across restarts (Held.as_dict)
+ROUTE_PARAM = "~route"  # the motions since the arm left home, kept across restarts (Motion.as_dict)
 MAX_DETECTION_M = 5.0  # a detection further from the base than this is not one Node B made
 
 
@@ -106,6 +108,7 @@ class NodeCActionServer:
             feedback=self.publish_feedback,
             seed=int(rospy.get_param("~seed", 0)),
             on_held=self._record_held,
+            on_route=self._record_route,
         )
         self._resume()
         self._busy = threading.Lock()
@@ -121,9 +124,22 @@ class NodeCActionServer:
         else:
             rospy.set_param(HELD_PARAM, held.as_dict())
 
+    @staticmethod
+    def _record_route(route: list[Motion]) -> None:
+        if route:
+            rospy.set_param(ROUTE_PARAM, [motion.as_dict() for motion in route])
+        elif rospy.has_param(ROUTE_PARAM):
+            rospy.delete_param(ROUTE_PARAM)
+
     def _resume(self) -> None:
         """After a restart: go on holding what the previous run held, if it is still there;
-        with nothing held, tuck an arm left away from home."""
+        with nothing held, tuck an arm left away from home (back the way it came, recorded)."""
+        recorded_route = rospy.get_param(ROUTE_PARAM, [])
+        try:
+            self.manipulator.route = [Motion.from_dict(motion) for motion in recorded_route]
+        except (KeyError, TypeError, ValueError) as error:
+            rospy.logerr("node_c: unreadable %s: %s", ROUTE_PARAM, error)
+            self.manipulator.route = []
         recorded = rospy.get_param(HELD_PARAM, None)
         if recorded:
             try:

@@ -66,6 +66,7 @@ FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the 
 CARRYING_LINK = "gripper_link"
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
 HOME_TOLERANCE = 0.05  # rad or m: a restarted Node C leaves an arm this near home alone
+ON_ROUTE_TOLERANCE = 0.05  # rad or m: an arm this near a recorded motion's path is on it
 
 
 class ManipulationError(TiagoRoutineError):
@@ -171,6 +172,56 @@ class Motion:
     waypoints: np.ndarray
     dense: bool = False  # a Cartesian line (timed through its points)
 
+    def as_dict(self) -> dict:
+        """Plain numbers (a ROS parameter)."""
+        return {"status": self.status, "waypoints": self.waypoints.tolist(), "dense": self.dense}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> Motion:
+        waypoints = np.array(data["waypoints"], float)
+        if waypoints.ndim != 2 or len(waypoints) < 1 or not np.all(np.isfinite(waypoints)):
+            raise ValueError(f"waypoints of shape {waypoints.shape}, not finite (N, J)")
+        return cls(str(data["status"]), waypoints, bool(data["dense"]))
+
+    def reversed(self, status: str) -> Motion:
+        return Motion(status, self.waypoints[::-1], self.dense)
+
+
+def distance_to_path(waypoints: np.ndarray, q: np.ndarray) -> float:
+    """The largest-joint distance (rad or m) from ``q`` to the nearest point of the joint-space
+    polyline through ``waypoints`` (how a motion's trajectory runs between them)."""
+    if len(waypoints) == 1:
+        return float(np.abs(q - waypoints[0]).max())
+    start, step = waypoints[:-1], np.diff(waypoints, axis=0)
+    length = np.maximum(np.einsum("ij,ij->i", step, step), 1e-12)
+    along = np.clip(np.einsum("ij,ij->i", q - start, step) / length, 0.0, 1.0)
+    return float(np.abs(start + along[:, None] * step - q).max(axis=1).min())
+
+
+def way_back(route: list[Motion], current: np.ndarray, tolerance: float) -> list[Motion] | None:
+    """The motions that take the arm from ``current`` back along ``route`` (the motions it
+    ran, in order) to where the route started: from the route's last motion that passes within
+    ``tolerance`` of ``current``, reversed, then every motion before it, reversed. None when
+    ``current`` is on none of them (the record is stale)."""
+    for index in reversed(range(len(route))):
+        motion = route[index]
+        if distance_to_path(motion.waypoints, current) > tolerance:
+            continue
+        reached = int(np.argmin(np.linalg.norm(motion.waypoints - current, axis=1)))
+        partial = np.array([current, *motion.waypoints[: reached + 1][::-1]])
+        steps = [Motion(motion.status, partial, motion.dense)]
+        steps += [m.reversed(m.status) for m in route[:index][::-1]]
+        return [
+            Motion(f"backing out: {m.status}", m.waypoints[_moving(m.waypoints)], m.dense)
+            for m in steps
+        ]
+    return None
+
+
+def _moving(waypoints: np.ndarray) -> np.ndarray:
+    """The waypoints that differ from the one before (repeats make zero-length segments)."""
+    return np.concatenate([[True], np.linalg.norm(np.diff(waypoints, axis=0), axis=1) > 1e-6])
+
 
 @dataclass
 class Figures:
@@ -191,6 +242,7 @@ class ObjectsManipulator:
         feedback: Callable[[str], None] = lambda status: None,
         seed: int = 0,
         on_held: Callable[[Held | None], None] = lambda held: None,
+        on_route: Callable[[list[Motion]], None] = lambda route: None,
     ) -> None:
         self.robot_xml = robot_xml
         self.catalog = catalog
@@ -200,6 +252,8 @@ class ObjectsManipulator:
         self.rng = np.random.default_rng(seed)
         self._held: Held | None = None
         self.on_held = on_held
+        self._route: list[Motion] = []
+        self.on_route = on_route
         self.figures = Figures()
         bare = self._arm_model(PlanningScene(), config.gripper_open)
         self.fingers = _finger_geometry(bare, config.home)
@@ -217,6 +271,16 @@ class ObjectsManipulator:
         self._held = held
         self.on_held(held)
 
+    @property
+    def route(self) -> list[Motion]:
+        """The motions run since the arm last left home: the way back for a restarted Node C."""
+        return self._route
+
+    @route.setter
+    def route(self, route: list[Motion]) -> None:
+        self._route = list(route)
+        self.on_route(self._route)
+
     def resume(self, held: Held) -> str:
         """Go on holding ``held`` (recorded by a Node C that was restarted) if the fingers
         still close on it; otherwise release it. Returns what was decided, for the log."""
@@ -233,28 +297,40 @@ class ObjectsManipulator:
 
     def tuck(self) -> str:
         """Home from wherever a restarted Node C finds the arm with nothing held (a pick or a
-        place cut short; a detection would see the arm): the gripper opens, the tool goes
-        straight up to the safe height (clear of the objects, not known yet), then a plan home
-        against the pick-up table the laser sees. Returns what was done, for the log."""
+        place cut short; a detection would see the arm). The gripper opens; on the route the
+        arm came by (``route``, recorded by the previous run) it backs out along it, which
+        touched nothing on the way in, to where the route started. Off it (no record, or the
+        arm was moved since), the tool goes straight up to the safe height (clear of the low
+        objects, not known yet) and then a plan home against the pick-up table the laser sees.
+        Returns what was done, for the log."""
         c = self.config
         current = self._current()
         if np.abs(current - c.home).max() <= HOME_TOLERANCE:
+            self.route = []
             return "the arm is home"
         self.arm.move_gripper(c.gripper_open)
+        moved = f"the arm was {np.abs(current - c.home).max():.2f} rad from home"
+        steps = way_back(self.route, current, ON_ROUTE_TOLERANCE)
+        for step in steps or []:
+            if len(step.waypoints) > 1:
+                self._run(step, record=False)
+        if steps is not None and not self.route:  # the route started at home: back there
+            return f"{moved}: backed out the way it came ({len(steps)} motions)"
         scene = PlanningScene()
         column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
         if column is not None:
             scene.add(table_disc(column, c.table_top, c.table_size, c.scene))
         planner = self._planner(scene, c.gripper_open)
-        position, rotation = planner.arm.forward(current)
+        start = self._current()
+        position, rotation = planner.arm.forward(start)
         if position[2] < c.safe_pick[2]:
             up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
             try:
-                self._run(self._line(planner, current, up, "tucking: up", frozenset()))
+                self._run(self._line(planner, start, up, "tucking: up", frozenset()))
             except TiagoRoutineError as error:  # beneath the table top, say: plan from here
                 self.feedback(f"tucking: not straight up ({error})")
         self._run(self._plan(planner, self._current(), c.home, "tucking: moving home"))
-        return f"the arm was {np.abs(current - c.home).max():.2f} rad from home: tucked"
+        return f"{moved}: tucked"
 
     # --- planning helpers --------------------------------------------------------------------
     def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
@@ -302,7 +378,9 @@ class ObjectsManipulator:
         if self.arm.preempted():
             raise Preempted("preempted by the client")
 
-    def _run(self, motion: Motion) -> None:
+    def _run(self, motion: Motion, record: bool = True) -> None:
+        """Time and execute ``motion``; with ``record`` it joins the route first (a Node C
+        killed during it finds the way back), and an arm home ends the route."""
         self._check_preempt()
         self.feedback(motion.status)
         trajectory = time_parameterize(
@@ -314,6 +392,8 @@ class ObjectsManipulator:
         )
         if len(trajectory.times) < 2:
             return  # already there (controllers refuse a trajectory without points)
+        if record:
+            self.route = [*self.route, motion]
         try:
             self.arm.execute(self.config.joints, trajectory)
         except Preempted:
@@ -321,6 +401,8 @@ class ObjectsManipulator:
         except TiagoRoutineError as error:
             raise ManipulationError(f"{motion.status}: {error}") from error
         self.figures.arm_time += trajectory.duration
+        if np.abs(motion.waypoints[-1] - self.config.home).max() <= HOME_TOLERANCE:
+            self.route = []
 
     def _current(self) -> np.ndarray:
         return np.asarray(self.arm.joint_positions(self.config.joints), float)
@@ -474,24 +556,13 @@ class ObjectsManipulator:
         raised."""
         if not executed:
             return
-        current = self._current()
-        last = executed[-1]
-        reached = int(np.argmin(np.linalg.norm(last.waypoints - current, axis=1)))
-        partial = np.array([current, *last.waypoints[: reached + 1][::-1]])
-        steps = [Motion(last.status, partial, last.dense)] + [
-            Motion(m.status, m.waypoints[::-1], m.dense) for m in executed[-2::-1]
-        ]
+        steps = way_back(executed, self._current(), np.inf)
         try:
             for index, step in zip(reversed(range(len(executed))), steps, strict=True):
                 if index < GRASP_AFTER:
                     self.release_held()
-                keep = np.concatenate(
-                    [[True], np.linalg.norm(np.diff(step.waypoints, axis=0), axis=1) > 1e-6]
-                )
-                if keep.sum() > 1:
-                    self._run(
-                        Motion(f"backing out: {step.status}", step.waypoints[keep], step.dense)
-                    )
+                if len(step.waypoints) > 1:
+                    self._run(step, record=False)
         except TiagoRoutineError as error:
             self.feedback(f"could not back out: {error}")
 
