@@ -25,6 +25,9 @@ costmap:
 
 global_planner:
   tolerance: 0.2  # a goal inside cost this close to free is moved to the nearest free cell: off
+  # A periodic replan replaces the plan being followed only if that one is blocked or the new
+  # one is this fraction cheaper (two near-equal ways round the divider swapped every replan).
+  replan_hysteresis: 0.15
 
 local_planner:
   max_linear: 0.6

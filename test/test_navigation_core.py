@@ -10,7 +10,13 @@ import pytest
 
 from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid, load_map
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
-from tiago_routine.operations.global_planner import PlanningError, densify, plan
+from tiago_routine.operations.global_planner import (
+    PlanningError,
+    densify,
+    path_cost,
+    plan,
+    worth_switching,
+)
 from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
@@ -81,6 +87,27 @@ def test_no_path_and_bad_goals_are_refused_with_the_reason():
         plan(costmap, (0.5, 0.5), (9.0, 0.5))
     with pytest.raises(PlanningError, match="in collision"):
         plan(costmap, (0.5, 0.5), (2.2, 1.0))
+
+
+def test_a_replan_keeps_the_way_round_unless_blocked_or_clearly_cheaper():
+    """A divider with a gap at each end: the two ways round cost the same, so a replan keeps
+    the one being followed (the robot swung between them round the real divider)."""
+    costmap = Costmap(small_grid([(1.9, 0.9, 2.1, 2.1)]))
+    start, goal = (0.5, 1.5), (3.5, 1.5)
+    one_way = plan(costmap, start, goal)
+    other_way = np.column_stack([one_way[:, 0], 3.0 - one_way[:, 1]])  # mirrored
+    assert np.isfinite(path_cost(costmap, one_way))
+    assert path_cost(costmap, other_way) == pytest.approx(path_cost(costmap, one_way), rel=0.05)
+    assert not worth_switching(costmap, one_way, other_way, 4.0, 0.15)
+    assert not worth_switching(costmap, other_way, one_way, 4.0, 0.15)
+    detour = np.array([start, (0.5, 2.55), (3.5, 2.55), goal])
+    assert worth_switching(costmap, detour, one_way, 4.0, 0.15)  # much longer: switch
+    middle = densify(other_way, 0.05)[len(densify(other_way, 0.05)) // 2]
+    costmap.mark_laser(start, np.array([middle]))  # something now stands on the other way
+    costmap.update()
+    assert path_cost(costmap, other_way) == math.inf
+    assert worth_switching(costmap, other_way, plan(costmap, start, goal), 4.0, 0.15)
+    assert path_cost(costmap, np.array([start, (9.0, 1.5)])) == math.inf  # off the map
 
 
 def test_plans_on_the_room_map_from_the_start_to_the_pick_and_delivery_halves(room_map):

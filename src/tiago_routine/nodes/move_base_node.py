@@ -30,7 +30,7 @@ from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
-from tiago_routine.operations.global_planner import PlanningError, plan
+from tiago_routine.operations.global_planner import PlanningError, plan, worth_switching
 from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings, wrap
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
@@ -62,6 +62,7 @@ class MoveBase:
         self.local_settings = LocalPlannerSettings.from_config(config)
         self.recovery = config["recovery"]
         self.cost_scale = float(config["costmap"]["cost_scale"])
+        self.replan_hysteresis = float(config["global_planner"]["replan_hysteresis"])
         self.height_band = tuple(config["costmap"]["camera_height_band"])
         self.camera_range = float(config["costmap"]["camera_range"])
         self.camera_stride = int(config["costmap"]["camera_stride"])
@@ -163,11 +164,17 @@ class MoveBase:
         self._stop()
         self.server.set_aborted(MoveBaseResult(), reason)
 
-    def _plan(self, start, goal) -> np.ndarray:
+    def _plan(self, start, goal, current: np.ndarray | None = None) -> np.ndarray | None:
+        """A plan from start to goal (published on /plan); with ``current`` (the rest of the
+        plan being followed), None unless the new one is worth switching to."""
         with self.lock:
             self.costmap.clear_around(start[0], start[1], self.costmap_settings.robot_radius)
             self.costmap.update()
             path = plan(self.costmap, start[:2], goal[:2], self.cost_scale)
+            if current is not None and not worth_switching(
+                self.costmap, current, path, self.cost_scale, self.replan_hysteresis
+            ):
+                return None
         message = Path()
         message.header.frame_id, message.header.stamp = MAP_FRAME, rospy.Time.now()
         for x, y in path:
@@ -290,7 +297,12 @@ class MoveBase:
                 now - last_plan
             ).to_sec() > REPLAN_PERIOD and distance > local.settings.fine_approach_distance:
                 try:
-                    local.set_plan(self._plan(pose, goal_pose), goal_pose[2])
+                    path = self._plan(pose, goal_pose, local.ahead(pose[0], pose[1]))
+                    if path is not None:
+                        # Progress counts along the new plan: one round the far side of an
+                        # obstacle first seen now is longer, and that is no stall.
+                        local.set_plan(path, goal_pose[2])
+                        best_distance, best_time = local.remaining(), now
                 except PlanningError as error:
                     rospy.logwarn_throttle(2.0, "move_base: replanning failed: %s", error)
                 last_plan = now

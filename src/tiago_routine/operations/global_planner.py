@@ -149,6 +149,42 @@ def _segment_max(grid, weight: np.ndarray, a: np.ndarray, b: np.ndarray) -> floa
     return float(weight[rows, cols].max())
 
 
+def path_cost(costmap: Costmap, path: np.ndarray, cost_scale: float = 4.0) -> float:
+    """The cost ``plan`` minimizes (length times 1 + cost_scale * cost) along ``path`` on the
+    costmap as it is now; inf if it passes within the footprint (+ the escape margin) of an
+    obstacle away from its ends (where ``plan`` allows that too) or leaves the map."""
+    grid, settings = costmap.grid, costmap.settings
+    points = densify(np.asarray(path, float), grid.resolution / 2)
+    rows, cols = grid.to_cell(points[:, 0], points[:, 1])
+    if not grid.inside(rows, cols).all():
+        return math.inf
+    steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    along = np.concatenate([[0.0], np.cumsum(steps)])
+    inner = (along > ESCAPE_RADIUS) & (along < along[-1] - GOAL_APPROACH_RADIUS)
+    if np.any(inner & (costmap.distance[rows, cols] < settings.robot_radius + ESCAPE_MARGIN)):
+        return math.inf
+    weight = 1.0 + cost_scale * costmap.cost()[rows, cols]
+    return float(np.sum(steps * 0.5 * (weight[:-1] + weight[1:])))
+
+
+def worth_switching(
+    costmap: Costmap,
+    current: np.ndarray,
+    candidate: np.ndarray,
+    cost_scale: float,
+    hysteresis: float,
+) -> bool:
+    """Whether a replanned ``candidate`` should replace the rest of the ``current`` plan: the
+    current one is blocked, or the candidate is cheaper by more than the ``hysteresis``
+    fraction. Without it two near-equal ways round an obstacle (the divider) swap at every
+    replan as the sensors' marks change, and the robot turns back and forth."""
+    now = path_cost(costmap, current, cost_scale)
+    return (
+        not math.isfinite(now)
+        or path_cost(costmap, candidate, cost_scale) < (1.0 - hysteresis) * now
+    )
+
+
 def densify(path: np.ndarray, spacing: float) -> np.ndarray:
     """Waypoints at most ``spacing`` apart along the same polyline."""
     points = [path[0]]

@@ -81,6 +81,10 @@ class LocalPlanner:
         ahead = self.path[self._progress :]
         return float(np.linalg.norm(np.diff(ahead, axis=0), axis=1).sum())
 
+    def ahead(self, x: float, y: float) -> np.ndarray:
+        """The rest of the plan from the robot's position (x, y) on."""
+        return np.vstack([[x, y], self.path[self._progress :]])
+
     def reset_velocity(self) -> None:
         self._last = (0.0, 0.0)
 

@@ -99,6 +99,10 @@ class ObjectsDetector:
             for pan, tilt in detection_views(settings):
                 self.head.move(pan, tilt)
                 view, view_stamp, count = self._gather(arrays, arrived, settings.frames)
+                rospy.loginfo(
+                    "node_b: view (pan %.2f, tilt %.2f): %d frames, ids %s",
+                    pan, tilt, len(view), sorted({o.tag_id for frame in view for o in frame}),
+                )  # fmt: skip
                 frames += view
                 received += count
                 stamp = view_stamp or stamp
