@@ -30,14 +30,14 @@ global_planner:
   replan_hysteresis: 0.15
 
 local_planner:
-  max_linear: 0.6
+  max_linear: 0.8
   min_linear: 0.05
   max_reverse: 0.2
   max_angular: 1.0
   linear_acceleration: 1.0
   angular_acceleration: 2.0
   lookahead: 0.6  # m along the plan
-  slow_clearance: 0.6  # below this clearance (beyond the footprint) speed scales down
+  slow_clearance: 0.5  # below this clearance (beyond the footprint) speed scales down
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm
