@@ -17,7 +17,11 @@ from tiago_routine.operations.global_planner import (
     plan,
     worth_switching,
 )
-from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings
+from tiago_routine.operations.local_planner import (
+    LocalPlanner,
+    LocalPlannerSettings,
+    escape_motion,
+)
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.util.circle import fit_circle
@@ -87,6 +91,23 @@ def test_no_path_and_bad_goals_are_refused_with_the_reason():
         plan(costmap, (0.5, 0.5), (9.0, 0.5))
     with pytest.raises(PlanningError, match="in collision"):
         plan(costmap, (0.5, 0.5), (2.2, 1.0))
+
+
+def test_a_recovery_moves_away_from_the_obstacle_beside_the_robot_turning_the_least():
+    """A table south of the robot: the way out is north, whichever way the robot faces (it
+    backs out when its back points there). Straight back drove it into the table."""
+    costmap = Costmap(small_grid([(1.8, 0.5, 2.2, 0.9)]))  # a block, its top face at y 0.9
+    clearance = costmap.local_clearance(2.0, 1.25)
+    turn, drive = escape_motion((2.0, 1.25, math.radians(60)), clearance, 0.25)
+    assert drive > 0 and 60 + math.degrees(turn) == pytest.approx(90, abs=15)
+    turn, drive = escape_motion((2.0, 1.25, math.radians(-80)), clearance, 0.25)  # facing it
+    assert drive < 0 and abs(math.degrees(turn)) < 15
+    after = 1.25 + abs(drive)  # north, either way
+    assert (
+        clearance(np.array([2.0]), np.array([after]))[0]
+        > clearance(np.array([2.0]), np.array([1.25]))[0]
+    )
+    assert escape_motion((2.0, 1.5, 0.0), lambda xs, ys: np.full(np.shape(xs), 2.0), 0.25) is None
 
 
 def test_a_replan_keeps_the_way_round_unless_blocked_or_clearly_cheaper():

@@ -31,7 +31,12 @@ from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import PlanningError, plan, worth_switching
-from tiago_routine.operations.local_planner import LocalPlanner, LocalPlannerSettings, wrap
+from tiago_routine.operations.local_planner import (
+    LocalPlanner,
+    LocalPlannerSettings,
+    escape_motion,
+    wrap,
+)
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.planar import (
@@ -51,6 +56,8 @@ SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are th
 TF_TIMEOUT = 0.3  # s (wall)
 SETTLE_TIME = 0.3  # s (sim) standing still before an arrival is checked once more
 FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settling
+ESCAPE_SPEED = 0.1  # m/s, a recovery's drive away from an obstacle
+ESCAPE_ANGULAR = 0.5  # rad/s, its turn first
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
 
 
@@ -359,8 +366,9 @@ class MoveBase:
             time.sleep(0.01)
 
     def _recover(self, attempt: int, pose: tuple, goal_pose: tuple, why: str) -> np.ndarray:
-        """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: back up and clear the
-        obstacle layers) for ``why``, logged with where; returns a fresh plan."""
+        """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: move away from the nearest
+        obstacle, or back up, and clear the obstacle layers) for ``why``, logged with where;
+        returns a fresh plan."""
         self._stop()
         where = f"at ({pose[0]:.2f}, {pose[1]:.2f}, {math.degrees(pose[2]):.0f} deg), {why}"
         if attempt == 1:
@@ -373,9 +381,19 @@ class MoveBase:
                 float(self.recovery["rotate_angle"]) / (self.local_settings.max_angular * 0.6),
             )
         else:
-            rospy.logwarn("move_base: recovery %d %s: backing up", attempt, where)
-            speed = 0.1
-            self._timed(-speed, 0.0, float(self.recovery["backup_distance"]) / speed)
+            distance = float(self.recovery["backup_distance"])
+            with self.lock:
+                clearance = self.costmap.local_clearance(pose[0], pose[1])
+            escape = escape_motion(pose, clearance, distance)
+            turn, drive = escape or (0.0, -distance)  # nowhere clearer: straight back
+            rospy.logwarn(
+                "move_base: recovery %d %s: %s (turning %.0f deg, then %.2f m)",
+                attempt, where, "moving away from the nearest obstacle" if escape else "backing up",
+                math.degrees(turn), drive,
+            )  # fmt: skip
+            if abs(turn) > 1e-3:
+                self._timed(0.0, math.copysign(ESCAPE_ANGULAR, turn), abs(turn) / ESCAPE_ANGULAR)
+            self._timed(math.copysign(ESCAPE_SPEED, drive), 0.0, abs(drive) / ESCAPE_SPEED)
             with self.lock:
                 self.costmap.clear_obstacles(camera=False)  # the table top stays known
         pose = self._pose(BASE_FRAME, rospy.Time(0)) or pose

@@ -23,6 +23,7 @@ MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
 MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
+ESCAPE_DIRECTIONS = 36  # directions tried by escape_motion
 REAPPROACH_FACTOR = 2.0  # aligning, a pose estimate this many tolerances off drives back
 
 
@@ -180,3 +181,23 @@ class LocalPlanner:
         w = float(np.clip(w, last_w - dw, last_w + dw))
         self._last = (v, w)
         return Command(v, w, state)
+
+
+def escape_motion(
+    pose: tuple[float, float, float],
+    clearance: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    step: float,
+) -> tuple[float, float] | None:
+    """A recovery's way out from beside an obstacle: (turn in place, then drive this signed
+    distance) towards the point ``step`` away where the clearance grows most, turning the
+    least (the base may back out). None when no direction gains clearance. Straight back, the
+    old recovery, drove the base into a table beside it as often as away from it."""
+    x, y, yaw = pose
+    angles = np.linspace(-math.pi, math.pi, ESCAPE_DIRECTIONS, endpoint=False)
+    gains = clearance(x + step * np.cos(angles), y + step * np.sin(angles))
+    gains = gains - float(clearance(np.array([x]), np.array([y]))[0])
+    best = int(np.argmax(gains))
+    if gains[best] <= 1e-3:
+        return None
+    forward, backward = wrap(angles[best] - yaw), wrap(angles[best] + math.pi - yaw)
+    return (forward, step) if abs(forward) <= abs(backward) else (backward, -step)
