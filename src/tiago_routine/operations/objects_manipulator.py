@@ -183,8 +183,8 @@ class Motion:
             raise ValueError(f"waypoints of shape {waypoints.shape}, not finite (N, J)")
         return cls(str(data["status"]), waypoints, bool(data["dense"]))
 
-    def reversed(self, status: str) -> Motion:
-        return Motion(status, self.waypoints[::-1], self.dense)
+    def reversed(self) -> Motion:
+        return Motion(self.status, self.waypoints[::-1], self.dense)
 
 
 def distance_to_path(waypoints: np.ndarray, q: np.ndarray) -> float:
@@ -210,7 +210,7 @@ def way_back(route: list[Motion], current: np.ndarray, tolerance: float) -> list
         reached = int(np.argmin(np.linalg.norm(motion.waypoints - current, axis=1)))
         partial = np.array([current, *motion.waypoints[: reached + 1][::-1]])
         steps = [Motion(motion.status, partial, motion.dense)]
-        steps += [m.reversed(m.status) for m in route[:index][::-1]]
+        steps += [m.reversed() for m in route[:index][::-1]]
         return [
             Motion(f"backing out: {m.status}", m.waypoints[_moving(m.waypoints)], m.dense)
             for m in steps
