@@ -129,13 +129,14 @@ class Costmap:
         margin (the local controller's stop distance) to an obstacle."""
         return self.distance < self.settings.robot_radius + self.settings.inflation_margin
 
-    def cost(self) -> np.ndarray:
+    def cost(self, distance: np.ndarray | None = None) -> np.ndarray:
         """Per-cell cost in [0, 1]: 1 at the lethal distance, decaying to 0 at the inflation
-        radius."""
+        radius; of every cell, or of the given ``distance`` values (a path's cells)."""
         s = self.settings
         near = s.robot_radius + s.inflation_margin
+        distance = self.distance if distance is None else distance
         decay = np.clip(
-            (s.inflation_radius - self.distance) / max(s.inflation_radius - near, 1e-6), 0, 1
+            (s.inflation_radius - distance) / max(s.inflation_radius - near, 1e-6), 0, 1
         )
         return decay**2
 

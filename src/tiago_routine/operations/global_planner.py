@@ -161,9 +161,10 @@ def path_cost(costmap: Costmap, path: np.ndarray, cost_scale: float = 4.0) -> fl
     steps = np.linalg.norm(np.diff(points, axis=0), axis=1)
     along = np.concatenate([[0.0], np.cumsum(steps)])
     inner = (along > ESCAPE_RADIUS) & (along < along[-1] - GOAL_APPROACH_RADIUS)
-    if np.any(inner & (costmap.distance[rows, cols] < settings.robot_radius + ESCAPE_MARGIN)):
+    distance = costmap.distance[rows, cols]
+    if np.any(inner & (distance < settings.robot_radius + ESCAPE_MARGIN)):
         return math.inf
-    weight = 1.0 + cost_scale * costmap.cost()[rows, cols]
+    weight = 1.0 + cost_scale * costmap.cost(distance)  # the path's cells only
     return float(np.sum(steps * 0.5 * (weight[:-1] + weight[1:])))
 
 

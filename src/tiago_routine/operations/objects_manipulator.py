@@ -305,11 +305,12 @@ class ObjectsManipulator:
         Returns what was done, for the log."""
         c = self.config
         current = self._current()
-        if np.abs(current - c.home).max() <= HOME_TOLERANCE:
+        offset = float(np.abs(current - c.home).max())
+        if offset <= HOME_TOLERANCE:
             self.route = []
             return "the arm is home"
         self.arm.move_gripper(c.gripper_open)
-        moved = f"the arm was {np.abs(current - c.home).max():.2f} rad from home"
+        moved = f"the arm was {offset:.2f} rad from home"
         steps = way_back(self.route, current, ON_ROUTE_TOLERANCE)
         for step in steps or []:
             if len(step.waypoints) > 1:
