@@ -114,7 +114,9 @@ def main() -> None:
         sim = Simulation(world, seed=seed or 0)
         camera = CameraRenderer(world.model)
         detector = TagDetector({s.id: s.tag_size for s in world.catalog.specs})
-        manipulator = ObjectsManipulator(xml, world.catalog, config, DirectArm(sim), seed=seed or 0)
+        manipulator = ObjectsManipulator(
+            xml, world.catalog, config, DirectArm(sim, camera), seed=seed or 0
+        )
         for tag_id in (3, 1, 2):
             name = world.object_bodies[tag_id]
             run = {
@@ -136,10 +138,12 @@ def main() -> None:
             try:
                 manipulator.pick(tag_id, detections)
             except TiagoRoutineError as error:
+                run["depth_cells"] = manipulator.figures.depth_cells
                 run["reason"] = f"pick: {error}"
                 run["pick_contacts"] = sorted({f"{a}-{b}" for a, b in sim.contacts if b != name})
                 manipulator.release_held()
                 continue
+            run["depth_cells"] = manipulator.figures.depth_cells
             planning += manipulator.figures.planning_times
             pick_times.append(manipulator.figures.arm_time)
             moved = max(
@@ -190,6 +194,8 @@ def main() -> None:
         if place_errors
         else None,
         "place_error_mm_max": round(1000 * max(place_errors), 1) if place_errors else None,
+        # columns from depth that no detection explained: a missed tag, or detection error
+        "picks_with_depth_cells": sum(bool(r.get("depth_cells")) for r in runs),
         "contacts": sum(
             len(r.get("pick_contacts", [])) + len(r.get("place_contacts", [])) for r in runs
         ),

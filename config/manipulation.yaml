@@ -44,6 +44,20 @@ scene:
   laser_reach: 1.3
   laser_spacing: 0.05
   laser_height: 1.5
+  # What the depth camera sees on the pick-up table that no detection explains (a tag that was
+  # not seen) joins a pick's scene as columns on the top, one per cell (m) with this many
+  # points, as tall as the highest: points between these heights above the top (m), farther
+  # from the base than the robot's own reach at home (m), grouped into bodies on a grid this
+  # fine (m); a body with a point this near a detection's shape (m) is that detection. Every
+  # depth_stride-th pixel, up to depth_range (m).
+  depth_band: [0.015, 0.4]
+  depth_cell: 0.03
+  depth_min_points: 3
+  depth_self_radius: 0.4
+  depth_body_cell: 0.01
+  depth_clearance: 0.01
+  depth_stride: 2
+  depth_range: 2.0
 
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top

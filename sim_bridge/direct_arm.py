@@ -9,6 +9,7 @@ from sim_bridge.constants import ROBOT_NAME
 from sim_bridge.trajectory import TrajectoryPoint
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
+from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.planar import scan_points
 
 CONTROLLERS = {
@@ -17,6 +18,7 @@ CONTROLLERS = {
 }
 GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
 LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
+OPTICAL_FRAME = "xtion_rgb_optical_frame"
 
 
 class DirectArmError(TiagoRoutineError):
@@ -24,8 +26,12 @@ class DirectArmError(TiagoRoutineError):
 
 
 class DirectArm:
-    def __init__(self, sim) -> None:
+    """``camera`` (a sensors.CameraRenderer of the same world) gives the manipulator its depth
+    frames; without one it has none, as Node C with the camera down."""
+
+    def __init__(self, sim, camera=None) -> None:
         self.sim = sim
+        self.camera = camera
         self.attached: list[str] = []
 
     def joint_positions(self, names) -> np.ndarray:
@@ -89,6 +95,16 @@ class DirectArm:
         spec = self.sim.laser.spec
         points = scan_points(ranges, spec.angle_min, spec.angle_increment)
         return points + np.array([LASER_X, 0.0])
+
+    def depth_points(self, stride: int, max_range: float) -> np.ndarray:
+        if self.camera is None:
+            raise DirectArmError("no camera")
+        depth = self.camera.depth(self.sim.data)
+        points = depth_points(depth, self.camera.intrinsics(), stride, max_range)
+        base, optical = self.sim.data.body("base_footprint"), self.sim.data.body(OPTICAL_FRAME)
+        base_rotation = base.xmat.reshape(3, 3)
+        rotation = base_rotation.T @ optical.xmat.reshape(3, 3)
+        return points @ rotation.T + base_rotation.T @ (optical.xpos - base.xpos)
 
     def preempted(self) -> bool:
         return False

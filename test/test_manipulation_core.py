@@ -28,7 +28,9 @@ from tiago_routine.operations.manipulation_scene import (
     Detection,
     SceneError,
     SceneSettings,
+    collision_object,
     delivery_scene,
+    depth_occupancy,
     find_delivery_tables,
     find_table_column,
     laser_obstacles,
@@ -287,6 +289,46 @@ def test_scene_from_detections(catalog):
         assert table.contains(below)
     with pytest.raises(SceneError):
         pick_scene([], catalog, settings)
+
+
+def _surface(low, high, spacing=0.005) -> np.ndarray:
+    """Points filling the box ``low``-``high`` (a sensor's points on a body, densely)."""
+    axes = [np.arange(a, b + 1e-9, spacing) for a, b in zip(low, high, strict=True)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+
+
+def test_depth_cells_mark_what_no_detection_explains(catalog):
+    """A tag Node B missed: the camera still sees the body, and the pick's scene gets it."""
+    settings = SceneSettings()
+    cube = Detection(3, Pose(np.array([0.70, 0.0, 0.80]), np.eye(3)))
+    obstacle = Detection(4, Pose(np.array([0.70, -0.25, 0.875]), np.eye(3)))
+    table = table_disc(np.array([0.95, 0.0]), 0.775, 0.913, settings)
+    detected = [collision_object(catalog[d.id], d.pose, settings.padding) for d in (cube, obstacle)]
+    # a 6 cm body, 12 cm tall, 3 cm beside the cube (the closest two objects ever stand)
+    missed = _surface((0.64, 0.055, 0.775), (0.70, 0.115, 0.895))
+    explained = np.vstack(
+        [
+            _surface((0.45, -0.4, 0.775), (1.2, 0.4, 0.775), 0.01),  # the table's top
+            # the cube, seen 2 cm longer than detected (a depth edge, a detection's error)
+            _surface((0.675, -0.025, 0.775), (0.745, 0.025, 0.825)),
+            _surface((0.65, -0.30, 0.775), (0.75, -0.20, 0.985)),  # the detected obstacle
+            _surface((0.1, 0.0, 0.9), (0.3, 0.2, 1.0)),  # the robot itself, at home
+            _surface((0.5, 0.7, 0.5), (0.6, 0.8, 1.4)),  # a cone beside the table (laser's)
+            _surface((0.8, 0.0, 0.3), (0.85, 0.05, 0.6)),  # below the top: the table's column
+        ]
+    )
+    assert not depth_occupancy(explained, table, detected, settings)
+    columns = depth_occupancy(np.vstack([explained, missed]), table, detected, settings)
+    assert columns and all(c.shape == "box" for c in columns)
+    centres = np.array([c.position for c in columns])
+    assert np.abs(centres[:, :2] - [0.67, 0.085]).max() <= 0.03 + settings.depth_cell  # the body
+    half_heights = np.array([c.size[2] for c in columns])
+    assert (centres[:, 2] + half_heights).max() == pytest.approx(0.895 + settings.padding)
+    assert np.all(centres[:, 2] - half_heights <= 0.775 + 1e-9)  # standing on the top
+    seen = missed[missed[:, 2] > 0.775 + settings.depth_band[0]]
+    assert np.any([c.contains(seen) for c in columns], axis=0).all()  # every point covered
+    # Without its detection the cube too is a body the scene must avoid.
+    assert len(depth_occupancy(explained, table, detected[1:], settings)) >= 4
 
 
 def test_delivery_table_found_in_a_noisy_arc():

@@ -45,14 +45,19 @@ class CollisionObject:
         """The same object ``padding`` larger on every side."""
         return replace(self, size=tuple(s + padding for s in self.size))
 
-    def contains(self, point: np.ndarray) -> bool:
-        """Whether ``point`` (same frame as the object) lies inside it."""
+    def contains(self, points: np.ndarray) -> bool | np.ndarray:
+        """Whether ``points`` (a point, or (N, 3); same frame as the object) lie inside it."""
         rotation = np.zeros(9)
         mujoco.mju_quat2Mat(rotation, np.asarray(self.quaternion, float))
-        local = rotation.reshape(3, 3).T @ (np.asarray(point, float) - self.position)
+        points = np.asarray(points, float)
+        local = (points.reshape(-1, 3) - self.position) @ rotation.reshape(3, 3)
         if self.shape == "box":
-            return bool(np.all(np.abs(local) <= self.size))
-        return bool(np.hypot(local[0], local[1]) <= self.size[0] and abs(local[2]) <= self.size[1])
+            inside = np.all(np.abs(local) <= self.size, axis=1)
+        else:
+            inside = (np.hypot(local[:, 0], local[:, 1]) <= self.size[0]) & (
+                np.abs(local[:, 2]) <= self.size[1]
+            )
+        return bool(inside[0]) if points.ndim == 1 else inside
 
 
 @dataclass

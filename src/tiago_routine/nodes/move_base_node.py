@@ -38,6 +38,7 @@ from tiago_routine.operations.local_planner import (
     wrap,
 )
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
+from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.planar import (
     from_transform,
@@ -131,14 +132,7 @@ class MoveBase:
         except TF_ERRORS:
             return
         image = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
-        stride = self.camera_stride
-        z = image[::stride, ::stride].astype(float)
-        v, u = np.mgrid[0 : depth.height : stride, 0 : depth.width : stride]
-        valid = np.isfinite(z) & (z < self.camera_range)
-        k = self.camera_matrix
-        x = (u[valid] - k[0, 2]) / k[0, 0] * z[valid]
-        y = (v[valid] - k[1, 2]) / k[1, 1] * z[valid]
-        points = np.column_stack([x, y, z[valid]])
+        points = depth_points(image, self.camera_matrix, self.camera_stride, self.camera_range)
         t, q = transform.transform.translation, transform.transform.rotation
         world = Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
         band = (world[:, 2] > self.height_band[0]) & (world[:, 2] < self.height_band[1])

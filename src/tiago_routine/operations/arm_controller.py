@@ -1,5 +1,6 @@
 """ArmController: the ObjectsManipulator's ArmInterface over ROS — the bridge's (or the real
-robot's) FollowJointTrajectory controllers, ``/joint_states``, the link attacher and ``/scan``.
+robot's) FollowJointTrajectory controllers, ``/joint_states``, the link attacher, ``/scan`` and
+the head camera's depth frames.
 
 Every wait is bounded: a trajectory by its duration plus a margin, the gripper by its move
 time, services by a timeout; each failure raises ArmControllerError with the reason. After a
@@ -13,13 +14,15 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
-from sensor_msgs.msg import JointState, LaserScan
+from scipy.spatial.transform import Rotation
+from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
+from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
 from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
@@ -27,6 +30,9 @@ from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s
 STATE_TIMEOUT = 2.0  # wall s for a fresh /joint_states or /scan
+DEPTH_TIMEOUT = 3.0  # wall s for a depth frame (rendered only while someone subscribes)
+DEPTH_TOPIC = "/xtion/depth_registered/image_raw"
+DEPTH_INFO_TOPIC = "/xtion/depth_registered/camera_info"
 
 
 class ArmControllerError(TiagoRoutineError):
@@ -74,6 +80,8 @@ class ArmController:
         self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
         rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+        self._camera_info: CameraInfo | None = None
+        rospy.Subscriber(DEPTH_INFO_TOPIC, CameraInfo, self._on_camera_info, queue_size=1)
 
     def set_preempt_check(self, check) -> None:
         self._preempt = check
@@ -90,6 +98,9 @@ class ArmController:
     def _on_scan(self, message: LaserScan) -> None:
         self._scan = message
         self._scan_event.set()
+
+    def _on_camera_info(self, message: CameraInfo) -> None:
+        self._camera_info = message
 
     def joint_positions(self, names) -> np.ndarray:
         self._state_event.clear()
@@ -118,6 +129,30 @@ class ArmController:
         points = scan_points(scan.ranges, scan.angle_min, scan.angle_increment)
         points = points[np.isfinite(points).all(axis=1)]
         return transform_points(laser, points)
+
+    def depth_points(self, stride: int, max_range: float) -> np.ndarray:
+        """A fresh depth frame's points in the base frame (subscribed only for the wait: the
+        camera renders only what someone listens to)."""
+        if self._camera_info is None:
+            raise ArmControllerError(f"no {DEPTH_INFO_TOPIC}")
+        try:
+            image = rospy.wait_for_message(DEPTH_TOPIC, Image, DEPTH_TIMEOUT)
+        except rospy.ROSException as error:
+            raise ArmControllerError(f"no {DEPTH_TOPIC} within {DEPTH_TIMEOUT} s") from error
+        if image.encoding != "32FC1":
+            raise ArmControllerError(f"{DEPTH_TOPIC} is {image.encoding}, not 32FC1")
+        try:
+            transform = lookup(
+                self.tf_buffer, self.base_frame, image.header.frame_id, image.header.stamp, 1.0
+            ).transform
+        except TF_ERRORS as error:
+            raise ArmControllerError(
+                f"no {self.base_frame} -> {image.header.frame_id}: {error}"
+            ) from error
+        depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
+        points = depth_points(depth, np.reshape(self._camera_info.K, (3, 3)), stride, max_range)
+        t, q = transform.translation, transform.rotation
+        return Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
 
     # --- controllers -------------------------------------------------------------------------
     def _send(self, controller: str, names, times, positions, velocities) -> None:

@@ -8,9 +8,10 @@ No ROS."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import ndimage
 from scipy.spatial.transform import Rotation
 
 from tiago_routine.errors import TiagoRoutineError
@@ -39,11 +40,21 @@ class SceneSettings:
     laser_reach: float = 1.3
     laser_spacing: float = 0.05
     laser_height: float = 1.5
+    depth_band: tuple[float, float] = (0.015, 0.4)
+    depth_cell: float = 0.03
+    depth_min_points: int = 3
+    depth_clearance: float = 0.01
+    depth_body_cell: float = 0.01
+    depth_self_radius: float = 0.4
+    depth_stride: int = 2
+    depth_range: float = 2.0
 
     @classmethod
     def from_config(cls, config: dict) -> SceneSettings:
         values = dict(config)
-        values["laser_search"] = tuple(values.get("laser_search", (0.3, 1.5)))
+        for key in ("laser_search", "depth_band"):
+            if key in values:
+                values[key] = tuple(values[key])
         return cls(**values)
 
 
@@ -180,6 +191,66 @@ def laser_obstacles(
             f"laser_{k}", "cylinder", (settings.laser_spacing, half), (float(x), float(y), half)
         )
         for k, (x, y) in enumerate(kept)
+    ]
+
+
+def depth_occupancy(
+    points: np.ndarray,
+    table: CollisionObject,
+    detected: list[CollisionObject],
+    settings: SceneSettings,
+) -> list[CollisionObject]:
+    """What the depth camera sees on the pick-up table that no detection explains (an object
+    whose tag was not seen) as boxes standing on the table's top, one per ``depth_cell``
+    square with at least ``depth_min_points`` points, round the points in it (``padding``
+    larger, as the detections' shapes): MoveIt's octomap, seen from above.
+
+    ``points``: (N, 3) in base_footprint; those within ``depth_band`` above the top, over it,
+    farther from the base than ``depth_self_radius`` (the robot itself) count. They are
+    grouped into bodies (connected on a ``depth_body_cell`` grid: the objects stand apart); a
+    body with a point within ``depth_clearance`` of a detection's shape is that detection —
+    so detection errors leave no slivers by the target, where the fingers go."""
+    points = np.asarray(points, float).reshape(-1, 3)
+    top = table.position[2] + table.size[-1]
+    low, high = settings.depth_band
+    keep = (points[:, 2] > top + low) & (points[:, 2] < top + high)
+    keep &= np.hypot(points[:, 0], points[:, 1]) > settings.depth_self_radius
+    above = (*table.position[:2], top + high / 2)
+    keep &= replace(table, size=(*table.size[:-1], high / 2), position=above).contains(points)
+    points = points[keep]
+    if not len(points):
+        return []
+    grid = np.floor(points[:, :2] / settings.depth_body_cell).astype(int)
+    grid -= grid.min(axis=0)
+    occupied = np.zeros(grid.max(axis=0) + 1, bool)
+    occupied[grid[:, 0], grid[:, 1]] = True
+    bodies, _ = ndimage.label(occupied, structure=np.ones((3, 3)))
+    body = bodies[grid[:, 0], grid[:, 1]]
+    explained = np.zeros(len(points), bool)
+    for obj in detected:
+        explained |= obj.padded(settings.depth_clearance).contains(points)
+    points = points[~np.isin(body, body[explained])]
+    keys, cell, counts = np.unique(
+        np.floor(points[:, :2] / settings.depth_cell).astype(int),
+        axis=0,
+        return_inverse=True,
+        return_counts=True,
+    )
+    cell = cell.ravel()
+    low = np.full((len(keys), 3), np.inf)
+    high = np.full((len(keys), 3), -np.inf)
+    np.minimum.at(low, cell, points)
+    np.maximum.at(high, cell, points)
+    low[:, 2] = top
+    half = (high - low) / 2 + settings.padding
+    half[:, 2] = (high[:, 2] + settings.padding - top) / 2
+    centre = (high + low) / 2
+    centre[:, 2] = top + half[:, 2]
+    return [
+        CollisionObject(
+            f"depth_{k}", "box", tuple(map(float, half[k])), tuple(map(float, centre[k]))
+        )
+        for k in np.flatnonzero(counts >= settings.depth_min_points)
     ]
 
 

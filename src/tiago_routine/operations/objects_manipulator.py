@@ -44,6 +44,7 @@ from tiago_routine.operations.manipulation_scene import (
     SceneSettings,
     collision_object,
     delivery_scene,
+    depth_occupancy,
     find_delivery_tables,
     find_table_column,
     laser_obstacles,
@@ -82,6 +83,7 @@ class ArmInterface(Protocol):
     def attach(self, object_name: str) -> None: ...
     def detach(self, object_name: str) -> None: ...
     def scan_points(self) -> np.ndarray: ...
+    def depth_points(self, stride: int, max_range: float) -> np.ndarray: ...
     def preempted(self) -> bool: ...
 
 
@@ -230,6 +232,7 @@ class Figures:
     planning_times: list[float] = field(default_factory=list)
     arm_time: float = 0.0
     grasp: str = ""
+    depth_cells: int = 0  # the pick's columns from depth that no detection explains
 
 
 class ObjectsManipulator:
@@ -436,6 +439,8 @@ class ObjectsManipulator:
             scene.add(obj)
         for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
             scene.add(obj)
+        for obj in self._unexplained(scene, detections):
+            scene.add(obj)
         start = self._current()
         reasons = []
         for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
@@ -450,6 +455,24 @@ class ObjectsManipulator:
         raise ManipulationError(
             f"no grasp of {spec.name} can be planned: " + " | ".join(reasons[:4])
         )
+
+    def _unexplained(
+        self, scene: PlanningScene, detections: list[Detection]
+    ) -> list[CollisionObject]:
+        """What the depth camera sees on the table that no detection explains (a tag Node B
+        missed), as columns; none, with a warning, when there is no depth frame."""
+        settings = self.config.scene
+        try:
+            points = self.arm.depth_points(settings.depth_stride, settings.depth_range)
+        except TiagoRoutineError as error:
+            self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
+            return []
+        detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
+        columns = depth_occupancy(points, scene.objects[PICK_TABLE], detected, settings)
+        self.figures.depth_cells = len(columns)
+        if columns:
+            self.feedback(f"{len(columns)} depth cells on the table that no detection explains")
+        return columns
 
     def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, start):
         c = self.config
