@@ -99,6 +99,9 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--only", type=int, nargs="*", help="these seeds (0: the default scene)")
     parser.add_argument("--json")
+    parser.add_argument(
+        "--blind", action="store_true", help="no depth frames for Node C (its scene without them)"
+    )
     args = parser.parse_args()
     config = ManipulationConfig.from_config(
         yaml.safe_load(config_file("manipulation.yaml").read_text()),
@@ -115,7 +118,11 @@ def main() -> None:
         camera = CameraRenderer(world.model)
         detector = TagDetector({s.id: s.tag_size for s in world.catalog.specs})
         manipulator = ObjectsManipulator(
-            xml, world.catalog, config, DirectArm(sim, camera), seed=seed or 0
+            xml,
+            world.catalog,
+            config,
+            DirectArm(sim, None if args.blind else camera),
+            seed=seed or 0,
         )
         for tag_id in (3, 1, 2):
             name = world.object_bodies[tag_id]

@@ -61,6 +61,7 @@ JOINTS = CONFIG["group"]["joints"]
 HOME = np.array(CONFIG["named_poses"]["home"])
 OPEN = dict.fromkeys(CONFIG["gripper"]["joints"], CONFIG["gripper"]["open"])
 TOOL = CONFIG["group"]["tool_frame"]
+HEAD_DOWN = (0.0, -0.65)  # Node B's view of the table (pan, tilt)
 
 
 @pytest.fixture(scope="module")
@@ -470,6 +471,7 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     for body, position in others.items():
         assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
     assert {"approaching", "grasping", "lifting"} <= set(statuses)
+    assert any(s.startswith("no depth frame (no camera)") for s in statuses)  # it goes on
     assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
     # Node C restarted while carrying (the robot is the same): it goes on from the record.
     record = records[-1].as_dict()
@@ -483,6 +485,40 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert manipulator.held is None and not sim.data.eq_active.any() and records[-1] is None
+
+
+def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
+    simulation, catalog, xml
+):
+    """A gold obstacle 3 cm before the cube, between the robot and it, not among the
+    detections: without the depth layer this pick knocked it over (moved 0.97 m)."""
+    from sim_bridge.direct_arm import DirectArm
+    from sim_bridge.sensors import CameraRenderer
+    from sim_bridge.snapshot import place_robot
+
+    sim = simulation
+    hidden = "gold_obstacle_7"
+    sim.set_model_pose(hidden, [7.52, -2.555, sim.model_pose(hidden)[0][2]], [1, 0, 0, 0])
+    place_robot(sim.world, sim.data, 7.52, -2.0, -math.pi / 2, HEAD_DOWN)
+    sim.step(300)
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    camera = CameraRenderer(sim.world.model)
+    statuses = []
+    manipulator = ObjectsManipulator(xml, catalog, config, DirectArm(sim, camera), statuses.append)
+    resting = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values()}
+    detections = [d for d in _detections(sim) if sim.world.object_bodies[d.id] != hidden]
+    try:
+        manipulator.pick(3, detections)
+    finally:
+        camera.close()
+    assert manipulator.figures.depth_cells > 0, statuses
+    assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
+    for body, position in resting.items():
+        if body != "red_cube":
+            assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
+    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
 
 
 def test_a_restart_with_an_empty_gripper_releases_what_was_recorded(simulation, catalog, xml):

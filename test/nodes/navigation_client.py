@@ -12,10 +12,11 @@ import rospy
 import rostest
 import yaml
 from actionlib_msgs.msg import GoalStatus
-from geometry_msgs.msg import PoseWithCovarianceStamped
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
 from std_msgs.msg import String
+from std_srvs.srv import Empty
 
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from tiago_routine.msg import NavigationAction, NavigationGoal
@@ -27,6 +28,7 @@ GOAL_TIMEOUT = 400.0  # wall s per goal
 YAW_TOLERANCE = math.radians(3.0)
 XY_TOLERANCE = 0.05
 REACTION_TIME = 0.3  # s sim from a cancel to the base braking
+BRAKE_WALL_TIME = 0.5  # wall s from a cancel to move_base's stop command
 BASE_DECELERATION = yaml.safe_load(config_file("controllers.yaml").read_text())[
     "mobile_base_controller"
 ]["max_linear_acceleration"]
@@ -164,27 +166,49 @@ class NavigationTest(unittest.TestCase):
             self.assertLess(time.monotonic() - start, 2.0, f"{reason}: answered too late")
 
     def test_4_preemption_brakes_the_robot_at_once(self):
+        """The cancel goes in with the simulation paused, so that move_base's reaction is
+        timed in wall seconds (at RTF 0 a sim-time bound would scale with the machine's load:
+        0.52-0.64 s against a 0.5 s bound in four runs on a loaded day) and the braking in sim
+        seconds, each against its own bound."""
         move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
         self.assertTrue(move_base.wait_for_server(rospy.Duration(TIMEOUT)))
+        pause = rospy.ServiceProxy("/sim/pause", Empty)
+        unpause = rospy.ServiceProxy("/sim/unpause", Empty)
         goal = MoveBaseGoal()
         goal.target_pose.header.frame_id = "map"
         goal.target_pose.pose.position.x, goal.target_pose.pose.position.y = 8.1, -2.0
         goal.target_pose.pose.orientation.w = 1.0
         # One subscription for the whole test (wait_for_message connects anew each call,
         # which at RTF 0 costs tenths of sim seconds); stamps, not arrival times, count.
-        odometry = []
-        subscriber = rospy.Subscriber(
-            "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
-        )
+        odometry, commands = [], []
+        subscribers = [
+            rospy.Subscriber(
+                "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
+            ),
+            rospy.Subscriber(
+                "/mobile_base_controller/cmd_vel",
+                Twist,
+                lambda twist: commands.append((time.monotonic(), twist)),
+                queue_size=100,
+            ),
+        ]
         move_base.send_goal(goal)
         deadline = time.monotonic() + TIMEOUT
         while time.monotonic() < deadline and not (
             odometry and abs(odometry[-1].twist.twist.linear.x) > 0.2
         ):
             time.sleep(0.002)
+        pause()
+        time.sleep(0.2)  # the last /clock and odometry in flight
         speed = abs(odometry[-1].twist.twist.linear.x)
         cancelled = odometry[-1].header.stamp
+        sent = time.monotonic()
         move_base.cancel_goal()
+        braked = None
+        while time.monotonic() < sent + BRAKE_WALL_TIME * 4 and braked is None:
+            braked = next((t for t, c in list(commands) if t > sent and _is_zero(c)), None)
+            time.sleep(0.005)
+        unpause()
         stopped = None
         while time.monotonic() < deadline and stopped is None:
             for odom in list(odometry):
@@ -194,16 +218,24 @@ class NavigationTest(unittest.TestCase):
                     stopped = odom.header.stamp
                     break
             time.sleep(0.01)
-        subscriber.unregister()
+        for subscriber in subscribers:
+            subscriber.unregister()
+        self.assertIsNotNone(braked, "move_base sent no stop for the cancel")
+        rospy.loginfo("navigation test: a stop %.3f s wall after the cancel", braked - sent)
+        self.assertLess(braked - sent, BRAKE_WALL_TIME)
         self.assertIsNotNone(stopped)
         # The base brakes at its acceleration limit: from `speed` that takes speed / limit; the
-        # reaction (cancel -> move_base -> cmd_vel -> bridge) gets REACTION_TIME on top.
+        # command's way to the bridge and one more control period get REACTION_TIME on top.
         braking = speed / BASE_DECELERATION
         taken = (stopped - cancelled).to_sec()
         rospy.loginfo("navigation test: stopped %.2f s after the cancel at %.2f m/s", taken, speed)
         self.assertLess(taken, braking + REACTION_TIME, f"from {speed:.2f} m/s")
         self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
+
+
+def _is_zero(twist) -> bool:
+    return twist.linear.x == twist.linear.y == twist.angular.z == 0.0
 
 
 if __name__ == "__main__":
