@@ -27,11 +27,9 @@ TIMEOUT = 60.0
 GOAL_TIMEOUT = 400.0  # wall s per goal
 YAW_TOLERANCE = math.radians(3.0)
 XY_TOLERANCE = 0.05
-REACTION_TIME = 0.3  # s sim from a cancel to the base braking
+REACTION_TIME = 0.2  # s sim from a stop command to the base braking, and settling at rest
 BRAKE_WALL_TIME = 0.5  # wall s from a cancel to move_base's stop command
-BASE_DECELERATION = yaml.safe_load(config_file("controllers.yaml").read_text())[
-    "mobile_base_controller"
-]["max_linear_acceleration"]
+BASE = yaml.safe_load(config_file("controllers.yaml").read_text())["mobile_base_controller"]
 COLOURS = {1: "blue", 2: "green", 3: "red"}
 
 
@@ -201,6 +199,7 @@ class NavigationTest(unittest.TestCase):
         pause()
         time.sleep(0.2)  # the last /clock and odometry in flight
         speed = abs(odometry[-1].twist.twist.linear.x)
+        turning = abs(odometry[-1].twist.twist.angular.z)
         cancelled = odometry[-1].header.stamp
         sent = time.monotonic()
         move_base.cancel_goal()
@@ -220,16 +219,38 @@ class NavigationTest(unittest.TestCase):
             time.sleep(0.01)
         for subscriber in subscribers:
             subscriber.unregister()
+        after = [(round(t - sent, 3), round(c.linear.x, 3)) for t, c in commands if t > sent]
+        rospy.loginfo("navigation test: commands after the cancel (wall s, m/s): %s", after[:10])
+        speeds = [
+            (
+                round((o.header.stamp - cancelled).to_sec(), 2),
+                round(o.twist.twist.linear.x, 3),
+                round(o.twist.twist.angular.z, 3),
+            )
+            for o in odometry
+            if o.header.stamp > cancelled
+        ]
+        rospy.loginfo("navigation test: after the cancel (sim s, m/s, rad/s): %s", speeds[:30])
         self.assertIsNotNone(braked, "move_base sent no stop for the cancel")
         rospy.loginfo("navigation test: a stop %.3f s wall after the cancel", braked - sent)
         self.assertLess(braked - sent, BRAKE_WALL_TIME)
         self.assertIsNotNone(stopped)
-        # The base brakes at its acceleration limit: from `speed` that takes speed / limit; the
-        # command's way to the bridge and one more control period get REACTION_TIME on top.
-        braking = speed / BASE_DECELERATION
+        # The base brakes at its acceleration limits: from `speed` and `turning` that takes the
+        # longer of speed / limit and turning / limit; REACTION_TIME on top. The simulation was
+        # paused from the cancel until move_base's stop was out: this is sim time only.
+        braking = max(
+            speed / BASE["max_linear_acceleration"], turning / BASE["max_angular_acceleration"]
+        )
         taken = (stopped - cancelled).to_sec()
-        rospy.loginfo("navigation test: stopped %.2f s after the cancel at %.2f m/s", taken, speed)
-        self.assertLess(taken, braking + REACTION_TIME, f"from {speed:.2f} m/s")
+        rospy.loginfo(
+            "navigation test: stopped %.2f s after the cancel at %.2f m/s, %.2f rad/s",
+            taken,
+            speed,
+            turning,
+        )
+        self.assertLess(
+            taken, braking + REACTION_TIME, f"from {speed:.2f} m/s, {turning:.2f} rad/s"
+        )
         self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
 
