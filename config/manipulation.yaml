@@ -45,8 +45,8 @@ scene:
   laser_spacing: 0.05
   laser_height: 1.5
   # What the depth camera sees on the pick-up table that no detection explains (a tag that was
-  # not seen) joins a pick's scene as columns on the top, one per cell (m) with this many
-  # points, as tall as the highest: points between these heights above the top (m), farther
+  # not seen) joins a pick's scene as boxes standing on the top, one round the points of each
+  # cell (m) that holds this many: points between these heights above the top (m), farther
   # from the base than the robot's own reach at home (m), grouped into bodies on a grid this
   # fine (m); a body with a point this near a detection's shape (m) is that detection. Every
   # depth_stride-th pixel, up to depth_range (m).

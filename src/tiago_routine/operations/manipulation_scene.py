@@ -237,14 +237,14 @@ def depth_occupancy(
         return_counts=True,
     )
     cell = cell.ravel()
-    low = np.full((len(keys), 3), np.inf)
-    high = np.full((len(keys), 3), -np.inf)
-    np.minimum.at(low, cell, points)
-    np.maximum.at(high, cell, points)
-    low[:, 2] = top
-    half = (high - low) / 2 + settings.padding
-    half[:, 2] = (high[:, 2] + settings.padding - top) / 2
-    centre = (high + low) / 2
+    lowest = np.full((len(keys), 3), np.inf)
+    highest = np.full((len(keys), 3), -np.inf)
+    np.minimum.at(lowest, cell, points)
+    np.maximum.at(highest, cell, points)
+    lowest[:, 2] = top  # standing on the top
+    half = (highest - lowest) / 2 + settings.padding
+    half[:, 2] = (highest[:, 2] + settings.padding - top) / 2
+    centre = (highest + lowest) / 2
     centre[:, 2] = top + half[:, 2]
     return [
         CollisionObject(
