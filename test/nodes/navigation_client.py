@@ -197,17 +197,19 @@ class NavigationTest(unittest.TestCase):
         ):
             time.sleep(0.002)
         pause()
-        time.sleep(0.2)  # the last /clock and odometry in flight
-        speed = abs(odometry[-1].twist.twist.linear.x)
-        turning = abs(odometry[-1].twist.twist.angular.z)
-        cancelled = odometry[-1].header.stamp
-        sent = time.monotonic()
-        move_base.cancel_goal()
-        braked = None
-        while time.monotonic() < sent + BRAKE_WALL_TIME * 4 and braked is None:
-            braked = next((t for t, c in list(commands) if t > sent and _is_zero(c)), None)
-            time.sleep(0.005)
-        unpause()
+        try:
+            time.sleep(0.2)  # the last /clock and odometry in flight
+            speed = abs(odometry[-1].twist.twist.linear.x)
+            turning = abs(odometry[-1].twist.twist.angular.z)
+            cancelled = odometry[-1].header.stamp
+            sent = time.monotonic()
+            move_base.cancel_goal()
+            braked = None
+            while time.monotonic() < sent + BRAKE_WALL_TIME * 4 and braked is None:
+                braked = next((t for t, c in list(commands) if t > sent and _is_zero(c)), None)
+                time.sleep(0.005)
+        finally:
+            unpause()
         stopped = None
         while time.monotonic() < deadline and stopped is None:
             for odom in list(odometry):
