@@ -283,7 +283,8 @@ def test_scene_from_detections(catalog):
     assert objects["red_cube"].size == pytest.approx((0.035, 0.035, 0.035))
     assert objects["green_triangle"].size == pytest.approx((0.035, 0.0425, 0.02625))
     table = objects[PICK_TABLE]
-    assert table.position[2] + table.size[2] == pytest.approx(0.775)  # top at the bottoms
+    # the top at the bottoms, padded as every object
+    assert table.position[2] + table.size[2] == pytest.approx(0.775 + settings.padding)
     for d in detections:
         below = d.pose.position.copy()
         below[2] = 0.76
@@ -377,7 +378,7 @@ def test_table_column_found_among_walls_and_round_tables():
     slab = {o.name: o for o in pick_scene(detections, load_catalog(), SceneSettings(), centre)}
     disc = slab[PICK_TABLE]
     assert disc.shape == "cylinder" and disc.size[0] >= 0.913 / math.sqrt(2)
-    assert disc.position[2] + disc.size[1] == pytest.approx(0.775)
+    assert disc.position[2] + disc.size[1] == pytest.approx(0.775 + SceneSettings().padding)
 
 
 def test_the_laser_fences_walls_and_cones_but_leaves_the_tables_to_their_shapes():

@@ -132,13 +132,19 @@ def table_disc(
     table_centre: np.ndarray, top: float, table_size: float, settings: SceneSettings
 ) -> CollisionObject:
     """The pick-up table's top as the slab that holds the square top at any yaw, around the
-    centre of its column (seen by the laser), ``table_thickness`` thick under ``top``."""
+    centre of its column (seen by the laser), ``table_thickness`` thick under ``top``, and
+    ``padding`` larger on every side, the top too (a free-space plan skimming the bare top by
+    the planner's few mm of clearance brushed it with a finger on the way)."""
     return CollisionObject(
         PICK_TABLE,
         "cylinder",
         (table_size / math.sqrt(2) + settings.padding, settings.table_thickness / 2),
-        (float(table_centre[0]), float(table_centre[1]), top - settings.table_thickness / 2),
+        (float(table_centre[0]), float(table_centre[1]), _slab_centre(top, settings)),
     )
+
+
+def _slab_centre(top: float, settings: SceneSettings) -> float:
+    return top + settings.padding - settings.table_thickness / 2
 
 
 def pick_scene(
@@ -156,7 +162,7 @@ def pick_scene(
     ``table_margin`` beyond the outermost detections."""
     top = table_top_height(detections, catalog)
     objects = [collision_object(catalog[d.id], d.pose, settings.padding) for d in detections]
-    z = top - settings.table_thickness / 2
+    z = _slab_centre(top, settings)
     if table_centre is not None:
         return [*objects, table_disc(table_centre, top, table_size, settings)]
     xy = np.array([d.pose.position[:2] for d in detections])
@@ -211,7 +217,7 @@ def depth_occupancy(
     body with a point within ``depth_clearance`` of a detection's shape is that detection —
     so detection errors leave no slivers by the target, where the fingers go."""
     points = np.asarray(points, float).reshape(-1, 3)
-    top = table.position[2] + table.size[-1]
+    top = table.position[2] + table.size[-1] - settings.padding  # the slab's is padded
     low, high = settings.depth_band
     keep = (points[:, 2] > top + low) & (points[:, 2] < top + high)
     keep &= np.hypot(points[:, 0], points[:, 1]) > settings.depth_self_radius
