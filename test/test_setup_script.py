@@ -9,15 +9,22 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_a_second_setup_is_a_fast_no_op():
-    start = time.monotonic()
-    proc = subprocess.run(
+def _setup() -> subprocess.CompletedProcess:
+    return subprocess.run(
         ["bash", str(ROOT / "tools/setup.sh")],
         capture_output=True,
         text=True,
-        timeout=120,
+        timeout=600,
         check=False,
     )
+
+
+def test_a_second_setup_is_a_fast_no_op():
+    # The first run brings the workspace up to date (pytest run by hand after a change to the
+    # sources: it rebuilds, which is not what this test times); the second must do nothing.
+    assert _setup().returncode == 0
+    start = time.monotonic()
+    proc = _setup()
     elapsed = time.monotonic() - start
     assert proc.returncode == 0, proc.stderr
     assert "workspace up to date" in proc.stdout
