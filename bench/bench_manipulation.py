@@ -26,7 +26,7 @@ import cv2
 import numpy as np
 import yaml
 
-from sim_bridge.direct_arm import DirectArm
+from sim_bridge.direct_arm import DirectArm, optical_in_base
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from sim_bridge.sensors import CameraRenderer
 from sim_bridge.simulation import Simulation
@@ -71,11 +71,7 @@ def detect_view(world, sim, camera, detector) -> list[Detection]:
     gray = cv2.cvtColor(camera.rgb(sim.data), cv2.COLOR_RGB2GRAY)
     depth = camera.depth(sim.data)
     found, _ = detector.detect(gray, camera.intrinsics())
-    base = sim.data.body("base_footprint")
-    base_rotation = base.xmat.reshape(3, 3)
-    optical = sim.data.body("xtion_rgb_optical_frame")
-    rotation = base_rotation.T @ optical.xmat.reshape(3, 3)
-    origin = base_rotation.T @ (optical.xpos - base.xpos)
+    rotation, origin = optical_in_base(sim.data)
     detections = []
     for tag in found:
         tag = TagDetector.refine_with_depth(tag, depth)
@@ -201,7 +197,7 @@ def main() -> None:
         if place_errors
         else None,
         "place_error_mm_max": round(1000 * max(place_errors), 1) if place_errors else None,
-        # columns from depth that no detection explained: a missed tag, or detection error
+        # boxes from depth that no detection explained: a missed tag, or detection error
         "picks_with_depth_cells": sum(bool(r.get("depth_cells")) for r in runs),
         "contacts": sum(
             len(r.get("pick_contacts", [])) + len(r.get("place_contacts", [])) for r in runs

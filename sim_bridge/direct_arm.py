@@ -21,6 +21,16 @@ LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
 OPTICAL_FRAME = "xtion_rgb_optical_frame"
 
 
+def optical_in_base(data) -> tuple[np.ndarray, np.ndarray]:
+    """The head camera's optical frame in base_footprint (rotation, origin), as tf gives it."""
+    base, optical = data.body("base_footprint"), data.body(OPTICAL_FRAME)
+    base_rotation = base.xmat.reshape(3, 3)
+    return (
+        base_rotation.T @ optical.xmat.reshape(3, 3),
+        base_rotation.T @ (optical.xpos - base.xpos),
+    )
+
+
 class DirectArmError(TiagoRoutineError):
     """A trajectory or an attach the simulator refused or did not finish."""
 
@@ -101,10 +111,8 @@ class DirectArm:
             raise DirectArmError("no camera")
         depth = self.camera.depth(self.sim.data)
         points = depth_points(depth, self.camera.intrinsics(), stride, max_range)
-        base, optical = self.sim.data.body("base_footprint"), self.sim.data.body(OPTICAL_FRAME)
-        base_rotation = base.xmat.reshape(3, 3)
-        rotation = base_rotation.T @ optical.xmat.reshape(3, 3)
-        return points @ rotation.T + base_rotation.T @ (optical.xpos - base.xpos)
+        rotation, origin = optical_in_base(self.sim.data)
+        return points @ rotation.T + origin
 
     def preempted(self) -> bool:
         return False

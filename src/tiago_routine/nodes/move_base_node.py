@@ -26,7 +26,6 @@ import tf2_ros
 from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
 from nav_msgs.msg import OccupancyGrid, Path
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
@@ -48,7 +47,7 @@ from tiago_routine.util.planar import (
     yaw_of,
 )
 from tiago_routine.util.pose_checks import navigation_goal_problem
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
 
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
 CMD_VEL = "/mobile_base_controller/cmd_vel"
@@ -133,8 +132,7 @@ class MoveBase:
             return
         image = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
         points = depth_points(image, self.camera_matrix, self.camera_stride, self.camera_range)
-        t, q = transform.transform.translation, transform.transform.rotation
-        world = Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
+        world = transform_points3d(transform.transform, points)
         band = (world[:, 2] > self.height_band[0]) & (world[:, 2] < self.height_band[1])
         base = self._pose(BASE_FRAME, depth.header.stamp)
         if base is not None:

@@ -14,7 +14,6 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from trajectory_msgs.msg import JointTrajectoryPoint
 
@@ -25,7 +24,7 @@ from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
 from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s
@@ -151,8 +150,7 @@ class ArmController:
             ) from error
         depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
         points = depth_points(depth, np.reshape(self._camera_info.K, (3, 3)), stride, max_range)
-        t, q = transform.translation, transform.rotation
-        return Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
+        return transform_points3d(transform, points)
 
     # --- controllers -------------------------------------------------------------------------
     def _send(self, controller: str, names, times, positions, velocities) -> None:

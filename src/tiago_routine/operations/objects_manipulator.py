@@ -232,7 +232,7 @@ class Figures:
     planning_times: list[float] = field(default_factory=list)
     arm_time: float = 0.0
     grasp: str = ""
-    depth_cells: int = 0  # the pick's columns from depth that no detection explains
+    depth_cells: int = 0  # the pick's boxes from depth that no detection explains
 
 
 class ObjectsManipulator:
@@ -460,7 +460,7 @@ class ObjectsManipulator:
         self, scene: PlanningScene, detections: list[Detection]
     ) -> list[CollisionObject]:
         """What the depth camera sees on the table that no detection explains (a tag Node B
-        missed), as columns; none, with a warning, when there is no depth frame."""
+        missed), as boxes; none, with a warning, when there is no depth frame."""
         settings = self.config.scene
         try:
             points = self.arm.depth_points(settings.depth_stride, settings.depth_range)
@@ -468,11 +468,11 @@ class ObjectsManipulator:
             self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
             return []
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
-        columns = depth_occupancy(points, scene.objects[PICK_TABLE], detected, settings)
-        self.figures.depth_cells = len(columns)
-        if columns:
-            self.feedback(f"{len(columns)} depth cells on the table that no detection explains")
-        return columns
+        boxes = depth_occupancy(points, scene.objects[PICK_TABLE], detected, settings)
+        self.figures.depth_cells = len(boxes)
+        if boxes:
+            self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
+        return boxes
 
     def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, start):
         c = self.config
