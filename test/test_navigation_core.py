@@ -170,6 +170,25 @@ def test_the_controller_reaches_the_goal_within_tolerance():
     assert abs(math.remainder(yaw - math.pi / 2, math.tau)) <= math.radians(3)
 
 
+def test_the_fine_approach_slows_in_proportion_to_the_distance_left():
+    """The last 0.4 m at fine_approach_gain per metre: quicker with a higher gain, and the
+    stop is as precise (the speed at the tolerance is min_linear either way)."""
+    config = load_navigation_config()
+    costmap = Costmap(small_grid([]))
+    durations = {}
+    for gain in (1.0, float(config["local_planner"]["fine_approach_gain"])):
+        settings = LocalPlannerSettings.from_config(config)
+        settings.fine_approach_gain = gain
+        planner = LocalPlanner(settings)
+        planner.set_plan(np.array([[0.5, 1.5], [0.9, 1.5]]), 0.0)
+        (x, y, _), states = follow(planner, costmap, (0.5, 1.5, 0.0))
+        assert states[-1] == "arrived"
+        assert math.hypot(x - 0.9, y - 1.5) <= 2 * settings.xy_tolerance
+        durations[gain] = 0.05 * len(states)
+    slow, fast = durations.values()
+    assert fast < 0.7 * slow, durations
+
+
 def test_the_controller_keeps_its_distance_round_a_corner():
     """Round a table-like block the robot stays at least 5 cm beyond its footprint (the
     tucked arm stands out to 0.28 m at the table's height)."""

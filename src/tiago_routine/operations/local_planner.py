@@ -18,7 +18,6 @@ HEADING_TURN_IN_PLACE = 0.7  # rad: with the look-ahead further off the heading,
 CHECK_HORIZON_S = 0.6  # s of travel checked by the stop rule
 CHECK_MIN_DISTANCE = 0.15  # m checked ahead even when slow
 YAW_GAIN = 2.0
-FINE_GAIN = 1.0
 MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
@@ -41,6 +40,7 @@ class LocalPlannerSettings:
     xy_tolerance: float = 0.05
     yaw_tolerance: float = math.radians(3.0)
     fine_approach_distance: float = 0.4
+    fine_approach_gain: float = 1.0  # 1/s: the approach's speed per metre left
 
     @classmethod
     def from_config(cls, config: dict) -> LocalPlannerSettings:
@@ -127,7 +127,7 @@ class LocalPlanner:
             return self._limited(0.0, w, dt, "turning")
         speed = s.max_linear * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
         if state == "approaching":
-            speed = min(speed, max(s.min_linear, FINE_GAIN * distance))
+            speed = min(speed, max(s.min_linear, s.fine_approach_gain * distance))
         speed *= max(0.0, math.cos(heading))
         to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
         w = 2.0 * speed * math.sin(heading) / to_target
