@@ -24,6 +24,14 @@ gripper:
 
 named_poses:  # torso, arm_1 ... arm_7 (robot.md §3)
   home: [0.15, 0.20, -1.34, -0.20, 1.94, -1.57, 1.37, 0.0]
+  # Elbow up and folded over the table's near edge: the one stop between home and the safe
+  # poses (their straight line goes through the table at every pick pose). Found by sampling
+  # 3000 stops against the blocked plans of 4 picks (default scene, seed 3): the first freed
+  # 8 of 9 (5.5 s each, RRTConnect's 4.8-7.8 s), the second the ninth (the triangle held).
+  over_the_table: [0.285, 0.02, 1.06, -0.547, 2.148, -1.272, 1.39, 0.997]
+  over_the_table_low: [0.284, 0.02, 1.06, -1.202, 2.087, -1.709, 1.39, 1.544]
+# A plan whose straight line is blocked first tries these as its one stop, then OMPL.
+via_poses: [over_the_table, over_the_table_low]
 
 # The safe poses of the original, as tool poses in base_footprint (the tool pointing down):
 # above the pick-up table's near edge, and above a delivery table.

@@ -3,6 +3,7 @@ grasp candidates, scene building, and the pick/place sequence on the bare simula
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 
@@ -166,6 +167,37 @@ def test_ompl_plans_around_an_obstacle_and_every_step_is_free(xml):
             for s in np.linspace(0, 1, 50):
                 assert exact.collisions(a + (b - a) * s) == []
         assert result.planning_time < settings.timeout
+
+
+def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
+    """At a pick pose (the table's edge 0.53 m ahead) the straight line from home to the safe
+    pose goes through the table; with the config's via poses the plan is home -> via -> safe,
+    free at every step, quicker to plan and to drive than RRTConnect's way round."""
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    settings = SceneSettings.from_config(CONFIG["scene"])
+    scene = PlanningScene()
+    scene.add(table_disc(np.array([0.53 + 0.913 / 2, 0.0]), 0.775, 0.913, settings))
+    arm = ArmModel(scene.compile(xml, config.planner.clearance), JOINTS, TOOL, OPEN)
+    exact = ArmModel(scene.compile(xml), JOINTS, TOOL, OPEN)
+    bare = JointPlanner(arm, config.planner, config.limit_margin)
+    safe = solve_ik(arm, config.safe_pick, down(0.0), [HOME], config.ik, np.random.default_rng(0),
+                    frozenset(), bare.lower, bare.upper)  # fmt: skip
+    assert not bare.motion_valid(HOME, safe)
+    planner = JointPlanner(arm, config.planner, config.limit_margin, config.vias)
+    velocity = arm.velocity * config.velocity_scale
+    acceleration = np.where(arm.prismatic, config.acceleration["prismatic"],
+                            config.acceleration["revolute"])  # fmt: skip
+    for start, goal in ((HOME, safe), (safe, HOME)):
+        result = planner.plan(start, goal)
+        assert len(result.waypoints) == 3 and result.planning_time < 0.5
+        for a, b in itertools.pairwise(result.waypoints):
+            for s in np.linspace(0, 1, 100):
+                assert exact.collisions(a + (b - a) * s) == []
+        by_via = time_parameterize(result.waypoints, velocity, acceleration).duration
+        by_rrt = time_parameterize(bare.plan(start, goal).waypoints, velocity, acceleration)
+        assert by_via <= by_rrt.duration + 0.5, (by_via, by_rrt.duration)
 
 
 def test_clearance_counts_a_near_miss_and_names_the_gap(xml):

@@ -6,6 +6,7 @@ No ROS."""
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -59,13 +60,25 @@ class CartesianResult:
 
 
 class JointPlanner:
-    """OMPL in the group's joint space, kept ``limit_margin`` inside the joints' limits."""
+    """OMPL in the group's joint space, kept ``limit_margin`` inside the joints' limits.
 
-    def __init__(self, arm: ArmModel, settings: PlannerSettings, limit_margin: float = 0.0):
+    ``vias`` (joint vectors, the config's named poses) are tried before OMPL when the straight
+    line is blocked: start -> via -> goal when both legs are free. The tucked home's line to
+    a tool-down pose above the table goes through the table at every pick pose; RRTConnect's
+    way round took 0.5-2.3 s to plan and its 4-7 waypoints, each a stop, 5-13 s to drive."""
+
+    def __init__(
+        self,
+        arm: ArmModel,
+        settings: PlannerSettings,
+        limit_margin: float = 0.0,
+        vias: Sequence[np.ndarray] = (),
+    ):
         self.arm = arm
         self.settings = settings
         self.lower = arm.lower + limit_margin
         self.upper = arm.upper - limit_margin
+        self.vias = [np.asarray(v, float) for v in vias]
         self.allowed: frozenset[str] = frozenset()
 
     def valid(self, q: np.ndarray) -> bool:
@@ -115,6 +128,9 @@ class JointPlanner:
             prefix, start = [start], fixed
         if self.motion_valid(start, goal):
             return PlanResult(np.array([*prefix, start, goal]), time.monotonic() - began)
+        for via in self.vias:
+            if self.valid(via) and self.motion_valid(start, via) and self.motion_valid(via, goal):
+                return PlanResult(np.array([*prefix, start, via, goal]), time.monotonic() - began)
         dimension = len(start)
         space = ob.RealVectorStateSpace(dimension)
         bounds = ob.RealVectorBounds(dimension)

@@ -97,6 +97,7 @@ class ManipulationConfig:
     width_tolerance: float
     limit_margin: float
     home: np.ndarray
+    vias: tuple[np.ndarray, ...]  # named poses tried as a plan's one stop before OMPL
     safe_pick: np.ndarray
     safe_place: np.ndarray
     scene: SceneSettings
@@ -124,6 +125,7 @@ class ManipulationConfig:
             width_tolerance=float(config["gripper"]["width_tolerance"]),
             limit_margin=float(config["group"]["limit_margin"]),
             home=np.array(config["named_poses"]["home"], float),
+            vias=tuple(np.array(config["named_poses"][n], float) for n in config["via_poses"]),
             safe_pick=np.array(config["safe_pick"], float),
             safe_place=np.array(config["safe_place"], float),
             scene=SceneSettings.from_config(config["scene"]),
@@ -347,7 +349,10 @@ class ObjectsManipulator:
 
     def _planner(self, scene: PlanningScene, finger: float) -> JointPlanner:
         return JointPlanner(
-            self._arm_model(scene, finger), self.config.planner, self.config.limit_margin
+            self._arm_model(scene, finger),
+            self.config.planner,
+            self.config.limit_margin,
+            self.config.vias,
         )
 
     def _ik(self, planner: JointPlanner, pose: Pose, seeds) -> np.ndarray:
