@@ -267,6 +267,24 @@ def test_time_parameterization_respects_limits_and_ends_at_rest(stop):
         time_parameterize(np.array([[0.0, np.nan]]), v_max[:2], a_max[:2])
 
 
+def test_a_dense_path_slows_only_where_a_slow_joint_moves():
+    """A line where the slow joint (the torso's 0.07 m/s) moves only in its last tenth: the
+    rest runs at the fast joints' speed, every limit kept (the old one-trapezoid timing ran
+    the whole line at the steep stretch's pace)."""
+    v_max, a_max = np.array([0.07, 1.0]), np.array([0.1, 1.5])
+    fast = np.column_stack([np.zeros(90), np.linspace(0.0, 0.9, 90)])
+    slow = np.column_stack([np.linspace(0.0, 0.05, 11)[1:], np.linspace(0.9, 1.0, 11)[1:]])
+    waypoints = np.vstack([fast, slow])
+    timed = time_parameterize(waypoints, v_max, a_max, 0.01, stop_at_waypoints=False)
+    assert np.all(np.abs(timed.velocities) <= v_max * (1 + 1e-6))
+    acceleration = np.diff(timed.velocities, axis=0) / np.diff(timed.times)[:, None]
+    assert np.all(np.abs(acceleration) <= a_max * 1.05 + 1e-6)
+    assert np.allclose(timed.positions[-1], waypoints[-1])
+    steep = np.hypot(0.05, 0.1)  # the last tenth's length: its torso slope is 0.05 / steep
+    at_the_slow_pace = (0.9 + steep) / (0.07 * steep / 0.05)
+    assert timed.duration < 0.6 * at_the_slow_pace, (timed.duration, at_the_slow_pace)
+
+
 def test_grasp_candidates_per_shape(catalog):
     fingers = FingerGeometry(tip=0.10, middle=0.045)
     settings = GraspSettings()

@@ -50,10 +50,12 @@ def refine(
     lower: np.ndarray,
     upper: np.ndarray,
     iterations: int = 10,
+    weights: np.ndarray | None = None,
 ) -> np.ndarray | None:
     """Damped least squares from a nearby ``seed`` (a Cartesian line's previous point): a few
     Newton steps on MuJoCo's Jacobian, clamped to the bounds; None if it does not converge
-    within the tolerances (the caller falls back to ``solve_ik``)."""
+    within the tolerances (the caller falls back to ``solve_ik``). With ``weights`` (per
+    joint) the step is the weighted least-norm one: a joint of weight w moves w² as readily."""
     target = Rotation.from_matrix(np.asarray(rotation, float))
     q = np.clip(np.asarray(seed, float), lower, upper)
     weight = np.array([1.0, 1.0, 1.0, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT, ORIENTATION_WEIGHT])
@@ -67,7 +69,11 @@ def refine(
             return q
         error = np.concatenate([position - p, rotation_error]) * weight
         jac = arm.jacobian(q) * weight[:, None]
+        if weights is not None:
+            jac = jac * weights[None, :]  # solve for q / w, then scale the step back
         step = jac.T @ np.linalg.solve(jac @ jac.T + DLS_DAMPING**2 * np.eye(6), error)
+        if weights is not None:
+            step = step * weights
         q = np.clip(q + step, lower, upper)
     distance, angle = pose_error(arm, q, position, rotation)
     if distance <= settings.position_tolerance and angle <= settings.orientation_tolerance:

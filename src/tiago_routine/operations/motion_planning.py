@@ -214,9 +214,12 @@ def cartesian_path(
     ik_settings: IkSettings,
     rng: np.random.Generator,
     allowed: frozenset[str] = frozenset(),
+    speeds: np.ndarray | None = None,
 ) -> CartesianResult:
     """Joint waypoints moving the tool on a straight line (slerped orientation) from where it
-    is at ``start`` to ``position``/``rotation``; stops where IK fails, jumps or collides."""
+    is at ``start`` to ``position``/``rotation``; stops where IK fails, jumps or collides.
+    With ``speeds`` (the joints' velocity limits) each step favours the fast joints: the
+    torso (0.07 m/s) then moves only where the arm alone cannot follow the line."""
     arm, settings = planner.arm, planner.settings
     planner.allowed = frozenset(allowed)
     # The measured start may sit a hair outside the planning bounds (tracking error).
@@ -232,12 +235,16 @@ def cartesian_path(
         orientation_tolerance=ik_settings.orientation_tolerance,
         max_iterations=ik_settings.max_iterations,
     )
+    weights = None if speeds is None else np.asarray(speeds, float) / np.max(speeds)
     waypoints, previous = [start], start
     for i in range(1, steps + 1):
         s = i / steps
         target_p = p0 + (np.asarray(position) - p0) * s
         target_r = slerp([s]).as_matrix()[0]
-        q = refine(arm, previous, target_p, target_r, step_settings, planner.lower, planner.upper)
+        q = refine(
+            arm, previous, target_p, target_r, step_settings, planner.lower, planner.upper,
+            weights=weights,
+        )  # fmt: skip
         if q is None:
             try:
                 q = solve_ik(

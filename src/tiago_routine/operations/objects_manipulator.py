@@ -369,8 +369,9 @@ class ObjectsManipulator:
     def _line(self, planner: JointPlanner, start, pose: Pose, status, allowed) -> Motion:
         began = time.monotonic()
         line = cartesian_path(
-            planner, start, pose.position, pose.rotation, self.config.ik, self.rng, allowed
-        )
+            planner, start, pose.position, pose.rotation, self.config.ik, self.rng, allowed,
+            self.max_velocity,
+        )  # fmt: skip
         self.figures.planning_times.append(time.monotonic() - began)
         if line.fraction < self.config.planner.cartesian_min_fraction:
             raise MotionPlanningError(

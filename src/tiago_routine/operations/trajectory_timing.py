@@ -2,7 +2,8 @@
 every joint's velocity and acceleration limit. A planned path stops at each waypoint: each
 segment is a synchronized trapezoidal velocity profile from rest to rest (waypoints of a
 simplified plan are few, and no blend cuts a corner near an obstacle). A dense path (a
-Cartesian line's IK points) runs through its points on one trapezoid along its length. No ROS."""
+Cartesian line's IK points) runs through its points, each stretch as fast as its own slopes
+allow. No ROS."""
 
 from __future__ import annotations
 
@@ -21,6 +22,9 @@ class TimedTrajectory:
     @property
     def duration(self) -> float:
         return float(self.times[-1])
+
+
+TURN_SHARE = 0.5  # of a joint's acceleration a turn's velocity jump may take in one sample
 
 
 def _profile(limit_v: float, limit_a: float) -> tuple[float, float, float]:
@@ -94,27 +98,44 @@ def time_parameterize(
 
 
 def _through(waypoints, max_velocity, max_acceleration, sample_period) -> TimedTrajectory:
-    """One trapezoid along the polyline's joint-space length s in [0, 1]; each joint's
-    steepest slope dq/ds over the path bounds ds/dt and d2s/dt2."""
+    """Through the polyline's points without stopping, each segment as fast as its own joint
+    slopes dq/ds allow (one steep stretch slows that stretch only: a straight line whose torso
+    moves near its end), the path speed's changes within the joints' accelerations: the
+    velocity limit at each point (the segments' and the turn's), then a forward (accelerating)
+    and a backward (braking) pass, constant path acceleration within a segment."""
     lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-    total_length = float(lengths.sum())
-    if total_length < 1e-9:
+    keep = np.concatenate([[True], lengths > 1e-12])
+    points = waypoints[keep]
+    if len(points) < 2:
         return TimedTrajectory(np.zeros(1), waypoints[:1].copy(), np.zeros_like(waypoints[:1]))
-    knots = np.concatenate([[0.0], np.cumsum(lengths) / total_length])
-    keep = np.concatenate([[True], np.diff(knots) > 1e-12])
-    knots, points = knots[keep], waypoints[keep]
-    slopes = np.diff(points, axis=0) / np.diff(knots)[:, None]  # dq/ds per segment
-    steepest = np.max(np.abs(slopes), axis=0)
-    moving = steepest > 1e-9
-    limit_v = float(np.min(max_velocity[moving] / steepest[moving]))
-    limit_a = float(np.min(max_acceleration[moving] / steepest[moving]))
-    parts = _profile(limit_v, limit_a)
-    count = max(2, int(np.ceil(parts[2] / sample_period)) + 1)
-    times = np.linspace(0.0, parts[2], count)
-    s, ds = _segment(parts, times)
-    positions = np.column_stack([np.interp(s, knots, points[:, j]) for j in range(points.shape[1])])
-    segment = np.clip(np.searchsorted(knots, s, side="right") - 1, 0, len(slopes) - 1)
+    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    slopes = np.diff(points, axis=0) / lengths[:, None]  # dq/ds per segment
+    steep = np.maximum(np.abs(slopes), 1e-12)
+    speed_limit = np.min(max_velocity / steep, axis=1)  # ds/dt per segment
+    accel = np.min(max_acceleration / steep, axis=1)  # d2s/dt2 per segment
+    count = len(points)
+    v = np.empty(count)
+    # At a point the slopes change: the joints' velocities jump by the change times the path
+    # speed within one sample, which their accelerations bound too.
+    turn = np.maximum(np.abs(np.diff(slopes, axis=0)), 1e-12)
+    at_turn = np.min(TURN_SHARE * max_acceleration * sample_period / turn, axis=1)
+    v[1:-1] = np.minimum(np.minimum(speed_limit[:-1], speed_limit[1:]), at_turn)
+    v[0] = v[-1] = 0.0
+    for k in range(count - 1):  # forward: from rest, accelerating at most accel
+        v[k + 1] = min(v[k + 1], np.sqrt(v[k] ** 2 + 2 * accel[k] * lengths[k]))
+    for k in range(count - 2, -1, -1):  # backward: braking to rest
+        v[k] = min(v[k], np.sqrt(v[k + 1] ** 2 + 2 * accel[k] * lengths[k]))
+    durations = 2 * lengths / (v[:-1] + v[1:])
+    knot_times = np.concatenate([[0.0], np.cumsum(durations)])
+    times = np.linspace(
+        0.0, knot_times[-1], max(2, int(np.ceil(knot_times[-1] / sample_period)) + 1)
+    )
+    segment = np.clip(np.searchsorted(knot_times, times, side="right") - 1, 0, count - 2)
+    tau = times - knot_times[segment]
+    rate = (v[segment + 1] - v[segment]) / durations[segment]
+    ds = v[segment] + rate * tau
+    along = np.minimum(v[segment] * tau + 0.5 * rate * tau**2, lengths[segment])
+    positions = points[segment] + slopes[segment] * along[:, None]
     velocities = slopes[segment] * ds[:, None]
-    velocities[0] = velocities[-1] = 0.0
-    positions[-1] = points[-1]
+    positions[-1], velocities[0], velocities[-1] = points[-1], 0.0, 0.0
     return TimedTrajectory(times, positions, velocities)
