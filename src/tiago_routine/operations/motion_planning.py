@@ -235,7 +235,7 @@ def cartesian_path(
         orientation_tolerance=ik_settings.orientation_tolerance,
         max_iterations=ik_settings.max_iterations,
     )
-    weights = None if speeds is None else np.asarray(speeds, float) / np.max(speeds)
+    weights = None if speeds is None else np.sqrt(np.asarray(speeds, float) / np.max(speeds))
     waypoints, previous = [start], start
     for i in range(1, steps + 1):
         s = i / steps
