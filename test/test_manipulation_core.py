@@ -186,9 +186,7 @@ def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
                     frozenset(), bare.lower, bare.upper)  # fmt: skip
     assert not bare.motion_valid(HOME, safe)
     planner = JointPlanner(arm, config.planner, config.limit_margin, config.vias)
-    velocity = arm.velocity * config.velocity_scale
-    acceleration = np.where(arm.prismatic, config.acceleration["prismatic"],
-                            config.acceleration["revolute"])  # fmt: skip
+    velocity, acceleration = config.timing_limits(arm)
     for start, goal in ((HOME, safe), (safe, HOME)):
         result = planner.plan(start, goal)
         assert len(result.waypoints) == 3 and result.planning_time < 0.5

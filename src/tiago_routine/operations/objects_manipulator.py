@@ -142,6 +142,13 @@ class ManipulationConfig:
             column_size=float(room["pick_table"]["column_size"][0]),
         )
 
+    def timing_limits(self, arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
+        """The group's velocity and acceleration limits its motions are timed within."""
+        acceleration = self.acceleration
+        return arm.velocity * self.velocity_scale, np.where(
+            arm.prismatic, acceleration["prismatic"], acceleration["revolute"]
+        )
+
 
 @dataclass
 class Held:
@@ -262,10 +269,7 @@ class ObjectsManipulator:
         self.figures = Figures()
         bare = self._arm_model(PlanningScene(), config.gripper_open)
         self.fingers = _finger_geometry(bare, config.home)
-        self.max_velocity = bare.velocity * config.velocity_scale
-        self.max_acceleration = np.where(
-            bare.prismatic, config.acceleration["prismatic"], config.acceleration["revolute"]
-        )
+        self.max_velocity, self.max_acceleration = config.timing_limits(bare)
 
     @property
     def held(self) -> Held | None:

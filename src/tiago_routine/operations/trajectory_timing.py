@@ -103,12 +103,11 @@ def _through(waypoints, max_velocity, max_acceleration, sample_period) -> TimedT
     moves near its end), the path speed's changes within the joints' accelerations: the
     velocity limit at each point (the segments' and the turn's), then a forward (accelerating)
     and a backward (braking) pass, constant path acceleration within a segment."""
-    lengths = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
-    keep = np.concatenate([[True], lengths > 1e-12])
-    points = waypoints[keep]
+    steps = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
+    points = waypoints[np.concatenate([[True], steps > 1e-12])]  # repeated points dropped
     if len(points) < 2:
         return TimedTrajectory(np.zeros(1), waypoints[:1].copy(), np.zeros_like(waypoints[:1]))
-    lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    lengths = steps[steps > 1e-12]
     slopes = np.diff(points, axis=0) / lengths[:, None]  # dq/ds per segment
     steep = np.maximum(np.abs(slopes), 1e-12)
     speed_limit = np.min(max_velocity / steep, axis=1)  # ds/dt per segment
