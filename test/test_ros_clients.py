@@ -19,9 +19,9 @@ class InstantServer:
     refuses each goal before ``send_goal`` has returned: the race a loaded machine makes
     when a server answers within a millisecond (the fuzz's /navigation -> /move_base)."""
 
-    def __init__(self) -> None:
+    def __init__(self, answers: bool = True) -> None:
         self.manager = GoalManager(NavigationAction)
-        self.manager.register_send_goal_fn(self._refuse)
+        self.manager.register_send_goal_fn(self._refuse if answers else lambda _goal: None)
         self.manager.register_cancel_fn(lambda _goal_id: None)
         self.ns = "/instant"
 
@@ -46,9 +46,9 @@ def sim_clock():
     rospy.rostime.set_rostime_initialized(was)
 
 
-def instant_client() -> SimpleActionClient:
+def instant_client(answers: bool = True) -> SimpleActionClient:
     client = SimpleActionClient.__new__(SimpleActionClient)  # no topics: no master needed
-    client.action_client = InstantServer()
+    client.action_client = InstantServer(answers)
     client.simple_state, client.gh = SimpleGoalState.DONE, None
     client.done_condition = threading.Condition()
     return client
@@ -69,3 +69,14 @@ def test_no_goal_is_not_done(sim_clock):
     client = instant_client()
     client.simple_state = SimpleGoalState.PENDING
     assert not goal_done(client)
+
+
+def test_the_previous_goals_late_done_callback_does_not_end_the_next_goal(sim_clock):
+    """The race that failed the fuzz's controller goal 89 in CI (state PENDING, no text,
+    0.02 s): goal 88's DONE callback had passed actionlib's "is this my handle" check and set
+    the simple state DONE just after ``send_goal`` of goal 89 had set it PENDING."""
+    client = instant_client(answers=False)
+    client.send_goal(NavigationGoal())
+    client.simple_state = SimpleGoalState.DONE  # what the late callback of the last goal did
+    assert not goal_done(client)
+    assert not wait_for_result(client, 0.05)

@@ -7,7 +7,6 @@ from __future__ import annotations
 import time
 
 import rospy
-from actionlib import SimpleGoalState
 from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
 
@@ -21,13 +20,12 @@ RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
 
 
 def goal_done(client) -> bool:
-    """Whether ``client``'s (a SimpleActionClient) goal has ended. Asks the goal handle too:
-    when the result comes before ``send_goal`` has stored the handle (a server that refuses
-    at once, on a loaded machine), SimpleActionClient drops the transition ("Got a transition
-    callback on a goal handle that we're not tracking") and its own state never becomes DONE,
-    though the handle's is."""
-    if client.simple_state == SimpleGoalState.DONE:
-        return True
+    """Whether ``client``'s (a SimpleActionClient) current goal has ended, from its goal
+    handle alone. SimpleActionClient's own state is wrong both ways on a loaded machine:
+    when the result comes before ``send_goal`` has stored the handle it drops the transition
+    ("Got a transition callback on a goal handle that we're not tracking") and never becomes
+    DONE; and the previous goal's DONE callback, still running when the next ``send_goal``
+    begins, sets the new goal's state to DONE before the server has seen it."""
     handle = client.gh
     return handle is not None and handle.get_comm_state() == CommState.DONE
 
