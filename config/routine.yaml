@@ -18,13 +18,17 @@ pick_table:
   # m: at a pick-up pose Node B looks (sweeping the head) until it has found the target and
   # the tags seen this near it; those further away join the planning scene from memory
   view_radius: 0.5
-observation:  # the extra part: both ways from one spot (the laser sees +-110 deg)
+# The extra part: one spot, each way in turn until the tables are told (the laser sees +-110
+# deg). The spot is nearer the south passage round the divider than the north one: from the
+# pick-up table's north side the planner (which knows only the walls) took the north way at
+# (11.3, -1.9), met the row of tables and turned back (routine.test: 32 s sim; 15 s the south way).
+observation:
   poses:
-    - [11.3, -1.9, -90]
-    - [11.3, -1.9, 90]  # last: facing where the default scene's tables stand
+    - [11.0, -2.8, 90]  # first: facing where the default scene's tables stand
+    - [11.0, -2.8, -90]
   alternatives:  # x, y: where to look from instead when a pose above cannot be reached (a
     # table on it); the yaw stays the replaced pose's, so both ways are still scanned
-    - [11.0, -2.6]
+    - [11.3, -1.9]
     - [12.3, -1.9]
 delivery:
   stand_off: 0.75  # m from the table's centre (Node C places 0.75 m ahead)

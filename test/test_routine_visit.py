@@ -39,6 +39,7 @@ OBJECTS = {1: (8.10, -2.65), 2: (7.77, -3.34), 3: (7.52, -2.66)}  # the default 
 TABLES = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.587, -0.354)}
 CONES = [(7.38, -0.77), (11.83, -3.07)]
 ROBOT_RADIUS = 0.275
+LASER_FIELD = 1.9199  # rad each side (facts/robot.md: the TiM571's +-110 deg)
 
 
 class Lab:
@@ -46,8 +47,9 @@ class Lab:
     goals near a point in ``blocked`` are aborted; a side sees the objects whose nearest edge
     it is, and those within ``view_depth`` of its own edge."""
 
-    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0, view_depth=0.0):
+    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0, view_depth=0.0, tables=None):
         self.view_depth = view_depth
+        self.tables = dict(tables or TABLES)
         self.objects = dict(OBJECTS)
         self.fail_picks = dict(fail_picks or {})
         self.blocked = list(blocked)
@@ -111,7 +113,7 @@ class Lab:
         self.clock += 20.0
         assert self.held == target
         x, y, yaw = self.pose
-        colour, (tx, ty) = min(TABLES.items(), key=lambda t: math.dist(t[1], (x, y)))
+        colour, (tx, ty) = min(self.tables.items(), key=lambda t: math.dist(t[1], (x, y)))
         reach = ROUTINE.delivery_stand_off
         ahead = (x + reach * math.cos(yaw), y + reach * math.sin(yaw))
         assert math.dist(ahead, (tx, ty)) < 0.05, f"placing beside the {colour} table"
@@ -120,19 +122,29 @@ class Lab:
         self.held = None
 
     def scan_circles(self):
-        self.scan_poses.append(self.pose[:2])
-        self.scan_yaws.append(self.pose[2])
+        """The tables and cones within the laser's field of the current pose."""
+        x, y, yaw = self.pose
+        self.scan_poses.append((x, y))
+        self.scan_yaws.append(yaw)
         radius = ROOM["delivery_table"]["radius"]
-        cones = [Circle(x, y, ROOM["cone"]["radius"]) for x, y in CONES]
-        return [Circle(x, y, radius) for x, y in TABLES.values()] + cones
+        circles = [Circle(cx, cy, ROOM["cone"]["radius"]) for cx, cy in CONES]
+        circles += [Circle(cx, cy, radius) for cx, cy in self.tables.values()]
+        return [
+            c
+            for c in circles
+            if abs(math.remainder(math.atan2(c.y - y, c.x - x) - yaw, math.tau)) <= LASER_FIELD
+        ]
 
     def detect_tables(self, circles):
         if self.hidden_tables > 0:
             self.hidden_tables -= 1
             raise StepError("2 circle(s) of radius 0.21 m; 3 delivery tables needed")
-        found = {}
-        for colour, (x, y) in TABLES.items():
-            found[colour] = next(c for c in circles if math.dist((c.x, c.y), (x, y)) < 0.05)
+        found = {
+            colour: next((c for c in circles if math.dist((c.x, c.y), (x, y)) < 0.05), None)
+            for colour, (x, y) in self.tables.items()
+        }
+        if None in found.values():
+            raise StepError(f"{sum(c is not None for c in found.values())} circle(s) of radius")
         return found
 
     def wall_clearance(self, x, y):
@@ -241,6 +253,13 @@ def test_an_unreachable_delivery_pose_gives_way_to_the_next_best():
     assert math.dist(lab.place_poses[0], probe.place_poses[0]) > 0.3
 
 
+def test_the_tables_all_in_the_first_view_end_the_observation_without_a_turn():
+    lab = Lab()
+    report = run(lab)
+    assert report.delivered == 3 and report.tables_source == "extra part"
+    assert lab.scan_yaws == [pytest.approx(ROUTINE.observation[0][2])]
+
+
 def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
     x, y, _ = ROUTINE.observation[0]
     lab = Lab(blocked=[(x, y)])
@@ -248,26 +267,32 @@ def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
     assert report.delivered == 3
     assert any("observation pose unreachable" in s for s in lab.statuses)
     ax, ay = ROUTINE.observation_alternatives[0]
-    assert (pytest.approx(ax), pytest.approx(ay)) in [(px, py) for px, py in lab.route]
-    # The alternative keeps the replaced pose's heading: both ways are still scanned.
-    assert sorted(round(yaw, 3) for yaw in lab.scan_yaws) == [
-        round(-math.pi / 2, 3),
-        round(math.pi / 2, 3),
-    ]
+    assert lab.scan_poses[0] == (pytest.approx(ax), pytest.approx(ay))
+    # The alternative keeps the replaced pose's heading.
+    assert lab.scan_yaws[0] == pytest.approx(ROUTINE.observation[0][2])
 
 
-def test_tables_missing_after_the_observation_make_the_robot_turn_round_and_look_again():
-    lab = Lab(hidden_tables=1)
+def test_a_table_out_of_the_first_view_makes_the_robot_scan_the_other_way():
+    lab = Lab(tables={"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.6, -4.0)})
+    report = run(lab)
+    assert report.delivered == 3
+    (ax, ay), (bx, by) = lab.scan_poses
+    assert (ax, ay) == (bx, by)  # turned on the spot
+    assert abs(math.remainder(lab.scan_yaws[1] - lab.scan_yaws[0] - math.pi, math.tau)) < 1e-9
+    assert not any("looking again from" in s for s in lab.statuses)
+
+
+def test_tables_missing_after_both_ways_make_the_robot_turn_round_and_look_again():
+    lab = Lab(hidden_tables=2)
     report = run(lab)
     assert report.delivered == 3
     assert sum("looking again from" in s for s in lab.statuses) == 1
-    *_, (bx, by), (cx, cy) = lab.scan_poses[:3]
-    assert (bx, by) == (cx, cy)  # turned on the spot
+    assert len(set(lab.scan_poses)) == 1  # turned on the spot
     assert abs(math.remainder(lab.scan_yaws[2] - lab.scan_yaws[1] - math.pi, math.tau)) < 1e-9
 
 
 def test_a_table_hidden_behind_another_is_looked_for_from_the_spare_spots():
-    lab = Lab(hidden_tables=2)  # turning round does not help: another spot does
+    lab = Lab(hidden_tables=3)  # turning round does not help: another spot does
     report = run(lab)
     assert report.delivered == 3
     assert lab.scan_poses[3] == pytest.approx(ROUTINE.observation_alternatives[0])

@@ -368,22 +368,27 @@ class PickupDeliveryRoutine:
 
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
-        """Drive to the observation poses, gather the circles, tell the tables' colours. A
-        pose that cannot be reached is replaced by a spare spot with the same heading. With
-        tables still missing (out of the laser's field, or hidden behind another table) the
-        robot looks again: turned round on the spot, then from the spare spots both ways."""
+        """Drive to the observation poses in turn, gathering the circles, until the tables'
+        colours are told (the next heading only while a table is missing: the turn costs
+        seconds). A pose that cannot be reached is replaced by a spare spot with the same
+        heading. With tables still missing (out of the laser's field, or hidden behind
+        another table) the robot looks again: turned round on the spot, then from the spare
+        spots both ways."""
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
         spares = list(self.config.observation_alternatives)
         with self._phase("observation"):
             self._leave_table()
-            spot = None
+            found = None
             for x, y, yaw in self.config.observation:
                 spot = self._look(x, y, yaw, spares, circles)
-            try:
-                found = self.services.detect_tables(circles)
-            except StepError as error:
-                found = self._look_again(spot, spares, circles, error)
+                try:
+                    found = self.services.detect_tables(circles)
+                    break
+                except StepError as error:
+                    missing = error
+            if found is None:
+                found = self._look_again(spot, spares, circles, missing)
             self.obstacles = circles
         self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
         self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
