@@ -23,6 +23,7 @@ walls:  # centre-lines [x1, y1, x2, y2]
   divider:                [9.69, -3.50, 9.69, 0.00]
 
 pick_table:
+  yaw: 0.0  # deg in the map: its sides run along x and y (the scenarios' object placement too)
   top_size: [0.913, 0.913, 0.04]
   top_surface_z: 0.775
   column_size: [0.042, 0.042]

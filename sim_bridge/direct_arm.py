@@ -106,6 +106,11 @@ class DirectArm:
         points = scan_points(ranges, spec.angle_min, spec.angle_increment)
         return points + np.array([LASER_X, 0.0])
 
+    def heading_in(self, frame: str) -> float | None:
+        """The base's true yaw (the map is the world frame here; localization's estimate is
+        within 0.1 deg of it)."""
+        return self.sim.base_pose()[2] if frame == "map" else None
+
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
         if self.camera is None:
             raise DirectArmError("no camera")

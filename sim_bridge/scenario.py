@@ -123,6 +123,8 @@ class Scenario:
 def load_room(path: Path | str | None = None) -> Room:
     path = Path(path) if path is not None else config_file("room.yaml")
     data = yaml.safe_load(path.read_text())
+    if float(data["pick_table"]["yaw"]) != 0.0:  # world.py and the placement rules assume it
+        raise ScenarioError(f"{path}: the pick-up table must stand square to the map (yaw 0)")
     return Room(
         walls={name: tuple(float(v) for v in seg) for name, seg in data["walls"].items()},
         wall_thickness=float(data["wall_thickness"]),

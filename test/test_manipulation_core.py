@@ -37,6 +37,7 @@ from tiago_routine.operations.manipulation_scene import (
     laser_obstacles,
     pick_scene,
     table_disc,
+    table_slab,
 )
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
@@ -196,6 +197,29 @@ def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
         by_via = time_parameterize(result.waypoints, velocity, acceleration).duration
         by_rrt = time_parameterize(bare.plan(start, goal).waypoints, velocity, acceleration)
         assert by_via <= by_rrt.duration + 0.5, (by_via, by_rrt.duration)
+
+
+@pytest.mark.parametrize("yaw_deg", [0.0, 3.0, -30.0])
+def test_with_the_tables_yaw_the_slab_is_the_padded_square_else_the_disc(yaw_deg):
+    """The slab at the table's yaw in the base frame is the real square, padded: its corners
+    in, 3 cm beyond its padded sides out. Without the yaw it is the disc that holds the square
+    at any yaw, 0.19 m nearer the robot at the middle of a side."""
+    settings = SceneSettings.from_config(CONFIG["scene"])
+    centre, half, top = np.array([0.53 + 0.913 / 2, 0.0]), 0.913 / 2, 0.775
+    yaw = math.radians(yaw_deg)
+    slab = table_slab(centre, top, 0.913, settings, yaw)
+    axes = np.array([[math.cos(yaw), math.sin(yaw)], [-math.sin(yaw), math.cos(yaw)]])
+
+    def at(u: float, v: float) -> np.ndarray:  # table coordinates, just under the top
+        return np.array([*(centre + u * axes[0] + v * axes[1]), top - 0.01])
+
+    assert slab.shape == "box"
+    assert all(slab.contains(at(u, v)) for u in (-half, half) for v in (-half, half))
+    beyond = half + settings.padding + 0.03
+    assert not any(slab.contains(at(u, v)) for u, v in ((-beyond, 0), (beyond, 0), (0, beyond)))
+    disc = table_slab(centre, top, 0.913, settings)
+    assert disc.shape == "cylinder"
+    assert disc.contains(np.array([centre[0] - half - 0.18, 0.0, top - 0.01]))
 
 
 def test_clearance_counts_a_near_miss_and_names_the_gap(xml):

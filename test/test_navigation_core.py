@@ -18,6 +18,7 @@ from tiago_routine.operations.global_planner import (
     worth_switching,
 )
 from tiago_routine.operations.local_planner import (
+    ALIGN_BRAKING_SHARE,
     LocalPlanner,
     LocalPlannerSettings,
     escape_motion,
@@ -187,6 +188,23 @@ def test_the_fine_approach_slows_in_proportion_to_the_distance_left():
         durations[gain] = 0.05 * len(states)
     slow, fast = durations.values()
     assert fast < 0.7 * slow, durations
+
+
+def test_the_turn_to_the_goals_yaw_brakes_as_late_as_the_acceleration_share_allows():
+    """A quarter turn on the spot: near the time-optimal turn at the base's limits (accelerate,
+    cruise, brake at ALIGN_BRAKING_SHARE of the acceleration), not a proportional law's long
+    tail; it ends within the yaw tolerance and never turns faster than the limit."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    planner = LocalPlanner(settings)
+    planner.set_plan(np.array([[0.5, 1.5], [0.5, 1.5]]), math.pi / 2)
+    costmap = Costmap(small_grid([]))
+    (_, _, yaw), states = follow(planner, costmap, (0.5, 1.5, 0.0))
+    assert states[-1] == "arrived"
+    assert abs(math.remainder(yaw - math.pi / 2, math.tau)) <= settings.yaw_tolerance + 0.01
+    w, a = settings.max_angular, settings.angular_acceleration
+    braking = ALIGN_BRAKING_SHARE * a
+    optimal = w / a + w / braking + (math.pi / 2 - w**2 / (2 * a) - w**2 / (2 * braking)) / w
+    assert 0.05 * len(states) < optimal + 0.1, (0.05 * len(states), optimal)  # proportional: +0.33
 
 
 def test_the_controller_keeps_its_distance_round_a_corner():

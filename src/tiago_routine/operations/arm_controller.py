@@ -29,6 +29,7 @@ from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s
 STATE_TIMEOUT = 2.0  # wall s for a fresh /joint_states or /scan
+HEADING_TIMEOUT = 0.5  # wall s for map -> base (localization's)
 DEPTH_TIMEOUT = 3.0  # wall s for a depth frame (rendered only while someone subscribes)
 DEPTH_TOPIC = "/xtion/depth_registered/image_raw"
 DEPTH_INFO_TOPIC = "/xtion/depth_registered/camera_info"
@@ -128,6 +129,15 @@ class ArmController:
         points = scan_points(scan.ranges, scan.angle_min, scan.angle_increment)
         points = points[np.isfinite(points).all(axis=1)]
         return transform_points(laser, points)
+
+    def heading_in(self, frame: str) -> float | None:
+        """The base's yaw in ``frame`` (the map: localization's); None without the transform."""
+        try:
+            return from_transform(
+                lookup(self.tf_buffer, frame, self.base_frame, rospy.Time(0), HEADING_TIMEOUT)
+            )[2]
+        except TF_ERRORS:
+            return None
 
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
         """A fresh depth frame's points in the base frame (subscribed only for the wait: the

@@ -19,6 +19,9 @@ CHECK_HORIZON_S = 0.6  # s of travel checked by the stop rule
 CHECK_MIN_DISTANCE = 0.15  # m checked ahead even when slow
 YAW_GAIN = 2.0
 MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
+# The turn to the goal's yaw brakes at this share of the angular acceleration (the rest is
+# margin for the control loop's latency): w = sqrt(2 share a |error|), the quickest stop.
+ALIGN_BRAKING_SHARE = 0.5
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
 MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
@@ -108,7 +111,8 @@ class LocalPlanner:
             error = wrap(self.goal_yaw - yaw)
             if abs(error) <= s.yaw_tolerance:
                 return self._limited(0.0, 0.0, dt, "arrived", hard_stop=True)
-            w = math.copysign(max(MIN_ANGULAR, min(s.max_angular, YAW_GAIN * abs(error))), error)
+            braking = 2.0 * ALIGN_BRAKING_SHARE * s.angular_acceleration * abs(error)
+            w = math.copysign(max(MIN_ANGULAR, min(s.max_angular, math.sqrt(braking))), error)
             return self._limited(0.0, w, dt, "aligning")
         own = float(clearance(np.array([x]), np.array([y]))[0])
         free = own - s.robot_radius

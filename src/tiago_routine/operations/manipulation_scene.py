@@ -143,6 +143,29 @@ def table_disc(
     )
 
 
+def table_slab(
+    table_centre: np.ndarray,
+    top: float,
+    table_size: float,
+    settings: SceneSettings,
+    yaw: float | None = None,
+) -> CollisionObject:
+    """The pick-up table's top: the square itself when its ``yaw`` in the base frame is known
+    (the map's, less the robot's heading), padded as ``table_disc``; else that disc, whose
+    rim at the middle of a side is 0.19 m nearer the robot than the real edge (the straight
+    line home -> safe pose crossed it at every pick-up pose)."""
+    if yaw is None:
+        return table_disc(table_centre, top, table_size, settings)
+    half = table_size / 2 + settings.padding
+    return CollisionObject(
+        PICK_TABLE,
+        "box",
+        (half, half, settings.table_thickness / 2),
+        (float(table_centre[0]), float(table_centre[1]), _slab_centre(top, settings)),
+        (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)),
+    )
+
+
 def _slab_centre(top: float, settings: SceneSettings) -> float:
     return top + settings.padding - settings.table_thickness / 2
 
@@ -153,18 +176,19 @@ def pick_scene(
     settings: SceneSettings,
     table_centre: np.ndarray | None = None,
     table_size: float = 0.913,
+    table_yaw: float | None = None,
 ) -> list[CollisionObject]:
     """Every detection's collision object and the table's top as a slab ``table_thickness``
     thick under their bottoms (the arm may pass beneath it).
 
-    With the table's centre (its column, seen by the laser) the slab is the disc that holds
-    the square top at any yaw (the robot need not face the table squarely). Without it, a box
-    ``table_margin`` beyond the outermost detections."""
+    With the table's centre (its column, seen by the laser) the slab is ``table_slab``: the
+    square at ``table_yaw``, or without it the disc that holds the square at any yaw.
+    Without the centre, a box ``table_margin`` beyond the outermost detections."""
     top = table_top_height(detections, catalog)
     objects = [collision_object(catalog[d.id], d.pose, settings.padding) for d in detections]
     z = _slab_centre(top, settings)
     if table_centre is not None:
-        return [*objects, table_disc(table_centre, top, table_size, settings)]
+        return [*objects, table_slab(table_centre, top, table_size, settings, table_yaw)]
     xy = np.array([d.pose.position[:2] for d in detections])
     low, high = xy.min(axis=0) - settings.table_margin, xy.max(axis=0) + settings.table_margin
     centre = np.concatenate([(low + high) / 2, [z]])

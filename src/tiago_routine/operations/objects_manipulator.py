@@ -17,6 +17,7 @@ so this sequence is testable against the simulator without a master.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -50,7 +51,7 @@ from tiago_routine.operations.manipulation_scene import (
     laser_obstacles,
     object_name,
     pick_scene,
-    table_disc,
+    table_slab,
 )
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
@@ -59,6 +60,7 @@ from tiago_routine.operations.motion_planning import (
     cartesian_path,
 )
 from tiago_routine.operations.trajectory_timing import TimedTrajectory, time_parameterize
+from tiago_routine.util.pose_checks import MAP_FRAME
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
 FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies
@@ -112,6 +114,7 @@ class ManipulationConfig:
     table_size: float
     table_top: float  # the pick-up table's (furniture that never moves, as the walls)
     column_size: float
+    table_yaw: float  # rad, the pick-up table's sides' in the map
 
     @classmethod
     def from_config(cls, config: dict, room: dict) -> ManipulationConfig:
@@ -140,6 +143,7 @@ class ManipulationConfig:
             table_size=float(room["pick_table"]["top_size"][0]),
             table_top=float(room["pick_table"]["top_surface_z"]),
             column_size=float(room["pick_table"]["column_size"][0]),
+            table_yaw=math.radians(float(room["pick_table"]["yaw"])),
         )
 
     def timing_limits(self, arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
@@ -329,7 +333,7 @@ class ObjectsManipulator:
         scene = PlanningScene()
         column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
         if column is not None:
-            scene.add(table_disc(column, c.table_top, c.table_size, c.scene))
+            scene.add(table_slab(column, c.table_top, c.table_size, c.scene, self._table_yaw()))
         planner = self._planner(scene, c.gripper_open)
         start = self._current()
         position, rotation = planner.arm.forward(start)
@@ -418,6 +422,14 @@ class ObjectsManipulator:
         if np.abs(motion.waypoints[-1] - self.config.home).max() <= HOME_TOLERANCE:
             self.route = []
 
+    def _table_yaw(self) -> float | None:
+        """The pick-up table's yaw in the base frame (the map's less the robot's heading, from
+        localization), None without the map."""
+        heading = self.arm.heading_in(MAP_FRAME)
+        if heading is None:
+            return None
+        return math.remainder(self.config.table_yaw - heading, math.tau)
+
     def _current(self) -> np.ndarray:
         return np.asarray(self.arm.joint_positions(self.config.joints), float)
 
@@ -445,7 +457,10 @@ class ObjectsManipulator:
         column = find_table_column(points, c.column_size, c.scene)
         if column is None:
             self.feedback("the table's column is not in the scan: the slab covers the detections")
-        for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size):
+        table_yaw = self._table_yaw()
+        if column is not None and table_yaw is None:
+            self.feedback("no heading in the map: the table's slab is the disc round its column")
+        for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size, table_yaw):
             scene.add(obj)
         for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
             scene.add(obj)
