@@ -97,7 +97,9 @@ planning:
 timing:
   # Faster was measured worse: scale 1.0 with 3.0 rad/s² had 26 of 30 picks and 7 contacts in
   # bench_manipulation (the simulated servos lag the path, which then brushes the neighbours).
-  velocity_scale: 0.6  # of each joint's velocity limit
+  # Of each joint's velocity limit. The torso (kp 30000, 2000 N: it tracks) at its full
+  # 0.07 m/s: at 0.6 it bounded every motion that lifts or lowers it (home <-> safe 5.5 s).
+  velocity_scale: {revolute: 0.6, prismatic: 1.0}
   acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
   sample_period: 0.05
   goal_time_margin: 2.0  # s beyond the trajectory's end before the execution is judged

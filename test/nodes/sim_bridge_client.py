@@ -24,8 +24,14 @@ from transforms import matrix_from
 
 from sim_bridge.tags import tag_dictionary
 from tiago_routine.models.object_catalog import load_catalog
-from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal, ModelState
+from tiago_routine.msg import (
+    FollowJointTrajectoryAction,
+    FollowJointTrajectoryActionGoal,
+    FollowJointTrajectoryGoal,
+    ModelState,
+)
 from tiago_routine.msg import FollowJointTrajectoryResult as Result
+from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import Attach, GetModelState, SetModelState
 
 TIMEOUT = 30.0
@@ -183,6 +189,31 @@ class SimBridgeTest(unittest.TestCase):
         self.move(
             "gripper", ["gripper_right_finger_joint", "gripper_left_finger_joint"], [0.044, 0.044]
         )
+
+    def test_the_head_controller_waits_or_not_and_leaves_a_head_already_there(self):
+        head = TiagoHeadController(self.tf_buffer, server_timeout=TIMEOUT)
+        goals = []
+        watch = rospy.Subscriber(
+            "/head_controller/follow_joint_trajectory/goal",
+            FollowJointTrajectoryActionGoal,
+            goals.append,
+        )
+        rospy.sleep(0.5)  # the subscription connects
+        head.move(0.4, -0.5)
+        state = self.joints()
+        self.assertLess(abs(state["head_1_joint"] - 0.4), 0.02)
+        self.assertLess(abs(state["head_2_joint"] + 0.5), 0.02)
+        sent = len(goals)
+        head.move(0.4, -0.5)  # already there: no goal, no wait
+        rospy.sleep(0.3)
+        self.assertEqual(len(goals), sent)
+        began = rospy.Time.now()
+        head.move(-1.2, -0.5, wait=False)  # 1.6 rad at 1 rad/s
+        self.assertGreater(abs(self.joints()["head_1_joint"] + 1.2), 0.2)
+        while abs(self.joints()["head_1_joint"] + 1.2) > 0.02:
+            self.assertLess((rospy.Time.now() - began).to_sec(), 5.0, "the head never arrived")
+        head.move(0.0, -0.65)
+        watch.unregister()
 
     def test_bad_goals_are_refused_with_the_right_code_and_nothing_moves(self):
         before = self.joints()

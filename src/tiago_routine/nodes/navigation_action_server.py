@@ -123,11 +123,13 @@ class NavigationActionServer:
         self.server.set_succeeded(result, f"arrived; {len(circles)} obstacles")
 
     def _look_down(self) -> None:
-        """Head to the driving tilt; navigation goes on (warned) if the head cannot move."""
+        """Head to the driving tilt, not waiting (the depth layer takes each frame at its own
+        stamp's head pose, so the base need not stand until the head is down: ~0.5 s a
+        goal); navigation goes on (warned) if the head cannot move."""
         try:
             if self.head is None:
                 self.head = TiagoHeadController(self.tf_buffer, server_timeout=5.0)
-            self.head.move(0.0, self.drive_tilt, timeout=5.0)
+            self.head.move(0.0, self.drive_tilt, wait=False)
         except TiagoRoutineError as error:
             rospy.logwarn("navigation: the head stays where it is: %s", error)
 

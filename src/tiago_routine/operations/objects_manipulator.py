@@ -106,7 +106,7 @@ class ManipulationConfig:
     grasp: GraspSettings
     ik: IkSettings
     planner: PlannerSettings
-    velocity_scale: float
+    velocity_scale: dict  # of the joints' velocity limits: revolute, prismatic
     acceleration: dict
     sample_period: float
     delivery_radius: float
@@ -135,7 +135,7 @@ class ManipulationConfig:
             grasp=GraspSettings.from_config(config["grasp"]),
             ik=IkSettings.from_config(config["ik"]),
             planner=PlannerSettings.from_config(config["planning"]),
-            velocity_scale=float(timing["velocity_scale"]),
+            velocity_scale=dict(timing["velocity_scale"]),
             acceleration=dict(timing["acceleration"]),
             sample_period=float(timing["sample_period"]),
             delivery_radius=float(room["delivery_table"]["radius"]),
@@ -148,10 +148,11 @@ class ManipulationConfig:
 
     def timing_limits(self, arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
         """The group's velocity and acceleration limits its motions are timed within."""
-        acceleration = self.acceleration
-        return arm.velocity * self.velocity_scale, np.where(
-            arm.prismatic, acceleration["prismatic"], acceleration["revolute"]
-        )
+
+        def per_kind(values: dict) -> np.ndarray:
+            return np.where(arm.prismatic, values["prismatic"], values["revolute"])
+
+        return arm.velocity * per_kind(self.velocity_scale), per_kind(self.acceleration)
 
 
 @dataclass

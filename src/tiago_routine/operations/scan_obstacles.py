@@ -4,6 +4,8 @@ after each goal and by Node A's DeliveryTablesDetector."""
 
 from __future__ import annotations
 
+import threading
+
 import numpy as np
 import rospy
 from sensor_msgs.msg import LaserScan
@@ -21,11 +23,7 @@ def scan_circles(tf_buffer, wall_distance, settings: ObstaclesSettings) -> list[
     """The movable obstacles in ``settings.scans`` scans (map frame), merged; the robot stands
     still. Raises RuntimeError naming the missing scan or transform."""
     per_scan = []
-    for _ in range(settings.scans):
-        try:
-            scan = rospy.wait_for_message("/scan", LaserScan, timeout=SCAN_TIMEOUT)
-        except rospy.ROSException as error:
-            raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s") from error
+    for scan in _next_scans(settings.scans):
         try:
             # The robot stands still: the latest transform is the scan's.
             laser = from_transform(
@@ -40,3 +38,24 @@ def scan_circles(tf_buffer, wall_distance, settings: ObstaclesSettings) -> list[
         )
         per_scan.append(circles_in_scan(points, wall_distance, settings))
     return merge(per_scan)
+
+
+def _next_scans(count: int) -> list[LaserScan]:
+    """The next ``count`` scans, through one subscription (a wait_for_message per scan paid
+    the connection each time: 0.5-1 s a goal); SCAN_TIMEOUT wall s for each."""
+    scans: list[LaserScan] = []
+    arrived = threading.Event()
+
+    def on_scan(scan: LaserScan) -> None:
+        scans.append(scan)
+        arrived.set()
+
+    subscriber = rospy.Subscriber("/scan", LaserScan, on_scan, queue_size=count)
+    try:
+        while len(scans) < count:
+            if not arrived.wait(SCAN_TIMEOUT):
+                raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s")
+            arrived.clear()
+    finally:
+        subscriber.unregister()
+    return scans[:count]

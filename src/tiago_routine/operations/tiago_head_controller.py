@@ -2,11 +2,14 @@
 TiagoHeadController), with a look-at on the robot's own kinematics.
 
 ``move`` sends pan and tilt to ``/head_controller/follow_joint_trajectory`` and waits for the
-result with a timeout; ``look_at`` turns a point in any tf frame into pan and tilt with
+result with a timeout (or not, with ``wait=False``; a head already there is not moved);
+``look_at`` turns a point in any tf frame into pan and tilt with
 HeadPointing. Failures raise HeadControllerError with the reason.
 """
 
 from __future__ import annotations
+
+import threading
 
 import actionlib
 import mujoco
@@ -34,6 +37,7 @@ ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"
 HEAD_SPEED = 1.0  # rad/s used to time a move (the joints allow 3.0)
 MIN_DURATION = 0.3  # s
+AT_TARGET = 0.005  # rad: a head this near the target is not moved (a goal costs MIN_DURATION)
 
 
 class HeadControllerError(TiagoRoutineError):
@@ -51,6 +55,21 @@ class TiagoHeadController:
             raise HeadControllerError(f"no head controller at {ACTION} after {server_timeout} s")
         self._tf = tf_buffer
         self._pointing = None
+        self._latest: tuple[float, float] | None = None
+        self._fresh = threading.Event()
+        # One subscription for the controller's life: a wait_for_message per move paid the
+        # connection each time.
+        self._joints = rospy.Subscriber(JOINT_STATES, JointState, self._on_joints, queue_size=1)
+
+    def _on_joints(self, state: JointState) -> None:
+        try:
+            self._latest = (
+                state.position[state.name.index(PAN)],
+                state.position[state.name.index(TILT)],
+            )
+        except ValueError:
+            return
+        self._fresh.set()
 
     def move(
         self,
@@ -58,11 +77,15 @@ class TiagoHeadController:
         tilt: float,
         timeout: float = 10.0,
         current: tuple[float, float] | None = None,
+        wait: bool = True,
     ) -> None:
-        """Move the head to (pan, tilt) and wait until the controller reports success. The
-        move is timed by its distance from ``current`` (default: the latest /joint_states)."""
+        """Move the head to (pan, tilt) and, with ``wait``, until the controller reports
+        success. The move is timed by its distance from ``current`` (default: the next
+        /joint_states); none is sent when the head is already there."""
         current = current or self.current()
         distance = max(abs(pan - current[0]), abs(tilt - current[1])) if current else 1.0
+        if distance <= AT_TARGET:
+            return
         goal = FollowJointTrajectoryGoal()
         goal.trajectory.joint_names = [PAN, TILT]
         goal.trajectory.points = [
@@ -72,6 +95,8 @@ class TiagoHeadController:
             )
         ]
         self._client.send_goal(goal)
+        if not wait:
+            return
         if not wait_for_result(self._client, timeout):
             self._client.cancel_goal()
             raise HeadControllerError(
@@ -84,18 +109,13 @@ class TiagoHeadController:
                 f"head move to pan {pan:.2f}, tilt {tilt:.2f} failed: {reason}"
             )
 
-    @staticmethod
-    def current(timeout: float = 1.0) -> tuple[float, float] | None:
-        """(pan, tilt) from one /joint_states message, or None if none came within
+    def current(self, timeout: float = 1.0) -> tuple[float, float] | None:
+        """(pan, tilt) from the next /joint_states message, or None if none came within
         ``timeout`` wall s."""
-        try:
-            state = rospy.wait_for_message(JOINT_STATES, JointState, timeout=timeout)
-        except rospy.ROSException:
+        self._fresh.clear()
+        if not self._fresh.wait(timeout):
             return None
-        try:
-            return state.position[state.name.index(PAN)], state.position[state.name.index(TILT)]
-        except ValueError:
-            return None
+        return self._latest
 
     def look_at(
         self, point: PointStamped, timeout: float = 10.0, tolerance: float = AIM_TOLERANCE_RAD
