@@ -75,14 +75,17 @@ class DirectArm:
             handles.append(handle)
         self._wait(handles, trajectory.duration + 3.0)
 
-    def move_gripper(self, position: float) -> np.ndarray:
-        handle = self.sim.start_trajectory(
+    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
+        self._gripper = self.sim.start_trajectory(
             "gripper_controller",
             list(GRIPPER),
             [TrajectoryPoint((position, position), (0.0, 0.0), 1.0)],
         )
+        return self.wait_gripper() if wait else None
+
+    def wait_gripper(self) -> np.ndarray:
         end = self.sim.time + 3.0
-        while not handle.done.is_set() and self.sim.time < end:
+        while not self._gripper.done.is_set() and self.sim.time < end:
             self.sim.step(10)
         self.sim.step(100)
         return self.joint_positions(GRIPPER)

@@ -538,7 +538,11 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         manipulator.pick(3, [d for d in _detections(sim) if d.id != 3])
     others = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values() if b != "red_cube"}
     resting = sim.model_pose("red_cube")[0]
+    arm.move_gripper(config.gripper_closed)  # as a place leaves it: it opens on the way
+    gripper_moves, move_gripper = [], arm.move_gripper
+    arm.move_gripper = lambda p, wait=True: gripper_moves.append((p, wait)) or move_gripper(p, wait)
     held = manipulator.pick(3, _detections(sim))
+    assert gripper_moves[0][1] is False, gripper_moves
     assert held.spec.name == "red_cube"
     assert sim.model_pose("red_cube")[0][2] > resting[2] + 0.03
     for body, position in others.items():
@@ -558,6 +562,9 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert manipulator.held is None and not sim.data.eq_active.any() and records[-1] is None
+    assert gripper_moves[-1] == (config.gripper_closed, False)  # closed on the way home
+    fingers = arm.joint_positions(config.finger_joints)
+    assert np.allclose(fingers, config.gripper_closed, atol=0.002), fingers
 
 
 def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(

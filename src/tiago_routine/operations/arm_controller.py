@@ -222,9 +222,10 @@ class ArmController:
                 f"the arm did not get there: {joints[worst]} is {error[worst]:.3f} off"
             )
 
-    def move_gripper(self, position: float) -> np.ndarray:
-        """Both fingers to ``position`` (m each); returns where they stopped (a closing
-        gripper stalls on what it holds)."""
+    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
+        """Both fingers to ``position`` (m each). With ``wait``, returns where they stopped (a
+        closing gripper stalls on what it holds); without, ``wait_gripper`` does, and the arm
+        may move meanwhile."""
         count = len(self.gripper_joints)
         self._send(
             self.gripper_controller,
@@ -233,6 +234,10 @@ class ArmController:
             np.full((1, count), position),
             np.zeros((1, count)),
         )
+        return self.wait_gripper() if wait else None
+
+    def wait_gripper(self) -> np.ndarray:
+        """Until the last ``move_gripper`` has ended; where the fingers stopped."""
         self._wait([self.gripper_controller], self.gripper_time)
         rospy.sleep(0.2)  # the fingers settle on the object
         return self.joint_positions(self.gripper_joints)

@@ -64,6 +64,7 @@ from tiago_routine.util.pose_checks import MAP_FRAME
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
 FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies
+FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still count as within
 # The planning scene hangs a held object on this link: the fingers are its children, so
 # MuJoCo's parent-child rule keeps them from colliding with what they hold.
 CARRYING_LINK = "gripper_link"
@@ -559,11 +560,19 @@ class ObjectsManipulator:
     def _pick_motions(self, spec, grasp: Grasp, motions: list[Motion], executed: list) -> Held:
         c = self.config
         name = object_name(spec)
+        opening = self._opening(grasp)
         self.feedback("opening the gripper")
-        self.arm.move_gripper(self._opening(grasp))
-        for motion in motions[:GRASP_AFTER]:
+        # Fingers that only open towards the width the first motion was planned with stay
+        # inside its model: they open on the way (~2 s); wider ones close to it first.
+        on_the_way = bool(
+            np.all(self.arm.joint_positions(c.finger_joints) <= opening + FINGER_SLACK)
+        )
+        self.arm.move_gripper(opening, wait=not on_the_way)
+        for index, motion in enumerate(motions[:GRASP_AFTER]):
             executed.append(motion)
             self._run(motion)
+            if index == 0 and on_the_way:
+                self.arm.wait_gripper()
         self._check_preempt()
         self.feedback("grasping")
         fingers = self.arm.move_gripper(c.gripper_closed)
@@ -695,7 +704,11 @@ class ObjectsManipulator:
             self.arm.detach(name)
             self.held = None
             self._run(retreat)
+            # Closing on the way home keeps the fingers inside the open model; the next pick
+            # then opens them on its way to the safe pose.
+            self.arm.move_gripper(c.gripper_closed, wait=False)
             self._run(home)
+            self.arm.wait_gripper()
             self.feedback(f"placed {spec.name}")
             return
         raise ManipulationError(
