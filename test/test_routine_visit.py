@@ -19,6 +19,7 @@ from tiago_routine.operations.approach_poses import (
     corner_pose,
     edge_depth,
     nearest_side,
+    pick_approach,
     pick_approaches,
     pick_sides,
 )
@@ -187,6 +188,18 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
     assert sum("extra part: looking" in s for s in lab.statuses) == 1
     assert set(report.phases) >= {"navigation", "detection", "pick", "observation", "place"}
+
+
+def test_a_robot_already_within_reach_of_the_object_picks_from_where_it_surveyed():
+    lab = Lab()
+    run(lab, order=(2, 3, 1))
+    table = ROUTINE.table
+    south = pick_approach(table, table.x, table.y, lab.wall_clearance, "south")
+    # The triangle is 5.5 cm from in line with the south survey pose: no shift.
+    assert lab.pick_poses[2] == (pytest.approx(south.x), pytest.approx(south.y), south.yaw)
+    assert not any("green_triangle: to the pick-up pose" in s for s in lab.statuses)
+    # The hexagon, 0.275 m from the middle of the north side, is picked in line.
+    assert lab.pick_poses[1][0] == pytest.approx(OBJECTS[1][0])
 
 
 def test_each_pick_has_the_objects_seen_from_earlier_views_in_its_scene():

@@ -27,6 +27,9 @@ NORMALS = {"north": (0.0, 1.0), "east": (1.0, 0.0), "south": (0.0, -1.0), "west"
 STAND_OFF_STEPS = 9  # stand-offs tried from the preferred to the smallest
 
 
+PICK_SHIFT = 0.1  # m along the edge from in line with an object that the arm still reaches
+
+
 @dataclass(frozen=True)
 class Approach:
     x: float
@@ -96,7 +99,7 @@ def pick_approaches(
     x: float,
     y: float,
     wall_clearance: WallClearance,
-    shift: float = 0.1,
+    shift: float = PICK_SHIFT,
     side: str | None = None,
 ) -> list[Approach]:
     """``pick_approach`` first, then the same side ``shift`` to either hand along the edge

@@ -29,6 +29,7 @@ from tiago_routine.models.navigation_models import (
 )
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.operations.approach_poses import (
+    PICK_SHIFT,
     SIDES,
     Approach,
     PickTable,
@@ -43,6 +44,7 @@ from tiago_routine.util.circle import Circle
 from tiago_routine.util.tree import Tree
 
 CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
+SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
 
 
@@ -201,6 +203,7 @@ class PickupDeliveryRoutine:
         self.clock = clock
         self.side = ""  # the pick-up table's side the robot is at ("" before the table)
         self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
+        self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, tuple[float, float]] = {}
         self.report: RoutineReport | None = None
@@ -238,7 +241,7 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.CROSSING:
             yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
             with self._phase("navigation"):
-                self.services.navigate(step.x, step.y, yaw, step.label)
+                self._navigate(step.x, step.y, yaw, step.label)
             self.side = self.config.first_side
             return True
         if step.kind is PoseKind.PICKUP:
@@ -288,15 +291,26 @@ class PickupDeliveryRoutine:
         self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
         return False
 
+    def _navigate(self, x: float, y: float, yaw: float, label: str) -> None:
+        """``services.navigate``, remembering the pose reached (None while under way)."""
+        self.at = None
+        self.services.navigate(x, y, yaw, label)
+        self.at = (x, y, yaw)
+
     def _reach_pick_pose(self, step: NavigationStep, sides: list[str]) -> None:
         """The pick-up pose in line with the object, else one shifted along the edge; then the
-        same at the next side the arm reaches the object from."""
+        same at the next side the arm reaches the object from. A robot already on that side
+        within reach of the object (the survey pose, say) stays: a shift of a few cm is a
+        turn, a creep and a turn back (~5 s)."""
         reasons = []
         for side in sides:
-            self._status(step, f"to the pick-up pose ({side} side)")
-            for approach in pick_approaches(
+            approaches = pick_approaches(
                 self.config.table, *self.seen[step.target], self.services.wall_clearance, side=side
-            ):
+            )
+            if self.side == side and self._within_reach(approaches[0]):
+                return
+            self._status(step, f"to the pick-up pose ({side} side)")
+            for approach in approaches:
                 try:
                     self._go_to_side(side, approach, step.label)
                     return
@@ -304,6 +318,17 @@ class PickupDeliveryRoutine:
                     reasons.append(f"{side}: {error}")
                     self._status(step, f"pick-up pose unreachable ({error}); another")
         raise StepError("no pick-up pose reached: " + " | ".join(reasons))
+
+    def _within_reach(self, pose: Approach) -> bool:
+        """Whether the robot stands where ``pose`` is, or as far along the edge as the arm
+        still reaches from (PICK_SHIFT), facing the same way."""
+        if self.at is None:
+            return False
+        x, y, yaw = self.at
+        return (
+            math.hypot(pose.x - x, pose.y - y) <= PICK_SHIFT
+            and abs(math.remainder(pose.yaw - yaw, math.tau)) <= SAME_HEADING
+        )
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
         """Survey the table's sides (the current one first, then clockwise round it: one
@@ -353,7 +378,7 @@ class PickupDeliveryRoutine:
             except CrossingError as error:
                 self.services.status(f"{error}; round the table's other end")
                 self._cross(side_route(start, side, other_way=True), pose)
-            self.services.navigate(pose.x, pose.y, pose.yaw, label)
+            self._navigate(pose.x, pose.y, pose.yaw, label)
             self.side = side
 
     def _cross(self, corners: list[str], towards: Approach) -> None:
@@ -362,7 +387,7 @@ class PickupDeliveryRoutine:
             nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
             yaw = math.atan2(ny - cy, nx - cx)
             try:
-                self.services.navigate(cx, cy, yaw, f"crossing {corners[k]}")
+                self._navigate(cx, cy, yaw, f"crossing {corners[k]}")
             except StepError as error:
                 raise CrossingError(str(error)) from error
 
@@ -402,7 +427,7 @@ class PickupDeliveryRoutine:
         scanned from."""
         while True:
             try:
-                self.services.navigate(x, y, yaw, "observation")
+                self._navigate(x, y, yaw, "observation")
                 circles += self.services.scan_circles()
                 return x, y, yaw
             except StepError as error:
@@ -419,7 +444,7 @@ class PickupDeliveryRoutine:
         for lx, ly, lyaw in looks:
             self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
             try:
-                self.services.navigate(lx, ly, lyaw, "observation")
+                self._navigate(lx, ly, lyaw, "observation")
                 circles += self.services.scan_circles()
                 return self.services.detect_tables(circles)
             except StepError as again:
@@ -436,7 +461,7 @@ class PickupDeliveryRoutine:
                 corner = side_route(self.side, AWAY, other_way)[0]
                 cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
                 try:
-                    self.services.navigate(cx, cy, 0.0, f"crossing {corner}")
+                    self._navigate(cx, cy, 0.0, f"crossing {corner}")
                     break
                 except StepError as error:
                     self.services.status(f"{error}; leaving the table another way")
@@ -475,7 +500,7 @@ class PickupDeliveryRoutine:
             self._leave_table()
             for pose in poses:
                 try:
-                    self.services.navigate(pose.x, pose.y, pose.yaw, step.label)
+                    self._navigate(pose.x, pose.y, pose.yaw, step.label)
                     break
                 except StepError as error:
                     reasons.append(str(error))

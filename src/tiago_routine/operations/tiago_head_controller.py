@@ -17,6 +17,7 @@ import numpy as np
 import rospy
 import tf2_geometry_msgs  # noqa: F401 - registers PointStamped with tf2
 import tf2_ros
+import yaml
 from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
@@ -30,6 +31,7 @@ from tiago_routine.operations.head_pointing import (
     TILT,
     HeadPointing,
 )
+from tiago_routine.util.paths import config_file
 from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
 from tiago_routine.util.tf_lookup import TF_ERRORS
 
@@ -37,7 +39,13 @@ ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"
 HEAD_SPEED = 1.0  # rad/s used to time a move (the joints allow 3.0)
 MIN_DURATION = 0.3  # s
-AT_TARGET = 0.005  # rad: a head this near the target is not moved (a goal costs MIN_DURATION)
+# rad: a head this near the target is not moved (a goal costs MIN_DURATION): the head
+# controller's goal tolerance, where its moves end
+AT_TARGET = float(
+    yaml.safe_load(config_file("controllers.yaml").read_text())["controllers"]["head_controller"][
+        "goal_tolerance"
+    ]
+)
 
 
 class HeadControllerError(TiagoRoutineError):
