@@ -43,6 +43,7 @@ class DirectArm:
         self.sim = sim
         self.camera = camera
         self.attached: list[str] = []
+        self._gripper = None  # the last gripper trajectory's handle
 
     def joint_positions(self, names) -> np.ndarray:
         joint_names, positions, _, _ = self.sim.joint_state()
@@ -85,7 +86,7 @@ class DirectArm:
 
     def wait_gripper(self) -> np.ndarray:
         end = self.sim.time + 3.0
-        while not self._gripper.done.is_set() and self.sim.time < end:
+        while self._gripper is not None and not self._gripper.done.is_set() and self.sim.time < end:
             self.sim.step(10)
         self.sim.step(100)
         return self.joint_positions(GRIPPER)
