@@ -11,6 +11,7 @@ from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.planar import scan_points
+from tiago_routine.util.pose_checks import MAP_FRAME
 
 CONTROLLERS = {
     "torso_controller": ("torso_lift_joint",),
@@ -113,7 +114,7 @@ class DirectArm:
     def heading_in(self, frame: str) -> float | None:
         """The base's true yaw (the map is the world frame here; localization's estimate is
         within 0.1 deg of it)."""
-        return self.sim.base_pose()[2] if frame == "map" else None
+        return self.sim.base_pose()[2] if frame == MAP_FRAME else None
 
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
         if self.camera is None:
