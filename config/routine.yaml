@@ -5,6 +5,9 @@
 # the original's prefixed D poses) are written here.
 crossing:
   corridor_exit: [8.4, -0.1, -90]  # *C: out of the corridor, the cone at (7.38, -0.77) behind
+  # m: crossing poses are waypoints: within this of one, the robot drives on to the next pose
+  # (no stop, no turn to the crossing's yaw: ~3 s each)
+  pass_radius: 0.3
 pick_table:
   centre: [7.825, -2.983]
   first_side: north  # the side seen first, on the way from the corridor

@@ -190,6 +190,27 @@ def test_the_fine_approach_slows_in_proportion_to_the_distance_left():
     assert fast < 0.7 * slow, durations
 
 
+def test_a_plan_that_replaces_another_ramps_from_the_speed_driven_at():
+    """move_base hands a replaced goal's last command to the next one: on a straight way the
+    first command keeps the speed (a fresh ramp from standing would brake the base to one
+    acceleration step)."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([]))
+    planner = LocalPlanner(settings)
+    planner.set_plan(np.array([[0.5, 1.5], [3.5, 1.5]]), 0.0)
+    pose, speed = (1.0, 1.5, 0.0), 0.5
+    planner.reset_velocity((speed, 0.0))
+    first = planner.command(pose, costmap.clearance, 0.05)
+    assert first.state == "following"
+    assert first.linear >= speed
+    assert planner.velocity == (first.linear, first.angular)
+    standing = LocalPlanner(settings)
+    standing.set_plan(np.array([[0.5, 1.5], [3.5, 1.5]]), 0.0)
+    assert standing.command(pose, costmap.clearance, 0.05).linear <= (
+        settings.linear_acceleration * 0.05 + 1e-9
+    )
+
+
 def test_the_turn_to_the_goals_yaw_brakes_as_late_as_the_acceleration_share_allows():
     """A quarter turn on the spot: near the time-optimal turn at the base's limits (accelerate,
     cruise, brake at ALIGN_BRAKING_SHARE of the acceleration), not a proportional law's long

@@ -7,11 +7,11 @@ import threading
 import pytest
 import rospy
 from actionlib import SimpleActionClient, SimpleGoalState
-from actionlib.action_client import GoalManager
+from actionlib.action_client import CommState, GoalManager
 from actionlib_msgs.msg import GoalStatus
 
 from tiago_routine.msg import NavigationAction, NavigationActionResult, NavigationGoal
-from tiago_routine.util.ros_clients import goal_done, wait_for_result
+from tiago_routine.util.ros_clients import PASSING, goal_done, wait_for_result, wait_goal
 
 
 class InstantServer:
@@ -80,3 +80,24 @@ def test_the_previous_goals_late_done_callback_does_not_end_the_next_goal(sim_cl
     client.simple_state = SimpleGoalState.DONE  # what the late callback of the last goal did
     assert not goal_done(client)
     assert not wait_for_result(client, 0.05)
+
+
+def test_a_goal_waited_for_until_a_condition_is_left_running_once_it_holds(sim_clock):
+    """Node A's waypoints: the wait ends on the condition, the goal not cancelled (the next
+    goal replaces it); without the condition the same wait runs to its time-out."""
+    client = instant_client(answers=False)
+    client.action_client.status_sub = FakeStatus()
+    client.send_goal(NavigationGoal())
+    looks = []
+    state, text = wait_goal(client, 5.0, until=lambda: looks.append(1) or len(looks) >= 2)
+    assert (state, text) == (GoalStatus.ACTIVE, PASSING)
+    assert not goal_done(client) and client.gh.get_comm_state() != CommState.DONE
+    assert len(looks) == 2
+
+
+class FakeStatus:
+    """The status subscriber's connection count: the server is there."""
+
+    @staticmethod
+    def get_num_connections() -> int:
+        return 1

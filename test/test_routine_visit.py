@@ -41,6 +41,7 @@ TABLES = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.587, -
 CONES = [(7.38, -0.77), (11.83, -3.07)]
 ROBOT_RADIUS = 0.275
 LASER_FIELD = 1.9199  # rad each side (facts/robot.md: the TiM571's +-110 deg)
+PASS_RADIUS = CONFIG["crossing"]["pass_radius"]
 
 
 class Lab:
@@ -55,7 +56,8 @@ class Lab:
         self.fail_picks = dict(fail_picks or {})
         self.blocked = list(blocked)
         self.pose = (0.0, 0.0, 0.0)
-        self.route: list[tuple[float, float]] = [(0.0, 0.0)]
+        self.route: list[tuple[float, float]] = [(0.0, 0.0)]  # where the robot went
+        self.goals: list[tuple[float, float]] = []  # the goals sent
         self.held: int | None = None
         self.placed: list[tuple[int, str]] = []  # (id, colour of the table it went on)
         self.place_poses: list[tuple[float, float]] = []
@@ -67,13 +69,24 @@ class Lab:
         self.scan_poses: list[tuple[float, float]] = []
         self.scan_yaws: list[float] = []
         self.clock = 0.0
+        self.passing = False
 
-    def navigate(self, x, y, yaw, label):
+    def navigate(self, x, y, yaw, label, pass_through=False):
         self.clock += 10.0
         if any(math.hypot(x - bx, y - by) < 0.05 for bx, by in self.blocked):
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
+        self.goals.append((x, y))
+        self.passing = pass_through
+        if pass_through:  # Node A sends the next goal PASS_RADIUS short of the waypoint
+            px, py, _ = self.pose
+            heading = math.atan2(y - py, x - px)
+            short = min(PASS_RADIUS, math.hypot(x - px, y - py))
+            x, y, yaw = x - short * math.cos(heading), y - short * math.sin(heading), heading
         self.pose = (x, y, yaw)
         self.route.append((x, y))
+
+    def _stopped(self):
+        assert not self.passing, "a waypoint passed must be followed by a navigation goal"
 
     def _facing_pick_table(self) -> str | None:
         table = ROUTINE.table
@@ -84,6 +97,7 @@ class Lab:
         return side if near and abs(math.remainder(yaw - facing, math.tau)) < 1.0 else None
 
     def detect(self, expected_ids=()):
+        self._stopped()
         self.clock += 5.0
         self.asked.append(tuple(expected_ids))
         side = self._facing_pick_table()
@@ -99,6 +113,7 @@ class Lab:
         return Detections(raw=None, positions=seen, message="" if seen else "no tags seen")
 
     def pick(self, target, detections, remembered):
+        self._stopped()
         self.clock += 30.0
         assert target in detections.positions and self.held is None
         assert not set(remembered) & set(detections.positions)
@@ -111,6 +126,7 @@ class Lab:
         del self.objects[target]
 
     def place(self, target):
+        self._stopped()
         self.clock += 20.0
         assert self.held == target
         x, y, yaw = self.pose
@@ -124,6 +140,7 @@ class Lab:
 
     def scan_circles(self):
         """The tables and cones within the laser's field of the current pose."""
+        self._stopped()
         x, y, yaw = self.pose
         self.scan_poses.append((x, y))
         self.scan_yaws.append(yaw)
@@ -235,6 +252,17 @@ def test_no_leg_of_the_route_crosses_the_pick_up_table():
             assert distance_to_table_top(x, y) > ROBOT_RADIUS, (
                 f"leg ({ax:.2f}, {ay:.2f}) -> ({bx:.2f}, {by:.2f}) crosses the table"
             )
+
+
+def test_the_crossing_poses_are_passed_and_every_other_goal_is_reached():
+    lab = Lab()
+    report = run(lab, order=(2, 1, 3))
+    assert report.delivered == 3
+    passed = [leg["label"] for leg in report.legs if leg["passed"]]
+    reached = [leg["label"] for leg in report.legs if not leg["passed"]]
+    assert passed and all(label.startswith("crossing") or label == "*C" for label in passed)
+    assert not any(label.startswith("crossing") or label == "*C" for label in reached)
+    assert all(leg["sim"] == 10.0 for leg in report.legs)  # the lab's 10 s a goal
 
 
 def test_a_failed_pick_is_retried_after_a_new_detection():
@@ -396,4 +424,4 @@ def test_an_unreachable_crossing_pose_sends_the_robot_round_the_other_end():
     assert report.delivered == 3
     assert any("round the table's other end" in s for s in lab.statuses)
     northwest = corner_pose(ROUTINE.table, "northwest", open_room)
-    assert pytest.approx(northwest) in lab.route
+    assert pytest.approx(northwest) in lab.goals

@@ -59,6 +59,9 @@ def route(scenario, room):
 
 
 CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
+PASS_RADIUS = yaml.safe_load(config_file("routine.yaml").read_text())["crossing"]["pass_radius"]
+HANDOVER_WINDOW = 0.5  # s (sim) either side of a goal replacing another
+PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
 
 
 OBSTACLE_TOLERANCE = 0.03
@@ -255,6 +258,85 @@ class NavigationTest(unittest.TestCase):
         )
         self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
         self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
+
+    def _odometry(self):
+        odometry = []
+        subscriber = rospy.Subscriber(
+            "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
+        )
+        return odometry, subscriber
+
+    def _east_of_the_table(self):
+        """The waypoint (east side's middle) and the goal beyond it (the south-east crossing)
+        on the way south past the pick-up table's east end, after a start at its north-east
+        crossing (the tables's surroundings are free in every scene: test_1's route)."""
+        table_x, table_y = self.scenario.pick_table
+        east = table_x + self.room.table_half + CROSSING_OFFSET
+        south = table_y - self.room.table_half - CROSSING_OFFSET
+        state, text, _ = self.navigate(goal_of(east, table_y + 1.1, -90.0))
+        self.assertEqual(state, GoalStatus.SUCCEEDED, text)
+        return (east, table_y, -90.0), (east, south, -90.0)
+
+    def _when_near(self, point, radius):
+        deadline = time.monotonic() + TIMEOUT
+        while time.monotonic() < deadline:
+            x, y, _ = self.robot()
+            if math.hypot(point[0] - x, point[1] - y) < radius:
+                return
+            time.sleep(0.01)
+        self.fail(f"never within {radius} m of {point}")
+
+    def test_5_a_goal_sent_while_another_drives_replaces_it_without_a_stop(self):
+        """Node A passes its crossing poses this way: near the waypoint it sends the next
+        goal; the base drives on at speed (a stop and a turn to the waypoint's yaw: ~3 s)."""
+        waypoint, beyond = self._east_of_the_table()
+        odometry, subscriber = self._odometry()
+        first = actionlib.SimpleActionClient("/navigation", NavigationAction)
+        self.assertTrue(first.wait_for_server(rospy.Duration(TIMEOUT)))
+        first.send_goal(goal_of(*waypoint))
+        self._when_near(waypoint, PASS_RADIUS)
+        switched = rospy.Time.now()
+        self.client.send_goal(goal_of(*beyond))
+        self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
+        self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
+        self.assertIn("replaced", first.get_goal_status_text())
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)))
+        self.assertEqual(self.client.get_state(), GoalStatus.SUCCEEDED)
+        subscriber.unregister()
+        speeds = [
+            abs(o.twist.twist.linear.x)
+            for o in odometry
+            if abs((o.header.stamp - switched).to_sec()) < HANDOVER_WINDOW
+        ]
+        rospy.loginfo("navigation test: speeds round the handover %s", speeds[::5])
+        self.assertTrue(speeds)
+        self.assertGreater(min(speeds), PASSING_SPEED, "the base slowed down at the handover")
+        x, y, _ = self.robot()
+        self.assertLess(math.hypot(x - beyond[0], y - beyond[1]), XY_TOLERANCE)
+
+    def test_6_a_refused_goal_replacing_a_driving_one_stops_the_base(self):
+        """Refused by move_base (inside a wall) or by the navigation server itself (the
+        frame): either way the goal it replaced does not drive on."""
+        for bad, reason in (
+            (goal_of(9.69, -2.0, 0.0), "inside a wall"),
+            (goal_of(8.0, -2.0, 0.0, frame="odom"), "only 'map'"),
+        ):
+            waypoint, _ = self._east_of_the_table()
+            first = actionlib.SimpleActionClient("/navigation", NavigationAction)
+            self.assertTrue(first.wait_for_server(rospy.Duration(TIMEOUT)))
+            first.send_goal(goal_of(*waypoint))
+            self._when_near(waypoint, 0.8)
+            state, text, _ = self.navigate(bad)
+            self.assertEqual(state, GoalStatus.ABORTED, text)
+            self.assertIn(reason, text)
+            odometry, subscriber = self._odometry()
+            rospy.sleep(1.5)
+            subscriber.unregister()
+            self.assertTrue(odometry)
+            speed = abs(odometry[-1].twist.twist.linear.x)
+            self.assertLess(speed, 0.01, f"{reason}: the base drove on")
+            self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
+            self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
 
 
 def _is_zero(twist) -> bool:

@@ -9,8 +9,10 @@ unreachable; during the drive the plan is refreshed every REPLAN_PERIOD, and whe
 blocked for ``recovery.stuck_time`` (or makes no progress for STALL_FACTOR times that) it runs
 recoveries in turn (replan, rotate in place, back up and clear the obstacle layers),
 aborting with the reason after
-``recovery.max_recoveries``. Preemption stops the base at once. The plan is published on
-``~plan`` (nav_msgs/Path) for inspection.
+``recovery.max_recoveries``. A cancel stops the base at once; a new goal replaces the active
+one without a stop (as move_base's: the base drives on at its speed, ramping from it to the new
+plan's), so a caller can pass through a waypoint. The plan is published on ``~plan``
+(nav_msgs/Path) for inspection.
 """
 
 from __future__ import annotations
@@ -59,6 +61,7 @@ FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settli
 ESCAPE_SPEED = 0.1  # m/s, a recovery's drive away from an obstacle
 ESCAPE_ANGULAR = 0.5  # rad/s, its turn first
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
+HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
 
 
 class MoveBase:
@@ -80,6 +83,7 @@ class MoveBase:
         self.lock = threading.Lock()
         self.camera_matrix = None
         self.depth_sub = None
+        self.handover: tuple[tuple[float, float], rospy.Time] | None = None  # (v, w), when
         self.cmd_pub = rospy.Publisher(CMD_VEL, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher("~plan", Path, queue_size=1, latch=True)
         rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
@@ -89,7 +93,7 @@ class MoveBase:
             "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False
         )
         # Brake the moment a cancel arrives, not at the control loop's next turn.
-        self.server.register_preempt_callback(self._stop)
+        self.server.register_preempt_callback(self._on_preempt)
         self.server.start()
         keep_status_through_clock_jumps(self.server)
 
@@ -157,6 +161,10 @@ class MoveBase:
     # --- the action --------------------------------------------------------------------------
     def _stop(self) -> None:
         self.cmd_pub.publish(Twist())
+
+    def _on_preempt(self) -> None:
+        if not self.server.is_new_goal_available():  # a cancel, not a goal replacing this one
+            self._stop()
 
     def _refuse(self, reason: str) -> None:
         rospy.logwarn("move_base: goal aborted: %s", reason)
@@ -230,17 +238,24 @@ class MoveBase:
             len(path),
         )
         self._camera(True)
+        replaced = False
         try:
-            self._drive(goal_pose, path)
+            replaced = self._drive(goal_pose, path)
         except rospy.ROSTimeMovedBackwardsException:
             self._refuse("sim time moved back: the simulator restarted")
         finally:
-            self._stop()
-            self._camera(False)
+            if not replaced:
+                self._stop()
+                self._camera(False)
 
-    def _drive(self, goal_pose: tuple, path: np.ndarray) -> None:
+    def _drive(self, goal_pose: tuple, path: np.ndarray) -> bool:
+        """Follow ``path`` to ``goal_pose`` and end the goal; True when a new goal replaced
+        it (the base is left driving: the next goal ramps from ``self.handover``)."""
         local = LocalPlanner(self.local_settings)
         local.set_plan(path, goal_pose[2])
+        handover, self.handover = self.handover, None
+        if handover is not None and (rospy.Time.now() - handover[1]).to_sec() < HANDOVER_S:
+            local.reset_velocity(handover[0])
         rate = rospy.Rate(self.rate)
         dt = 1.0 / self.rate
         started = rospy.Time.now()
@@ -252,10 +267,15 @@ class MoveBase:
         feedback = MoveBaseFeedback()
         while not rospy.is_shutdown():
             if self.server.is_preempt_requested():
+                if self.server.is_new_goal_available():
+                    self.handover = (local.velocity, rospy.Time.now())
+                    rospy.loginfo("move_base: replaced by a new goal")
+                    self.server.set_preempted(MoveBaseResult(), "replaced by a new goal")
+                    return True
                 self._stop()
                 rospy.loginfo("move_base: preempted")
                 self.server.set_preempted(MoveBaseResult(), "preempted")
-                return
+                return False
             now = rospy.Time.now()
             pose = self._pose(BASE_FRAME, rospy.Time(0))
             if pose is None:

@@ -3,7 +3,9 @@ goal through ``/move_base``, then runs ObstaclesDetector on ``/scan`` and return
 (map frame) of the movable obstacles it sees. Feedback statuses as the original's: "moving",
 "arrived", "detection started", "detection finished", "failed: <why>". While driving it tilts
 the head down (``navigation_server.head_tilt_while_driving``) so that move_base's depth layer
-sees the pick-up table's top near the robot."""
+sees the pick-up table's top near the robot. A new goal replaces the active one without a stop
+(move_base drives on to it): a caller passes a waypoint by sending the next goal there; a
+cancel stops the base."""
 
 from __future__ import annotations
 
@@ -26,7 +28,12 @@ from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.pose_checks import navigation_goal_problem
-from tiago_routine.util.ros_clients import WALL_SLACK, wait_for_action_server, wait_for_result
+from tiago_routine.util.ros_clients import (
+    WALL_SLACK,
+    goal_done,
+    wait_for_action_server,
+    wait_for_result,
+)
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
@@ -71,6 +78,7 @@ class NavigationActionServer:
             goal.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
         )
         if problem:  # refused before the head moves
+            self._cancel_replaced()
             return self._fail(problem)
         if not wait_for_action_server(self.move_base, SERVER_TIMEOUT):
             return self._fail("no /move_base server")
@@ -86,6 +94,9 @@ class NavigationActionServer:
         try:
             while not wait_for_result(self.move_base, 0.1):
                 if self.server.is_preempt_requested():
+                    if self.server.is_new_goal_available():  # move_base drives on to it
+                        self.server.set_preempted(NavigationResult(), "replaced by a new goal")
+                        return
                     self.move_base.cancel_goal()
                     wait_for_result(self.move_base, 2.0)
                     self.server.set_preempted(NavigationResult(), "preempted")
@@ -121,6 +132,11 @@ class NavigationActionServer:
             [(round(c.x, 2), round(c.y, 2), round(c.radius, 2)) for c in circles],
         )
         self.server.set_succeeded(result, f"arrived; {len(circles)} obstacles")
+
+    def _cancel_replaced(self) -> None:
+        """Stop a move_base goal left driving for a goal that replaced it and was refused."""
+        if self.move_base.gh is not None and not goal_done(self.move_base):
+            self.move_base.cancel_goal()
 
     def _look_down(self) -> None:
         """Head to the driving tilt, not waiting (the depth layer takes each frame at its own

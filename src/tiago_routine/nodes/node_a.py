@@ -14,6 +14,7 @@ Parameters: ``~extra_points_flag`` (default true), ``~report`` (default: none).
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -58,10 +59,12 @@ from tiago_routine.util.navigation_config import grid_from_message, load_navigat
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.planar import from_transform, inverse, set_pose, transform_pose3d
 from tiago_routine.util.ros_clients import (
+    PASSING,
     ServiceLostError,
     call_service,
     run_goal,
     wait_for_action_server,
+    wait_goal,
 )
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
@@ -115,6 +118,8 @@ class RosServices:
         self._status = status
         self.catalog = catalog
         self.known: dict[int, tuple[tuple, tuple]] = {}  # map pose of every tag seen, by id
+        self.pass_radius = float(config["crossing"]["pass_radius"])
+        self.passing: str | None = None  # the waypoint whose goal was left running
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
@@ -157,15 +162,39 @@ class RosServices:
     def wall_clearance(self, x: float, y: float) -> float:
         return float(self.walls.distance(np.array([x]), np.array([y]))[0])
 
-    def navigate(self, x: float, y: float, yaw: float, label: str) -> None:
+    def navigate(
+        self, x: float, y: float, yaw: float, label: str, pass_through: bool = False
+    ) -> None:
         goal = NavigationGoal()
         goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
         set_pose(goal.target_pose, (x, y, yaw))
-        rospy.loginfo("node_a: navigating to %s (%.2f, %.2f, %.0f deg)", label, x, y,
+        rospy.loginfo("node_a: navigating %s %s (%.2f, %.2f, %.0f deg)",
+                      "past" if pass_through else "to", label, x, y,
                       yaw * 57.2958)  # fmt: skip
-        state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]))
-        if state != GoalStatus.SUCCEEDED:
+        self.passing = None  # the goal sent now replaces one left running
+        until = (lambda: self._within(x, y, self.pass_radius)) if pass_through else None
+        state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]), until)
+        if state == GoalStatus.ACTIVE and text == PASSING:
+            self.passing = f"{label} ({x:.2f}, {y:.2f})"
+        elif state != GoalStatus.SUCCEEDED:
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
+
+    def _within(self, x: float, y: float, radius: float) -> bool:
+        try:
+            rx, ry, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 0.1))
+        except TF_ERRORS:
+            return False
+        return math.hypot(x - rx, y - ry) <= radius
+
+    def _arrive(self) -> None:
+        """Before anything but the next goal: wait for a waypoint's goal left running to end
+        (the robot stops there)."""
+        if self.passing is None:
+            return
+        label, self.passing = self.passing, None
+        state, text = wait_goal(self.navigation, float(self.timeouts["navigation"]))
+        if state != GoalStatus.SUCCEEDED:
+            raise StepError(f"navigation to {label}: {text}")
 
     def _turn_to(self, yaw: float) -> None:
         """Turn on the spot (the extra part, to face a table behind)."""
@@ -173,12 +202,14 @@ class RosServices:
         self.navigate(x, y, yaw, "facing a table")
 
     def scan_circles(self):
+        self._arrive()
         try:
             return scan_circles(self.tf, self.walls.distance, self.obstacle_settings)
         except RuntimeError as error:
             raise StepError(f"obstacles detector: {error}") from error
 
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections:
+        self._arrive()
         # Only while Node C serves: a respawned one tucks an arm left in the view first.
         start = float(self.timeouts["start"])
         if not wait_for_action_server(self.manipulation, start):
@@ -214,6 +245,7 @@ class RosServices:
         return Detections(response, positions, response.message, robot)
 
     def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None:
+        self._arrive()
         response = detections.raw
         goal = ObjectManipulationGoal(modality=True, objects=list(response.objects))
         goal.header.frame_id = response.header.frame_id or BASE_FRAME
@@ -233,6 +265,7 @@ class RosServices:
         self._manipulate(goal, "pick")
 
     def place(self, target: int) -> None:
+        self._arrive()
         goal = ObjectManipulationGoal(modality=False)
         goal.target_object.object_id = target
         self._manipulate(goal, "place")
@@ -244,13 +277,14 @@ class RosServices:
             raise StepError(f"{what}: {text or GoalStatus.to_string(state)}")
 
     def detect_tables(self, circles):
+        self._arrive()
         try:
             return self.tables.detect(circles)
         except TiagoRoutineError as error:
             raise StepError(str(error)) from error
 
-    def _run(self, client, goal, timeout: float) -> tuple[int, str]:
-        return run_goal(client, goal, timeout, float(self.timeouts["start"]))
+    def _run(self, client, goal, timeout: float, until=None) -> tuple[int, str]:
+        return run_goal(client, goal, timeout, float(self.timeouts["start"]), until)
 
 
 def main() -> None:

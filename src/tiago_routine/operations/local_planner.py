@@ -89,8 +89,15 @@ class LocalPlanner:
         """The rest of the plan from the robot's position (x, y) on."""
         return np.vstack([[x, y], self.path[self._progress :]])
 
-    def reset_velocity(self) -> None:
-        self._last = (0.0, 0.0)
+    @property
+    def velocity(self) -> tuple[float, float]:
+        """The last command (v, w): where the acceleration limits ramp from."""
+        return self._last
+
+    def reset_velocity(self, velocity: tuple[float, float] = (0.0, 0.0)) -> None:
+        """Ramp from ``velocity``: standing (a recovery), or the command a goal that this one
+        replaced was driving at (no brake between them)."""
+        self._last = velocity
 
     def command(
         self,

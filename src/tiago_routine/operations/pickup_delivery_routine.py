@@ -68,7 +68,11 @@ class Detections:
 
 
 class RoutineServices(Protocol):
-    def navigate(self, x: float, y: float, yaw: float, label: str) -> None: ...
+    # pass_through: a waypoint; return once near it, the robot driving on (the next call is
+    # a navigate, or the others wait until the robot has stopped there)
+    def navigate(
+        self, x: float, y: float, yaw: float, label: str, pass_through: bool = False
+    ) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
     # remembered: tags seen from earlier views, not in this one; they join the planning scene
@@ -153,6 +157,8 @@ class RoutineReport:
     tables_source: str = ""
     phases: dict[str, dict[str, float]] = field(default_factory=dict)  # sim / wall s
     steps: list[str] = field(default_factory=list)  # the visited tree nodes, in order
+    # every navigation: label, sim s, passed (a waypoint driven past)
+    legs: list[dict[str, Any]] = field(default_factory=list)
     error: str = ""
 
     @property
@@ -241,7 +247,7 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.CROSSING:
             yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
             with self._phase("navigation"):
-                self._navigate(step.x, step.y, yaw, step.label)
+                self._navigate(step.x, step.y, yaw, step.label, passing=True)
             self.side = self.config.first_side
             return True
         if step.kind is PoseKind.PICKUP:
@@ -291,11 +297,17 @@ class PickupDeliveryRoutine:
         self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
         return False
 
-    def _navigate(self, x: float, y: float, yaw: float, label: str) -> None:
-        """``services.navigate``, remembering the pose reached (None while under way)."""
+    def _navigate(self, x: float, y: float, yaw: float, label: str, passing=False) -> None:
+        """``services.navigate``, remembering the pose reached (None while under way, and
+        after a waypoint passed) and the leg's sim time."""
         self.at = None
-        self.services.navigate(x, y, yaw, label)
-        self.at = (x, y, yaw)
+        start = self.services.sim_time()
+        try:
+            self.services.navigate(x, y, yaw, label, pass_through=passing)
+        finally:
+            leg = {"label": label, "sim": round(self.services.sim_time() - start, 2)}
+            self.report.legs.append({**leg, "passed": passing})
+        self.at = None if passing else (x, y, yaw)
 
     def _reach_pick_pose(self, step: NavigationStep, sides: list[str]) -> None:
         """The pick-up pose in line with the object, else one shifted along the edge; then the
@@ -387,7 +399,7 @@ class PickupDeliveryRoutine:
             nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
             yaw = math.atan2(ny - cy, nx - cx)
             try:
-                self._navigate(cx, cy, yaw, f"crossing {corners[k]}")
+                self._navigate(cx, cy, yaw, f"crossing {corners[k]}", passing=True)
             except StepError as error:
                 raise CrossingError(str(error)) from error
 
@@ -461,7 +473,7 @@ class PickupDeliveryRoutine:
                 corner = side_route(self.side, AWAY, other_way)[0]
                 cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
                 try:
-                    self._navigate(cx, cy, 0.0, f"crossing {corner}")
+                    self._navigate(cx, cy, 0.0, f"crossing {corner}", passing=True)
                     break
                 except StepError as error:
                     self.services.status(f"{error}; leaving the table another way")

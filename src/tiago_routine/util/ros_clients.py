@@ -5,6 +5,7 @@ tests, which kill the servers) go through these."""
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 
 import rospy
 from actionlib.action_client import CommState
@@ -17,6 +18,8 @@ SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it d
 POLL_S = 0.5  # s between checks while a goal runs (sim s; wall s if sim time stops)
 WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
 RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
+UNTIL_POLL_S = 0.05  # s between looks at a goal's ``until`` condition
+PASSING = "passing"  # run_goal's text for a goal left running once ``until`` held
 
 
 def goal_done(client) -> bool:
@@ -60,20 +63,35 @@ def wait_for_action_server(client, timeout: float) -> bool:
     return True
 
 
-def run_goal(client, goal, timeout: float, server_timeout: float) -> tuple[int, str]:
+def run_goal(
+    client,
+    goal,
+    timeout: float,
+    server_timeout: float,
+    until: Callable[[], bool] | None = None,
+) -> tuple[int, str]:
     """Send ``goal`` through ``client`` (a SimpleActionClient) and wait for its end: the
     final state and status text. Waits first for the server (a respawned one comes back);
     the wait for the result is wall-bounded (sim time can stop) and cancels on time-out; a
     server that goes away mid-goal (its status topic loses its publisher) ends the goal at
-    once instead of after ``timeout``."""
+    once instead of after ``timeout``. With ``until``, returns (ACTIVE, PASSING) as soon as
+    it holds, the goal left running (a waypoint passed: the next goal replaces it)."""
     name = client.action_client.ns
     if not wait_for_action_server(client, server_timeout):
         return GoalStatus.ABORTED, f"no {name} action server within {server_timeout:.0f} s"
     client.send_goal(goal)
+    return wait_goal(client, timeout, until)
+
+
+def wait_goal(client, timeout: float, until: Callable[[], bool] | None = None) -> tuple[int, str]:
+    """``run_goal``'s wait for the goal ``client`` sent last (one left running, say)."""
+    name = client.action_client.ns
     deadline = time.monotonic() + timeout
     lost_since = None
     try:
-        while not wait_for_result(client, POLL_S):
+        while not wait_for_result(client, POLL_S if until is None else UNTIL_POLL_S):
+            if until is not None and until():
+                return GoalStatus.ACTIVE, PASSING
             if rospy.is_shutdown():
                 client.cancel_goal()
                 return GoalStatus.ABORTED, "shutting down"
