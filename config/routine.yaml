@@ -40,6 +40,15 @@ delivery:
     red: [10.587, -0.354]
     green: [11.587, -0.354]
     blue: [12.587, -0.354]
+# After a survey that leaves objects unseen, Node A looks at the table's top with the depth
+# camera: a body with no tag seen on it tells which side to survey next (its nearest).
+survey:
+  band: [0.015, 0.4]  # m above the top
+  body_cell: 0.01  # m: points connected on this grid are one body (objects stand >= 3 cm apart)
+  min_points: 10  # a body has at least these (the triangle at 1.4 m: ~100 at stride 2)
+  explained_radius: 0.03  # m: a body with a point this near a tag seen is that tag's
+  stride: 2  # every 2nd depth pixel each way
+  max_range: 2.5  # m
 tables_detector:
   radius_tolerance: 0.02
   merge_distance: 0.15

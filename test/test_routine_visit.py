@@ -70,6 +70,8 @@ class Lab:
         self.scan_yaws: list[float] = []
         self.clock = 0.0
         self.passing = False
+        self.depth = True
+        self.looks = 0  # calls of unexplained
 
     def navigate(self, x, y, yaw, label, pass_through=False):
         self.clock += 10.0
@@ -165,6 +167,15 @@ class Lab:
             raise StepError(f"{sum(c is not None for c in found.values())} circle(s) of radius")
         return found
 
+    def unexplained(self, tags):
+        """The objects (and obstacles) on the table with no tag near them; all of them, as a
+        depth frame of the whole top would show (``depth`` False: no camera)."""
+        self._stopped()
+        if not self.depth:
+            raise StepError("no /xtion/depth_registered/image_raw within 3.0 s")
+        self.looks += 1
+        return [p for p in self.objects.values() if all(math.dist(p, t) > 0.03 for t in tags)]
+
     def wall_clearance(self, x, y):
         return 10.0
 
@@ -194,17 +205,47 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     assert lab.placed == [(2, "green"), (3, "red"), (1, "blue")]
     assert report.tables_source == "extra part"
     assert [o.pick_attempts for o in report.objects] == [1, 1, 1]
-    # The triangle stands at the south edge: the survey goes clockwise from the north side.
-    looked = [s.split("from the ")[1] for s in lab.statuses if "looking for it" in s]
-    assert looked == ["north side", "east side", "south side"]
+    # The triangle stands at the south edge, its tag unseen from the north side: the depth
+    # camera's body there sends the survey to the south side next.
+    assert looked_from(lab) == ["north side", "south side"]
     # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for the
     # target and what was seen near it (the hexagon and the cube are over 0.7 m away).
-    assert lab.asked[:4] == [(2, 3, 1), (2,), (2,), (2,)]
+    assert lab.asked[:3] == [(2, 3, 1), (2,), (2,)]
     steps = report.steps
     assert steps.index("*P1") < steps.index("*O1") < steps.index("*D1") < steps.index("*P2")
     assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
     assert sum("extra part: looking" in s for s in lab.statuses) == 1
     assert set(report.phases) >= {"navigation", "detection", "pick", "observation", "place"}
+
+
+def looked_from(lab: Lab) -> list[str]:
+    return [s.split("from the ")[1] for s in lab.statuses if "looking for it" in s]
+
+
+def test_a_body_with_no_tag_seen_sends_the_survey_to_its_nearest_side():
+    """The default scene's order: the triangle's tag, unseen from the north side, where the
+    hexagon was found. Back from the blue table (east), the robot surveys the south side
+    first, the nearest to the untagged body the depth camera saw; without a depth frame,
+    clockwise from where it is (east first)."""
+    lab = Lab()
+    run(lab, order=(1, 2, 3))
+    assert looked_from(lab) == ["north side", "south side"]
+    assert lab.looks == 1  # after the north survey only: the south one saw every object
+    assert any("bodies with no tag seen at (7.77, -3.34)" in s for s in lab.statuses)
+    blind = Lab()
+    blind.depth = False
+    report = run(blind, order=(1, 2, 3))
+    assert report.delivered == 3
+    assert looked_from(blind) == ["north side", "east side", "south side"]
+    assert any("no look at the table's top" in s for s in blind.statuses)
+
+
+def test_an_untagged_body_by_the_west_edge_sends_the_survey_round_the_other_way():
+    lab = Lab()
+    lab.objects[2] = (7.45, -3.00)  # by the west edge: clockwise it would be the last side
+    report = run(lab, order=(2, 1, 3))
+    assert report.delivered == 3
+    assert looked_from(lab) == ["north side", "west side"]
 
 
 def test_a_robot_already_within_reach_of_the_object_picks_from_where_it_surveyed():

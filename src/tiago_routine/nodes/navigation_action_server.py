@@ -23,7 +23,7 @@ from tiago_routine.errors import SimRestartedError, TiagoRoutineError
 from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.scan_matcher import ScanMatcher
-from tiago_routine.operations.scan_obstacles import scan_circles
+from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
@@ -50,6 +50,7 @@ class NavigationActionServer:
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.walls: ScanMatcher | None = None
         rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
+        self.scans = ScanStream(self.settings.scans)
         self.move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
         self.server = actionlib.SimpleActionServer(
             "/navigation", NavigationAction, execute_cb=self.execute, auto_start=False
@@ -153,7 +154,7 @@ class NavigationActionServer:
         """ObstaclesDetector: circles over ``scans`` scans, merged."""
         if self.walls is None:
             raise RuntimeError("no map received on /map")
-        return scan_circles(self.tf_buffer, self.walls.distance, self.settings)
+        return scan_circles(self.tf_buffer, self.walls.distance, self.settings, self.scans)
 
 
 def main() -> None:

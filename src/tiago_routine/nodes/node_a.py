@@ -25,7 +25,7 @@ import rospy
 import tf2_ros
 import yaml
 from actionlib_msgs.msg import GoalStatus
-from geometry_msgs.msg import Point, Pose, Quaternion
+from geometry_msgs.msg import Point, PointStamped, Pose, Quaternion
 from nav_msgs.msg import OccupancyGrid
 from std_msgs.msg import String
 
@@ -43,6 +43,7 @@ from tiago_routine.operations.delivery_tables_detector import (
     DeliveryTablesDetector,
     TablesSettings,
 )
+from tiago_routine.operations.depth_camera import DepthCamera
 from tiago_routine.operations.human_order import ask_valid_order
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.pickup_delivery_routine import (
@@ -52,7 +53,8 @@ from tiago_routine.operations.pickup_delivery_routine import (
     StepError,
 )
 from tiago_routine.operations.scan_matcher import ScanMatcher
-from tiago_routine.operations.scan_obstacles import scan_circles
+from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
+from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import DetectedObjects, Objs
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
@@ -132,6 +134,7 @@ class RosServices:
             raise StartError(f"no /map within {start} s (map_server down?)") from error
         self.walls = ScanMatcher(grid_from_message(grid))
         self.obstacle_settings = ObstaclesSettings.from_config(load_navigation_config())
+        self.scans = ScanStream(self.obstacle_settings.scans)
         try:
             head = TiagoHeadController(self.tf, server_timeout=start)
         except TiagoRoutineError as error:
@@ -142,6 +145,15 @@ class RosServices:
         )
         colours = sorted({s.colour for s in self.catalog.specs if s.is_pickable})
         self.tables = DeliveryTablesDetector(head, self.tf, tables, colours, self._turn_to)
+        self.head = head
+        self.camera = DepthCamera(self.tf)
+        self.survey = SurveySettings.from_config(config["survey"])
+        table = config["pick_table"]
+        self.pick_table = (
+            (float(table["centre"][0]), float(table["centre"][1])),
+            float(room["pick_table"]["top_size"][0]) / 2,
+            float(room["pick_table"]["top_surface_z"]),
+        )
 
     @staticmethod
     def _action(name: str, kind, timeout: float):
@@ -204,7 +216,7 @@ class RosServices:
     def scan_circles(self):
         self._arrive()
         try:
-            return scan_circles(self.tf, self.walls.distance, self.obstacle_settings)
+            return scan_circles(self.tf, self.walls.distance, self.obstacle_settings, self.scans)
         except RuntimeError as error:
             raise StepError(f"obstacles detector: {error}") from error
 
@@ -282,6 +294,20 @@ class RosServices:
             return self.tables.detect(circles)
         except TiagoRoutineError as error:
             raise StepError(str(error)) from error
+
+    def unexplained(self, tags):
+        """The head at the pick-up table's centre, one depth frame: its bodies (table_survey)."""
+        self._arrive()
+        (x, y), half, top = self.pick_table
+        centre = PointStamped()
+        centre.header.frame_id, centre.header.stamp = MAP_FRAME, rospy.Time(0)
+        centre.point = Point(x, y, top)
+        try:
+            self.head.look_at(centre)
+            points = self.camera.points(MAP_FRAME, self.survey.stride, self.survey.max_range)
+        except TiagoRoutineError as error:
+            raise StepError(str(error)) from error
+        return unexplained_bodies(points, (x, y), half, top, tags, self.survey)
 
     def _run(self, client, goal, timeout: float, until=None) -> tuple[int, str]:
         return run_goal(client, goal, timeout, float(self.timeouts["start"]), until)

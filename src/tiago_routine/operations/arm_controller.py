@@ -14,25 +14,22 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
-from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
+from sensor_msgs.msg import JointState, LaserScan
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
+from tiago_routine.operations.depth_camera import DepthCamera, DepthCameraError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
-from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
 from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s
 STATE_TIMEOUT = 2.0  # wall s for a fresh /joint_states or /scan
 HEADING_TIMEOUT = 0.5  # wall s for map -> base (localization's)
-DEPTH_TIMEOUT = 3.0  # wall s for a depth frame (rendered only while someone subscribes)
-DEPTH_TOPIC = "/xtion/depth_registered/image_raw"
-DEPTH_INFO_TOPIC = "/xtion/depth_registered/camera_info"
 
 
 class ArmControllerError(TiagoRoutineError):
@@ -80,8 +77,7 @@ class ArmController:
         self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
         rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
-        self._camera_info: CameraInfo | None = None
-        rospy.Subscriber(DEPTH_INFO_TOPIC, CameraInfo, self._on_camera_info, queue_size=1)
+        self._camera = DepthCamera(self.tf_buffer)
 
     def set_preempt_check(self, check) -> None:
         self._preempt = check
@@ -98,9 +94,6 @@ class ArmController:
     def _on_scan(self, message: LaserScan) -> None:
         self._scan = message
         self._scan_event.set()
-
-    def _on_camera_info(self, message: CameraInfo) -> None:
-        self._camera_info = message
 
     def joint_positions(self, names) -> np.ndarray:
         self._state_event.clear()
@@ -140,27 +133,11 @@ class ArmController:
             return None
 
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
-        """A fresh depth frame's points in the base frame (subscribed only for the wait: the
-        camera renders only what someone listens to)."""
-        if self._camera_info is None:
-            raise ArmControllerError(f"no {DEPTH_INFO_TOPIC}")
+        """A fresh depth frame's points in the base frame."""
         try:
-            image = rospy.wait_for_message(DEPTH_TOPIC, Image, DEPTH_TIMEOUT)
-        except rospy.ROSException as error:
-            raise ArmControllerError(f"no {DEPTH_TOPIC} within {DEPTH_TIMEOUT} s") from error
-        if image.encoding != "32FC1":
-            raise ArmControllerError(f"{DEPTH_TOPIC} is {image.encoding}, not 32FC1")
-        try:
-            transform = lookup(
-                self.tf_buffer, self.base_frame, image.header.frame_id, image.header.stamp, 1.0
-            ).transform
-        except TF_ERRORS as error:
-            raise ArmControllerError(
-                f"no {self.base_frame} -> {image.header.frame_id}: {error}"
-            ) from error
-        depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
-        points = depth_points(depth, np.reshape(self._camera_info.K, (3, 3)), stride, max_range)
-        return transform_points3d(transform, points)
+            return self._camera.points(self.base_frame, stride, max_range)
+        except DepthCameraError as error:
+            raise ArmControllerError(str(error)) from error
 
     # --- controllers -------------------------------------------------------------------------
     def _send(self, controller: str, names, times, positions, velocities) -> None:

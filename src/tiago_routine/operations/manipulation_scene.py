@@ -224,6 +224,17 @@ def laser_obstacles(
     ]
 
 
+def label_bodies(xy: np.ndarray, cell: float) -> np.ndarray:
+    """A body label for each of the (N, 2) points: those connected on a ``cell`` grid (its
+    eight neighbours) are one body."""
+    grid = np.floor(np.asarray(xy, float) / cell).astype(int)
+    grid -= grid.min(axis=0)
+    occupied = np.zeros(grid.max(axis=0) + 1, bool)
+    occupied[grid[:, 0], grid[:, 1]] = True
+    bodies, _ = ndimage.label(occupied, structure=np.ones((3, 3)))
+    return bodies[grid[:, 0], grid[:, 1]]
+
+
 def depth_occupancy(
     points: np.ndarray,
     table: CollisionObject,
@@ -250,12 +261,7 @@ def depth_occupancy(
     points = points[keep]
     if not len(points):
         return []
-    grid = np.floor(points[:, :2] / settings.depth_body_cell).astype(int)
-    grid -= grid.min(axis=0)
-    occupied = np.zeros(grid.max(axis=0) + 1, bool)
-    occupied[grid[:, 0], grid[:, 1]] = True
-    bodies, _ = ndimage.label(occupied, structure=np.ones((3, 3)))
-    body = bodies[grid[:, 0], grid[:, 1]]
+    body = label_bodies(points[:, :2], settings.depth_body_cell)
     explained = np.zeros(len(points), bool)
     for obj in detected:
         explained |= obj.padded(settings.depth_clearance).contains(points)

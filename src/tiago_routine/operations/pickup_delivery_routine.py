@@ -35,6 +35,7 @@ from tiago_routine.operations.approach_poses import (
     PickTable,
     corner_pose,
     delivery_approaches,
+    nearest_side,
     pick_approach,
     pick_approaches,
     pick_sides,
@@ -79,6 +80,9 @@ class RoutineServices(Protocol):
     def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None: ...
     def place(self, target: int) -> None: ...
     def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
+    # the bodies the depth camera sees on the pick-up table's top with none of these tags
+    # (map x, y) on them; raises StepError
+    def unexplained(self, tags: list[tuple[float, float]]) -> list[tuple[float, float]]: ...
     def wall_clearance(self, x: float, y: float) -> float: ...
     def status(self, text: str) -> None: ...
     def sim_time(self) -> float: ...
@@ -209,6 +213,8 @@ class PickupDeliveryRoutine:
         self.clock = clock
         self.side = ""  # the pick-up table's side the robot is at ("" before the table)
         self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
+        self.surveyed: set[str] = set()  # the pick-up table's sides surveyed from
+        self.untagged: list[tuple[float, float]] = []  # bodies on the table with no tag seen
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, tuple[float, float]] = {}
@@ -343,13 +349,14 @@ class PickupDeliveryRoutine:
         )
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
-        """Survey the table's sides (the current one first, then clockwise round it: one
-        corner between each) until ``target``'s tag has been seen."""
-        start = SIDES.index(self.side or self.config.first_side)
-        for k in range(len(SIDES)):
-            if target in self.seen:
-                return
-            side = SIDES[(start + k) % 4]
+        """Survey the table's sides, each once, the next chosen by ``_survey_order`` after
+        each look, until ``target``'s tag has been seen."""
+        tried: set[str] = set()
+        while target not in self.seen:
+            side = next((s for s in self._survey_order() if s not in tried), None)
+            if side is None:
+                raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
+            tried.add(side)
             table = self.config.table
             view = pick_approach(table, table.x, table.y, self.services.wall_clearance, side)
             self.services.status(f"{entry.name}: looking for it from the {side} side")
@@ -360,9 +367,34 @@ class PickupDeliveryRoutine:
                 continue
             with self._phase("detection"):  # Node B sweeps for the objects still unseen
                 detections = self.services.detect(self._unseen())
-            self._remember(detections)
-        if target not in self.seen:
-            raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
+                self._remember(detections)
+                self.surveyed.add(side)
+                self.untagged = self._untagged() if self._unseen() else []
+
+    def _untagged(self) -> list[tuple[float, float]]:
+        """Where on the table the objects still unseen may stand: the bodies the depth
+        camera sees with no tag seen on them (none when it cannot tell: the survey goes on
+        round the table)."""
+        try:
+            bodies = self.services.unexplained(list(self.seen.values()))
+        except StepError as error:
+            self.services.status(f"no look at the table's top ({error}); surveying round it")
+            return []
+        if bodies:
+            where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in bodies)
+            self.services.status(f"bodies with no tag seen at {where}")
+        return bodies
+
+    def _survey_order(self) -> list[str]:
+        """The sides clockwise from the current one (one corner between each): first those
+        not surveyed yet, the sides nearest a body with no tag seen (``untagged``) before
+        the others (pickable objects stand within reach of their nearest edge, and the
+        triangle's sloped tag faces it); then the surveyed ones again (a picked object may
+        have hidden a tag)."""
+        start = SIDES.index(self.side or self.config.first_side)
+        clockwise = [SIDES[(start + k) % len(SIDES)] for k in range(len(SIDES))]
+        hinted = {nearest_side(self.config.table, x, y) for x, y in self.untagged}
+        return sorted(clockwise, key=lambda side: (side in self.surveyed, side not in hinted))
 
     def _neighbourhood(self, target: int) -> tuple[int, ...]:
         """The target and the tags seen within ``pick_view_radius`` of it: Node B sweeps the

@@ -5,6 +5,7 @@ after each goal and by Node A's DeliveryTablesDetector."""
 from __future__ import annotations
 
 import threading
+from collections import deque
 
 import numpy as np
 import rospy
@@ -19,11 +20,41 @@ MAP_FRAME = "map"
 SCAN_TIMEOUT = 5.0  # s (wall) per scan
 
 
-def scan_circles(tf_buffer, wall_distance, settings: ObstaclesSettings) -> list[Circle]:
-    """The movable obstacles in ``settings.scans`` scans (map frame), merged; the robot stands
-    still. Raises RuntimeError naming the missing scan or transform."""
+class ScanStream:
+    """``/scan`` through one subscription for the node's life: a wait for fresh scans pays no
+    connection (a subscription per detection paid it after every navigation goal)."""
+
+    def __init__(self, keep: int) -> None:
+        self._scans: deque[LaserScan] = deque(maxlen=keep)
+        self._arrived = threading.Condition()
+        self._subscriber = rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+
+    def _on_scan(self, scan: LaserScan) -> None:
+        with self._arrived:
+            if self._scans and scan.header.stamp < self._scans[-1].header.stamp:
+                self._scans.clear()  # sim time moved back (a restart): the rest are stale
+            self._scans.append(scan)
+            self._arrived.notify_all()
+
+    def next_scans(self, count: int, since: rospy.Time) -> list[LaserScan]:
+        """The first ``count`` scans stamped at ``since`` or later (at most ``keep``);
+        SCAN_TIMEOUT wall s for each. Raises RuntimeError without them."""
+        with self._arrived:
+            while True:
+                fresh = [scan for scan in self._scans if scan.header.stamp >= since]
+                if len(fresh) >= count:
+                    return fresh[:count]
+                if not self._arrived.wait(SCAN_TIMEOUT):
+                    raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s")
+
+
+def scan_circles(
+    tf_buffer, wall_distance, settings: ObstaclesSettings, stream: ScanStream
+) -> list[Circle]:
+    """The movable obstacles in the next ``settings.scans`` scans (map frame), merged; the
+    robot stands still. Raises RuntimeError naming the missing scan or transform."""
     per_scan = []
-    for scan in _next_scans(settings.scans):
+    for scan in stream.next_scans(settings.scans, rospy.Time.now()):
         try:
             # The robot stands still: the latest transform is the scan's.
             laser = from_transform(
@@ -38,24 +69,3 @@ def scan_circles(tf_buffer, wall_distance, settings: ObstaclesSettings) -> list[
         )
         per_scan.append(circles_in_scan(points, wall_distance, settings))
     return merge(per_scan)
-
-
-def _next_scans(count: int) -> list[LaserScan]:
-    """The next ``count`` scans, through one subscription (a wait_for_message per scan paid
-    the connection each time: 0.5-1 s a goal); SCAN_TIMEOUT wall s for each."""
-    scans: list[LaserScan] = []
-    arrived = threading.Event()
-
-    def on_scan(scan: LaserScan) -> None:
-        scans.append(scan)
-        arrived.set()
-
-    subscriber = rospy.Subscriber("/scan", LaserScan, on_scan, queue_size=count)
-    try:
-        while len(scans) < count:
-            if not arrived.wait(SCAN_TIMEOUT):
-                raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s")
-            arrived.clear()
-    finally:
-        subscriber.unregister()
-    return scans[:count]

@@ -1,0 +1,52 @@
+"""The head camera's depth frames as points in a tf frame, over ROS: Node C's planning scene
+and Node A's survey of the pick-up table read it. A frame is waited for (bounded) with the
+topic subscribed only for the wait: the bridge renders only what someone listens to."""
+
+from __future__ import annotations
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import CameraInfo, Image
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
+
+DEPTH_TIMEOUT = 3.0  # wall s for a depth frame
+DEPTH_TOPIC = "/xtion/depth_registered/image_raw"
+DEPTH_INFO_TOPIC = "/xtion/depth_registered/camera_info"
+
+
+class DepthCameraError(TiagoRoutineError):
+    """No depth frame, no camera_info, or no transform at the frame's stamp."""
+
+
+class DepthCamera:
+    def __init__(self, tf_buffer) -> None:
+        self.tf_buffer = tf_buffer
+        self._info: CameraInfo | None = None
+        rospy.Subscriber(DEPTH_INFO_TOPIC, CameraInfo, self._on_info, queue_size=1)
+
+    def _on_info(self, message: CameraInfo) -> None:
+        self._info = message
+
+    def points(self, frame: str, stride: int, max_range: float) -> np.ndarray:
+        """A fresh frame's points (every ``stride``-th pixel, nearer than ``max_range``) in
+        ``frame``, through tf at the frame's stamp."""
+        if self._info is None:
+            raise DepthCameraError(f"no {DEPTH_INFO_TOPIC}")
+        try:
+            image = rospy.wait_for_message(DEPTH_TOPIC, Image, DEPTH_TIMEOUT)
+        except rospy.ROSException as error:
+            raise DepthCameraError(f"no {DEPTH_TOPIC} within {DEPTH_TIMEOUT} s") from error
+        if image.encoding != "32FC1":
+            raise DepthCameraError(f"{DEPTH_TOPIC} is {image.encoding}, not 32FC1")
+        try:
+            transform = lookup(
+                self.tf_buffer, frame, image.header.frame_id, image.header.stamp, 1.0
+            ).transform
+        except TF_ERRORS as error:
+            raise DepthCameraError(f"no {frame} -> {image.header.frame_id}: {error}") from error
+        depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
+        camera = np.reshape(self._info.K, (3, 3))
+        return transform_points3d(transform, depth_points(depth, camera, stride, max_range))
