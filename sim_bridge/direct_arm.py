@@ -45,6 +45,7 @@ class DirectArm:
         self.camera = camera
         self.attached: list[str] = []
         self._gripper = None  # the last gripper trajectory's handle
+        self._running = None  # execute's handles and time limit, until waited for
 
     def joint_positions(self, names) -> np.ndarray:
         joint_names, positions, _, _ = self.sim.joint_state()
@@ -58,7 +59,9 @@ class DirectArm:
             if not h.done.is_set() or not h.outcome.ok:
                 raise DirectArmError(f"trajectory failed: {h.outcome}")
 
-    def execute(self, joints, trajectory: TimedTrajectory) -> None:
+    def execute(self, joints, trajectory: TimedTrajectory, wait: bool = True) -> None:
+        """The controllers start; the simulation runs in the waits (this one's, with
+        ``wait``, or ``wait_execution``)."""
         handles = []
         for controller, names in CONTROLLERS.items():
             index = [joints.index(n) for n in names]
@@ -75,7 +78,15 @@ class DirectArm:
             if not hasattr(handle, "done"):
                 raise DirectArmError(f"{controller} refused the trajectory: {handle.message}")
             handles.append(handle)
-        self._wait(handles, trajectory.duration + 3.0)
+        self._running = (handles, trajectory.duration + 3.0)
+        if wait:
+            self.wait_execution()
+
+    def wait_execution(self) -> None:
+        if self._running is not None:
+            handles, limit = self._running
+            self._running = None
+            self._wait(handles, limit)
 
     def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
         self._gripper = self.sim.start_trajectory(

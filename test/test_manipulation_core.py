@@ -659,11 +659,11 @@ def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simu
             super().__init__(sim)
             self.stall, self.count = stall, 0
 
-        def execute(self, joints, trajectory) -> None:
+        def execute(self, joints, trajectory, wait=True) -> None:
             self.count += 1
             if self.count - 1 == self.stall:
                 raise DirectArmError("arm_5_joint stalled")
-            super().execute(joints, trajectory)
+            super().execute(joints, trajectory, wait)
 
     sim = simulation
     config = ManipulationConfig.from_config(
@@ -705,7 +705,7 @@ def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_cam
     class DyingArm(DirectArm):
         """Runs the ``die_at``-th trajectory (from 0) for ``fraction`` of its time, then dies."""
 
-        def execute(self, joints, trajectory) -> None:
+        def execute(self, joints, trajectory, wait=True) -> None:
             if self.count == die_at:
                 cut = max(2, int(len(trajectory.times) * fraction))
                 velocities = trajectory.velocities[:cut].copy()
@@ -716,7 +716,7 @@ def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_cam
                 super().execute(joints, part)
                 raise Killed
             self.count += 1
-            super().execute(joints, trajectory)
+            super().execute(joints, trajectory, wait)
 
     sim = simulation
     config = ManipulationConfig.from_config(

@@ -33,6 +33,7 @@ from tiago_routine.operations.delivery_tables_detector import (
     colour_fractions,
     project,
     table_candidates,
+    tell_colours,
 )
 from tiago_routine.operations.pickup_delivery_routine import RoutineConfig, build_tree
 from tiago_routine.util.circle import Circle
@@ -191,3 +192,27 @@ def test_one_to_one_assignment_with_an_extra_and_a_missing_circle():
         assign_colours(scores[:2], COLOURS, 0.5)
     with pytest.raises(DeliveryTablesError, match="unsure of the colours: green"):
         assign_colours(scores[:3], COLOURS, 0.5)
+
+
+def test_the_colours_told_by_the_tables_in_view_leave_a_circle_behind_unlooked_at():
+    """Observation CI log: a cone behind the robot fitted at r 0.230 joined the candidates;
+    facing it (turn, two looks, turn back) cost 8 s though the three in view were sure."""
+    circles = [Circle(10.59, -0.35, 0.21), Circle(11.59, -0.35, 0.21), Circle(12.59, -0.35, 0.21)]
+    circles.append(Circle(11.82, -3.12, 0.23))
+    offsets = [0.6, 0.1, -0.4, -1.94]  # the cone beyond the head's reach (1.1)
+    paint = {10.59: "red", 11.59: "green", 12.59: "blue"}
+    looked = []
+
+    def look(circle):
+        looked.append(circle.x)
+        return {c: float(paint.get(circle.x) == c) for c in COLOURS}
+
+    assignment = tell_colours(circles, offsets, look, COLOURS, 0.5, 1.1)
+    assert {c: circles[i].x for c, i in assignment.items()} == {v: k for k, v in paint.items()}
+    assert looked == [12.59, 11.59, 10.59]  # in bearing order; the cone never
+    # One in view unsure (a bad image): the circle behind is looked at too, then it raises.
+    paint[11.59] = "none"
+    looked.clear()
+    with pytest.raises(DeliveryTablesError, match="unsure"):
+        tell_colours(circles, offsets, look, COLOURS, 0.5, 1.1)
+    assert looked == [12.59, 11.59, 10.59, 11.82]

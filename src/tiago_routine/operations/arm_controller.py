@@ -73,6 +73,7 @@ class ArmController:
         self._scan: LaserScan | None = None
         self._scan_event = threading.Event()
         self._preempt = lambda: False
+        self._running = None  # (controllers, duration, joints, last point) of execute's
         self.tf_buffer = tf2_ros.Buffer()
         self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
@@ -171,9 +172,10 @@ class ArmController:
                 reason = result.error_string if result else client.get_goal_status_text()
                 raise ArmControllerError(f"{name} failed: {reason}")
 
-    def execute(self, joints, trajectory: TimedTrajectory) -> None:
-        """Run ``trajectory`` on the controllers that own ``joints`` together, then check
-        that every joint is within ``joint_tolerance`` of the last point."""
+    def execute(self, joints, trajectory: TimedTrajectory, wait: bool = True) -> None:
+        """Run ``trajectory`` on the controllers that own ``joints`` together, then (now, or
+        in ``wait_execution`` without ``wait``) check that every joint is within
+        ``joint_tolerance`` of the last point."""
         joints = tuple(joints)
         used = []
         for name, owned in self.controllers.items():
@@ -190,9 +192,20 @@ class ArmController:
                 trajectory.velocities[1:, index],
             )
             used.append(name)
-        self._wait(used, trajectory.duration)
+        self._running = (used, trajectory.duration, joints, trajectory.positions[-1])
+        if wait:
+            self.wait_execution()
+
+    def wait_execution(self) -> None:
+        """Until the trajectory ``execute`` left running has ended (at most its duration and
+        the goal time margin from now), and the arm is where it ends."""
+        if self._running is None:
+            return
+        used, duration, joints, end = self._running
+        self._running = None
+        self._wait(used, duration)
         reached = self.joint_positions(joints)
-        error = np.abs(reached - trajectory.positions[-1])
+        error = np.abs(reached - end)
         if np.any(error > self.joint_tolerance):
             worst = int(np.argmax(error))
             raise ArmControllerError(

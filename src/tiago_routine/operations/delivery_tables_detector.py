@@ -155,6 +155,38 @@ def assign_colours(
     return assignment
 
 
+def tell_colours(
+    candidates: list[Circle],
+    offsets: list[float],
+    look: Callable[[Circle], dict[str, float]],
+    colours: list[str],
+    min_fraction: float,
+    max_bearing: float,
+) -> dict[str, int]:
+    """Each colour's candidate (index), looking (``look``: its colour fractions) at those
+    within the head's reach first (``offsets``: bearing off the robot's heading; beyond
+    ``max_bearing`` the base must turn) and stopping once the colours are told one-to-one:
+    an extra circle (a cone behind) is then not faced at all. Raises DeliveryTablesError
+    when every candidate has been looked at and they still are not."""
+    order = sorted(
+        range(len(candidates)), key=lambda i: (abs(offsets[i]) > max_bearing, offsets[i])
+    )
+    scores: dict[int, dict[str, float]] = {}
+    for index in order:
+        scores[index] = look(candidates[index])
+        if len(scores) < len(colours):
+            continue
+        looked = list(scores)
+        try:
+            assignment = assign_colours([scores[i] for i in looked], colours, min_fraction)
+        except DeliveryTablesError:
+            if len(scores) == len(candidates):
+                raise
+            continue
+        return {colour: looked[row] for colour, row in assignment.items()}
+    return assign_colours([], colours, min_fraction)  # fewer candidates than colours: raises
+
+
 class DeliveryTablesDetector:
     """Colours of laser-found tables: points the head at each and classifies what it sees.
     A table behind the robot (beyond the head's pan) is faced first with ``turn_to(yaw)``
@@ -183,25 +215,28 @@ class DeliveryTablesDetector:
                 f"{[(round(c.x, 2), round(c.y, 2), round(c.radius, 3)) for c in circles]}; "
                 f"{len(self.colours)} delivery tables needed"
             )
-        scores = [self._look(candidate) for candidate in candidates]
-        for index, candidate in enumerate(candidates):
-            rospy.loginfo(
-                "delivery tables: (%.2f, %.2f) r %.3f: %s", candidate.x, candidate.y,
-                candidate.radius, {c: round(f, 2) for c, f in scores[index].items()},
-            )  # fmt: skip
-        assignment = assign_colours(scores, self.colours, self.settings.min_fraction)
+        x, y, yaw = self._robot()
+        offsets = [math.remainder(math.atan2(c.y - y, c.x - x) - yaw, math.tau) for c in candidates]
+        assignment = tell_colours(
+            candidates, offsets, self._look, self.colours, self.settings.min_fraction,
+            self.settings.max_bearing,
+        )  # fmt: skip
         return {colour: candidates[index] for colour, index in assignment.items()}
 
-    def _look(self, table: Circle) -> dict[str, float]:
-        """The colour fractions at the table's axis, best of ``looks`` images."""
-        best = dict.fromkeys(self.colours, 0.0)
-        middle = float(np.mean(self.settings.sample_heights))
+    def _robot(self) -> tuple[float, float, float]:
         try:
-            x, y, yaw = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
+            return from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
         except TF_ERRORS as error:
             raise DeliveryTablesError(
                 f"no transform {MAP_FRAME} -> {BASE_FRAME}: {error}"
             ) from error
+
+    def _look(self, table: Circle) -> dict[str, float]:
+        """The colour fractions at the table's axis, best of ``looks`` images (the base
+        turned to face it first when it is beyond the head's reach)."""
+        best = dict.fromkeys(self.colours, 0.0)
+        middle = float(np.mean(self.settings.sample_heights))
+        x, y, yaw = self._robot()
         bearing = math.atan2(table.y - y, table.x - x)
         if abs(math.remainder(bearing - yaw, math.tau)) > self.settings.max_bearing:
             self.turn_to(bearing)
@@ -231,6 +266,10 @@ class DeliveryTablesDetector:
                 best = fractions
             if max(best.values()) >= self.settings.min_fraction:
                 break
+        rospy.loginfo(
+            "delivery tables: (%.2f, %.2f) r %.3f: %s", table.x, table.y, table.radius,
+            {c: round(f, 2) for c, f in best.items()},
+        )  # fmt: skip
         return best
 
     def _fresh_image(self) -> tuple[Image, CameraInfo]:

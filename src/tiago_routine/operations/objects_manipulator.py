@@ -81,11 +81,18 @@ class ArmInterface(Protocol):
     """What the manipulator needs from the robot (ROS or a bare simulator)."""
 
     def joint_positions(self, names: tuple[str, ...]) -> np.ndarray: ...
-    def execute(self, joints: tuple[str, ...], trajectory: TimedTrajectory) -> None: ...
-    def move_gripper(self, position: float) -> np.ndarray: ...
+    # without wait: running until wait_execution (which raises what execute would have)
+    def execute(
+        self, joints: tuple[str, ...], trajectory: TimedTrajectory, wait: bool = True
+    ) -> None: ...
+    def wait_execution(self) -> None: ...
+    # the fingers' positions when waited for, None without wait (until wait_gripper)
+    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None: ...
+    def wait_gripper(self) -> np.ndarray: ...
     def attach(self, object_name: str) -> None: ...
     def detach(self, object_name: str) -> None: ...
     def scan_points(self) -> np.ndarray: ...
+    def heading_in(self, frame: str) -> float | None: ...
     def depth_points(self, stride: int, max_range: float) -> np.ndarray: ...
     def preempted(self) -> bool: ...
 
@@ -272,6 +279,8 @@ class ObjectsManipulator:
         self.on_held = on_held
         self._route: list[Motion] = []
         self.on_route = on_route
+        self._running: Motion | None = None  # a motion _run left running
+        self._opened = config.gripper_open  # the opening a pick's first motion opened to
         self.figures = Figures()
         bare = self._arm_model(PlanningScene(), config.gripper_open)
         self.fingers = _finger_geometry(bare, config.home)
@@ -398,9 +407,10 @@ class ObjectsManipulator:
         if self.arm.preempted():
             raise Preempted("preempted by the client")
 
-    def _run(self, motion: Motion, record: bool = True) -> None:
+    def _run(self, motion: Motion, record: bool = True, wait: bool = True) -> None:
         """Time and execute ``motion``; with ``record`` it joins the route first (a Node C
-        killed during it finds the way back), and an arm home ends the route."""
+        killed during it finds the way back), and an arm home ends the route. Without
+        ``wait`` it runs on until ``_finish``."""
         self._check_preempt()
         self.feedback(motion.status)
         trajectory = time_parameterize(
@@ -414,13 +424,28 @@ class ObjectsManipulator:
             return  # already there (controllers refuse a trajectory without points)
         if record:
             self.route = [*self.route, motion]
+        self.figures.arm_time += trajectory.duration
+        self._running = motion
         try:
-            self.arm.execute(self.config.joints, trajectory)
+            self.arm.execute(self.config.joints, trajectory, wait=False)
         except Preempted:
             raise
         except TiagoRoutineError as error:
             raise ManipulationError(f"{motion.status}: {error}") from error
-        self.figures.arm_time += trajectory.duration
+        if wait:
+            self._finish()
+
+    def _finish(self) -> None:
+        """Until the motion ``_run`` left running has ended (a preemption stops it)."""
+        motion, self._running = self._running, None
+        if motion is None:
+            return
+        try:
+            self.arm.wait_execution()
+        except Preempted:
+            raise
+        except TiagoRoutineError as error:
+            raise ManipulationError(f"{motion.status}: {error}") from error
         if np.abs(motion.waypoints[-1] - self.config.home).max() <= HOME_TOLERANCE:
             self.route = []
 
@@ -470,18 +495,37 @@ class ObjectsManipulator:
             scene.add(obj)
         start = self._current()
         reasons = []
-        for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
-            self._check_preempt()
-            try:
-                motions = self._plan_pick(scene, spec, grasp, start)
-            except (IkError, MotionPlanningError) as error:
-                reasons.append(f"{grasp.name}: {error}")
-                continue
-            self.figures.grasp = grasp.name
-            return self._execute_pick(spec, grasp, motions)
+        first: Motion | None = None  # to the safe pose: it runs while the rest is planned
+        try:
+            for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
+                self._check_preempt()
+                try:
+                    if first is None:
+                        first = self._plan_to_safe(scene, grasp, start)
+                        self._open_gripper(grasp)
+                        self._run(first, wait=False)
+                    motions = self._plan_pick(scene, spec, grasp, first.waypoints[-1], start)
+                except (IkError, MotionPlanningError) as error:
+                    reasons.append(f"{grasp.name}: {error}")
+                    continue
+                self.figures.grasp = grasp.name
+                return self._execute_pick(spec, grasp, [first, *motions])
+        except BaseException:
+            self._stop_running()
+            raise
+        if first is not None:  # back from the safe pose, where no grasp could be planned from
+            self._execute_pick(spec, None, [first])
         raise ManipulationError(
             f"no grasp of {spec.name} can be planned: " + " | ".join(reasons[:4])
         )
+
+    def _stop_running(self) -> None:
+        """After a failure elsewhere: the motion left running ends (or stops, preempted)
+        before the error goes on; its own failure is only reported."""
+        try:
+            self._finish()
+        except TiagoRoutineError as error:
+            self.feedback(f"stopping the arm: {error}")
 
     def _unexplained(
         self, scene: PlanningScene, detections: list[Detection]
@@ -501,18 +545,24 @@ class ObjectsManipulator:
             self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
         return boxes
 
-    def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, start):
+    def _plan_to_safe(self, scene: PlanningScene, grasp: Grasp, start) -> Motion:
+        """The pick's first motion, with the fingers at ``grasp``'s opening."""
+        planner = self._planner(scene, self._opening(grasp))
+        safe = self._safe(planner, self.config.safe_pick, [start, self.config.home])
+        return self._plan(planner, start, safe, "moving to the safe pose")
+
+    def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, safe, start):
+        """The motions after the safe pose ``safe``: above the object, the approach, the
+        lift, back to the safe pose and home."""
         c = self.config
         name = object_name(spec)
         opening = self._opening(grasp)
         open_planner = self._planner(scene, opening)
-        safe = self._safe(open_planner, c.safe_pick, [start, c.home])
         pre = self._ik(open_planner, grasp.pre_grasp, [safe, start])
         free_scene = PlanningScene(dict(scene.objects))
         free_scene.remove(name)
         free = self._planner(free_scene, opening)
         motions = [
-            self._plan(open_planner, start, safe, "moving to the safe pose"),
             self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
         ]
         approach = self._line(free, pre, grasp.tool, "approaching", frozenset())
@@ -542,37 +592,47 @@ class ObjectsManipulator:
         """Fingers open just wider than the object (less to hit among its neighbours)."""
         return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
 
-    def _execute_pick(self, spec: ObjectSpec, grasp: Grasp, motions: list[Motion]) -> Held:
-        """Run the pick's motions; a failure backs the arm out the way it came (a stalled wrist
-        or a missed grasp must not leave the arm down among the objects, in the camera's view,
-        for the next detection), carrying a held object back down to where it was grasped and
-        letting go of it there (released where the arm stopped, it fell off the table)."""
+    def _open_gripper(self, grasp: Grasp) -> None:
+        """To ``grasp``'s opening: fingers that only open towards it stay inside the model
+        the first motion was planned with, so they open on the way (``wait_gripper`` after
+        it, ~2 s saved); wider ones close to it first."""
+        c = self.config
+        self._opened = self._opening(grasp)
+        self.feedback("opening the gripper")
+        fingers = self.arm.joint_positions(c.finger_joints)
+        self.arm.move_gripper(self._opened, wait=not np.all(fingers <= self._opened + FINGER_SLACK))
+
+    def _execute_pick(self, spec: ObjectSpec, grasp: Grasp | None, motions: list[Motion]):
+        """Run the pick's motions (the first already running); a failure backs the arm out
+        the way it came (a stalled wrist or a missed grasp must not leave the arm down among
+        the objects, in the camera's view, for the next detection), carrying a held object
+        back down to where it was grasped and letting go of it there (released where the arm
+        stopped, it fell off the table). Without a grasp: only back from the first motion."""
         executed: list[Motion] = []
         try:
-            return self._pick_motions(spec, grasp, motions, executed)
+            executed.append(motions[0])
+            self._finish()
+            self.arm.wait_gripper()
+            if grasp is not None:
+                return self._pick_motions(spec, grasp, motions, executed)
         except ManipulationError:
             try:
                 self._retreat(executed)
             finally:
                 self.release_held()
             raise
+        self._retreat(executed)
+        return None
 
     def _pick_motions(self, spec, grasp: Grasp, motions: list[Motion], executed: list) -> Held:
         c = self.config
         name = object_name(spec)
         opening = self._opening(grasp)
-        self.feedback("opening the gripper")
-        # Fingers that only open towards the width the first motion was planned with stay
-        # inside its model: they open on the way (~2 s); wider ones close to it first.
-        on_the_way = bool(
-            np.all(self.arm.joint_positions(c.finger_joints) <= opening + FINGER_SLACK)
-        )
-        self.arm.move_gripper(opening, wait=not on_the_way)
-        for index, motion in enumerate(motions[:GRASP_AFTER]):
+        if opening != self._opened:  # another grasp's than the one the first motion opened to
+            self.arm.move_gripper(opening)
+        for motion in motions[1:GRASP_AFTER]:
             executed.append(motion)
             self._run(motion)
-            if index == 0 and on_the_way:
-                self.arm.wait_gripper()
         self._check_preempt()
         self.feedback("grasping")
         fingers = self.arm.move_gripper(c.gripper_closed)
@@ -645,7 +705,6 @@ class ObjectsManipulator:
             raise ManipulationError("nothing is held: pick an object first")
         c = self.config
         spec = self.held.spec
-        name = object_name(spec)
         self.feedback("planning")
         # The table straight ahead is the one to place on; its neighbours are obstacles.
         points = self.arm.scan_points()
@@ -674,6 +733,17 @@ class ObjectsManipulator:
             to_safe = self._plan(planner, start, safe, "moving to the safe place pose")
         except (IkError, MotionPlanningError) as error:
             raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
+        self._run(to_safe, wait=False)  # while the rest is planned
+        try:
+            self._place_from(to_safe, safe, start, planner, tables, circle, table)
+        except BaseException:
+            self._stop_running()
+            raise
+
+    def _place_from(self, to_safe: Motion, safe, start, planner, tables, circle, table) -> None:
+        c = self.config
+        spec = self.held.spec
+        name = object_name(spec)
         reasons = []
         candidates = place_candidates(
             spec, self.held.object_in_tool, np.array([circle.x, circle.y]),
@@ -697,7 +767,8 @@ class ObjectsManipulator:
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue
-            for motion in (to_safe, to_above, lower):
+            self._finish()
+            for motion in (to_above, lower):
                 self._run(motion)
             self.feedback("releasing")
             self.arm.move_gripper(c.gripper_open)
@@ -711,6 +782,8 @@ class ObjectsManipulator:
             self.arm.wait_gripper()
             self.feedback(f"placed {spec.name}")
             return
+        self._finish()
+        self._run(to_safe.reversed())  # home again, holding it
         raise ManipulationError(
             f"no place pose for {spec.name} on the table at ({circle.x:.2f}, {circle.y:.2f}) "
             "can be planned: " + " | ".join(reasons[:3])
