@@ -178,7 +178,7 @@ def main() -> None:
             )
             run["place_error_mm"] = round(error * 1000, 1)
             run["place_contacts"] = sorted({f"{a}-{b}" for a, b in sim.contacts if b != name})
-            run["placed"] = error < 0.05 and upright and not run["place_contacts"]
+            run["placed"] = bool(error < 0.05 and upright and not run["place_contacts"])
             place_errors.append(error)
         camera.close()
     detected = [r for r in runs if r["detected"]]

@@ -101,6 +101,12 @@ timing:
   # 0.07 m/s: at 0.6 it bounded every motion that lifts or lowers it (home <-> safe 5.5 s).
   velocity_scale: {revolute: 0.6, prismatic: 1.0}
   acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
+  # The moves to the safe poses and home (above the table, away from anything, nothing precise
+  # after them): 0.8 and 2.5 for every motion had 30/30 picks with no contact but 29/30 places
+  # (bench_manipulation --seeds 10: a hexagon toppled; the arm lags a faster path more).
+  transit:
+    velocity_scale: {revolute: 0.8, prismatic: 1.0}
+    acceleration: {revolute: 2.5, prismatic: 0.1}
   sample_period: 0.05
   goal_time_margin: 2.0  # s beyond the trajectory's end before the execution is judged
   joint_tolerance: 0.03  # rad or m: the arm "got there" when every joint is this close

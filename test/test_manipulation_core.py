@@ -46,6 +46,7 @@ from tiago_routine.operations.motion_planning import (
     cartesian_path,
 )
 from tiago_routine.operations.objects_manipulator import (
+    Figures,
     Held,
     ManipulationConfig,
     ManipulationError,
@@ -764,6 +765,31 @@ def test_a_restarted_node_c_off_its_recorded_route_plans_the_arm_home(simulation
     assert np.abs(manipulator._current() - config.home).max() < 0.05
     assert manipulator.route == []
     assert not sim.contacts, sim.contacts
+
+
+def test_the_moves_to_the_safe_poses_and_home_run_within_the_transit_limits(simulation, xml):
+    """Away from anything, with nothing precise after them, they are timed faster; a route
+    recorded as a parameter keeps the flag."""
+    from sim_bridge.direct_arm import DirectArm
+
+    sim = simulation
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    _teleport(sim, 9.0, -1.0, 180)  # the big room, nothing within the arm's reach
+    manipulator = ObjectsManipulator(xml, load_catalog(), config, DirectArm(sim))
+    out = config.home + np.array([0.0, 0.6, 0.5, 0.0, -0.6, 0.0, 0.0, 0.0])  # the arm alone
+    durations = {}
+    for transit in (False, True):
+        manipulator.figures = Figures()
+        for path in ([config.home, out], [out, config.home]):
+            manipulator._run(Motion("m", np.array(path), transit=transit), record=False)
+        durations[transit] = manipulator.figures.arm_time
+        assert np.abs(manipulator._current() - config.home).max() < 0.05
+    assert durations[True] < 0.85 * durations[False], durations
+    assert not sim.contacts, sim.contacts
+    motion = Motion("m", np.array([config.home, out]), transit=True)
+    assert Motion.from_dict(motion.as_dict()).transit and motion.reversed().transit
 
 
 def test_the_way_back_reverses_the_route_from_where_the_arm_is():

@@ -116,6 +116,7 @@ class ManipulationConfig:
     planner: PlannerSettings
     velocity_scale: dict  # of the joints' velocity limits: revolute, prismatic
     acceleration: dict
+    transit: dict  # velocity_scale and acceleration of the moves to the safe poses and home
     sample_period: float
     delivery_radius: float
     delivery_height: float
@@ -145,6 +146,7 @@ class ManipulationConfig:
             planner=PlannerSettings.from_config(config["planning"]),
             velocity_scale=dict(timing["velocity_scale"]),
             acceleration=dict(timing["acceleration"]),
+            transit=dict(timing["transit"]),
             sample_period=float(timing["sample_period"]),
             delivery_radius=float(room["delivery_table"]["radius"]),
             delivery_height=float(room["delivery_table"]["height"]),
@@ -154,13 +156,20 @@ class ManipulationConfig:
             table_yaw=math.radians(float(room["pick_table"]["yaw"])),
         )
 
-    def timing_limits(self, arm: ArmModel) -> tuple[np.ndarray, np.ndarray]:
-        """The group's velocity and acceleration limits its motions are timed within."""
+    def timing_limits(self, arm: ArmModel, transit: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        """The group's velocity and acceleration limits its motions are timed within (those
+        of the transits, with ``transit``)."""
 
         def per_kind(values: dict) -> np.ndarray:
             return np.where(arm.prismatic, values["prismatic"], values["revolute"])
 
-        return arm.velocity * per_kind(self.velocity_scale), per_kind(self.acceleration)
+        limits = self.transit if transit else {
+            "velocity_scale": self.velocity_scale, "acceleration": self.acceleration
+        }  # fmt: skip
+        return (
+            arm.velocity * per_kind(limits["velocity_scale"]),
+            per_kind(limits["acceleration"]),
+        )
 
 
 @dataclass
@@ -195,20 +204,28 @@ class Motion:
     status: str
     waypoints: np.ndarray
     dense: bool = False  # a Cartesian line (timed through its points)
+    transit: bool = False  # to the safe pose or home: timed within the transit limits
 
     def as_dict(self) -> dict:
         """Plain numbers (a ROS parameter)."""
-        return {"status": self.status, "waypoints": self.waypoints.tolist(), "dense": self.dense}
+        return {
+            "status": self.status,
+            "waypoints": self.waypoints.tolist(),
+            "dense": self.dense,
+            "transit": self.transit,
+        }
 
     @classmethod
     def from_dict(cls, data: dict) -> Motion:
         waypoints = np.array(data["waypoints"], float)
         if waypoints.ndim != 2 or len(waypoints) < 1 or not np.all(np.isfinite(waypoints)):
             raise ValueError(f"waypoints of shape {waypoints.shape}, not finite (N, J)")
-        return cls(str(data["status"]), waypoints, bool(data["dense"]))
+        return cls(
+            str(data["status"]), waypoints, bool(data["dense"]), bool(data.get("transit", False))
+        )
 
     def reversed(self) -> Motion:
-        return Motion(self.status, self.waypoints[::-1], self.dense)
+        return Motion(self.status, self.waypoints[::-1], self.dense, self.transit)
 
 
 def distance_to_path(waypoints: np.ndarray, q: np.ndarray) -> float:
@@ -285,6 +302,7 @@ class ObjectsManipulator:
         bare = self._arm_model(PlanningScene(), config.gripper_open)
         self.fingers = _finger_geometry(bare, config.home)
         self.max_velocity, self.max_acceleration = config.timing_limits(bare)
+        self.transit_limits = config.timing_limits(bare, transit=True)
 
     @property
     def held(self) -> Held | None:
@@ -380,10 +398,10 @@ class ObjectsManipulator:
             frozenset(), planner.lower, planner.upper,
         )  # fmt: skip
 
-    def _plan(self, planner: JointPlanner, start, goal, status) -> Motion:
+    def _plan(self, planner: JointPlanner, start, goal, status, transit=False) -> Motion:
         result = planner.plan(start, goal)
         self.figures.planning_times.append(result.planning_time)
-        return Motion(status, result.waypoints)
+        return Motion(status, result.waypoints, transit=transit)
 
     def _line(self, planner: JointPlanner, start, pose: Pose, status, allowed) -> Motion:
         began = time.monotonic()
@@ -413,10 +431,13 @@ class ObjectsManipulator:
         ``wait`` it runs on until ``_finish``."""
         self._check_preempt()
         self.feedback(motion.status)
+        velocity, acceleration = (
+            self.transit_limits if motion.transit else (self.max_velocity, self.max_acceleration)
+        )
         trajectory = time_parameterize(
             motion.waypoints,
-            self.max_velocity,
-            self.max_acceleration,
+            velocity,
+            acceleration,
             self.config.sample_period,
             stop_at_waypoints=not motion.dense,
         )
@@ -549,7 +570,7 @@ class ObjectsManipulator:
         """The pick's first motion, with the fingers at ``grasp``'s opening."""
         planner = self._planner(scene, self._opening(grasp))
         safe = self._safe(planner, self.config.safe_pick, [start, self.config.home])
-        return self._plan(planner, start, safe, "moving to the safe pose")
+        return self._plan(planner, start, safe, "moving to the safe pose", transit=True)
 
     def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, safe, start):
         """The motions after the safe pose ``safe``: above the object, the approach, the
@@ -583,8 +604,8 @@ class ObjectsManipulator:
         safe_back = self._safe(held, c.safe_pick, [lifted, safe])
         motions += [
             lift,
-            self._plan(held, lifted, safe_back, "moving to the safe pose"),
-            self._plan(held, safe_back, c.home, "moving home"),
+            self._plan(held, lifted, safe_back, "moving to the safe pose", transit=True),
+            self._plan(held, safe_back, c.home, "moving home", transit=True),
         ]
         return motions
 
@@ -730,7 +751,7 @@ class ObjectsManipulator:
         planner = self._planner(scene, finger)
         try:
             safe = self._safe(planner, c.safe_place, [start, c.home])
-            to_safe = self._plan(planner, start, safe, "moving to the safe place pose")
+            to_safe = self._plan(planner, start, safe, "moving to the safe place pose", True)
         except (IkError, MotionPlanningError) as error:
             raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
         self._run(to_safe, wait=False)  # while the rest is planned
@@ -763,7 +784,9 @@ class ObjectsManipulator:
                 retreat = self._line(
                     open_planner, lower.waypoints[-1], back, "retreating", frozenset({name})
                 )
-                home = self._plan(open_planner, retreat.waypoints[-1], c.home, "moving home")
+                home = self._plan(
+                    open_planner, retreat.waypoints[-1], c.home, "moving home", transit=True
+                )
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue
