@@ -547,7 +547,17 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     arm.move_gripper(config.gripper_closed)  # as a place leaves it: it opens on the way
     gripper_moves, move_gripper = [], arm.move_gripper
     arm.move_gripper = lambda p, wait=True: gripper_moves.append((p, wait)) or move_gripper(p, wait)
+    # The move to the safe pose starts before the rest is planned (it runs meanwhile).
+    calls, plan, execute = [], manipulator._plan, arm.execute
+    manipulator._plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
+    arm.execute = lambda j, t, wait=True: calls.append(("execute", wait)) or execute(j, t, wait)
     held = manipulator.pick(3, _detections(sim))
+    assert calls[:3] == [
+        ("plan", "moving to the safe pose"),
+        ("execute", False),
+        ("plan", calls[2][1]),
+    ], calls
+    assert calls[2][1].startswith("moving above red_cube")
     assert gripper_moves[0][1] is False, gripper_moves
     assert held.spec.name == "red_cube"
     assert sim.model_pose("red_cube")[0][2] > resting[2] + 0.03
@@ -562,7 +572,14 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert "still holding red_cube" in manipulator.resume(Held.from_dict(record, catalog))
     assert manipulator.held.object_in_tool.position == pytest.approx(held.object_in_tool.position)
     _teleport(sim, 10.587, -1.1, 90)
+    calls.clear()
+    plan = manipulator._plan
+    manipulator._plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
     manipulator.place()
+    assert calls[:3] == [
+        ("plan", "moving to the safe place pose"), ("execute", False),
+        ("plan", "moving above the delivery table"),
+    ], calls  # fmt: skip
     sim.step(500)
     position, quaternion, _, _ = sim.model_pose("red_cube")
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
