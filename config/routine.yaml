@@ -6,8 +6,9 @@
 crossing:
   corridor_exit: [8.4, -0.1, -90]  # *C: out of the corridor, the cone at (7.38, -0.77) behind
   # m: crossing poses are waypoints: within this of one, the robot drives on to the next pose
-  # (no stop, no turn to the crossing's yaw: ~3 s each)
-  pass_radius: 0.3
+  # (no stop, no turn to the crossing's yaw: ~2-3 s each). At 0.3 the robot, driving on while
+  # the next goal was planned, cut the south-east corner: blocked by the table's, 20 s lost.
+  pass_radius: 0.12
 pick_table:
   centre: [7.825, -2.983]
   first_side: north  # the side seen first, on the way from the corridor

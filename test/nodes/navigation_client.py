@@ -61,7 +61,8 @@ def route(scenario, room):
 CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
 PASS_RADIUS = yaml.safe_load(config_file("routine.yaml").read_text())["crossing"]["pass_radius"]
 HANDOVER_WINDOW = 0.5  # s (sim) either side of a goal replacing another
-PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
+PASSING_SPEED = 0.15  # m/s the base keeps through a handover on a straight way (at the pass
+# radius the fine approach has slowed it to about 2 m/s per metre left)
 
 
 OBSTACLE_TOLERANCE = 0.03
