@@ -5,10 +5,11 @@
 # the original's prefixed D poses) are written here.
 crossing:
   corridor_exit: [8.4, -0.1, -90]  # *C: out of the corridor, the cone at (7.38, -0.77) behind
-  # m: crossing poses are waypoints: within this of one, the robot drives on to the next pose
-  # (no stop, no turn to the crossing's yaw: ~2-3 s each). At 0.3 the robot, driving on while
-  # the next goal was planned, cut the south-east corner: blocked by the table's, 20 s lost.
-  pass_radius: 0.12
+  # m: crossing poses are waypoints: within this of one, heading along the way on and with
+  # that way clear of the table, the robot drives on to the next pose (no stop, no turn to
+  # the crossing's yaw: ~2-3 s each). Passed at 0.3 m on the way south, the robot turned west
+  # while the next goal was planned, cut the table's south-east corner and was blocked (20 s).
+  pass_radius: 0.3
 pick_table:
   centre: [7.825, -2.983]
   first_side: north  # the side seen first, on the way from the corridor

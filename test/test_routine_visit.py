@@ -22,6 +22,7 @@ from tiago_routine.operations.approach_poses import (
     pick_approach,
     pick_approaches,
     pick_sides,
+    table_distance,
 )
 from tiago_routine.operations.pickup_delivery_routine import (
     Detections,
@@ -41,7 +42,6 @@ TABLES = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.587, -
 CONES = [(7.38, -0.77), (11.83, -3.07)]
 ROBOT_RADIUS = 0.275
 LASER_FIELD = 1.9199  # rad each side (facts/robot.md: the TiM571's +-110 deg)
-PASS_RADIUS = CONFIG["crossing"]["pass_radius"]
 
 
 class Lab:
@@ -73,17 +73,22 @@ class Lab:
         self.depth = True
         self.looks = 0  # calls of unexplained
 
-    def navigate(self, x, y, yaw, label, pass_through=False):
+    def navigate(self, x, y, yaw, label, passed=None):
         self.clock += 10.0
         if any(math.hypot(x - bx, y - by) < 0.05 for bx, by in self.blocked):
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
         self.goals.append((x, y))
-        self.passing = pass_through
-        if pass_through:  # Node A sends the next goal PASS_RADIUS short of the waypoint
+        self.passing = passed is not None
+        if passed:  # straight at the waypoint until it counts as passed, else turning there
             px, py, _ = self.pose
             heading = math.atan2(y - py, x - px)
-            short = min(PASS_RADIUS, math.hypot(x - px, y - py))
-            x, y, yaw = x - short * math.cos(heading), y - short * math.sin(heading), heading
+            for t in np.linspace(0.0, 1.0, 200):
+                rx, ry = px + t * (x - px), py + t * (y - py)
+                if passed(rx, ry, heading):
+                    break
+            else:
+                rx, ry, heading = x, y, yaw
+            x, y, yaw = rx, ry, heading
         self.pose = (x, y, yaw)
         self.route.append((x, y))
 
@@ -304,6 +309,28 @@ def test_the_crossing_poses_are_passed_and_every_other_goal_is_reached():
     assert passed and all(label.startswith("crossing") or label == "*C" for label in passed)
     assert not any(label.startswith("crossing") or label == "*C" for label in reached)
     assert all(leg["sim"] == 10.0 for leg in report.legs)  # the lab's 10 s a goal
+
+
+def test_a_crossing_pose_counts_as_passed_only_with_the_way_on_clear_of_the_table():
+    """The south-east crossing on the way to the south side (a routine run: passed early
+    coming south, the robot cut the table's corner and was blocked, 20 s of recoveries)."""
+    table = ROUTINE.table
+    routine = PickupDeliveryRoutine(Lab(), ROUTINE, CATALOG, True)
+    cx, cy = corner_pose(table, "southeast", lambda x, y: 10.0)
+    south = pick_approach(table, table.x, table.y, lambda x, y: 10.0, "south")
+    passed = routine._waypoint(cx, cy, (south.x, south.y))
+    west = math.pi
+    # Coming south down the east side: not while heading south (the turn west would cut the
+    # corner), once turned at the crossing; from the east, 0.2 m short already.
+    assert not passed(cx, cy + 0.2, -math.pi / 2)
+    assert passed(cx, cy, west) and passed(cx + 0.2, cy, west)
+    assert not passed(cx + ROUTINE.pass_radius + 0.05, cy, west)  # not near enough yet
+    # A crossing drawn in by a wall near: short of it on the table's side, heading on, the
+    # way on would pass the corner within the lethal radius.
+    dx, dy = corner_pose(table, "southeast", lambda x, y: 0.0)
+    inward = (dx - 0.2, dy + 0.2)
+    assert table_distance(table, inward, (south.x, south.y)) < table.wall_clearance
+    assert not routine._waypoint(dx, dy, (south.x, south.y))(*inward, west)
 
 
 def test_a_failed_pick_is_retried_after_a_new_detection():

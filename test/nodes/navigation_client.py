@@ -59,10 +59,11 @@ def route(scenario, room):
 
 
 CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
-PASS_RADIUS = yaml.safe_load(config_file("routine.yaml").read_text())["crossing"]["pass_radius"]
+# m from the waypoint where the next goal is sent: far enough that it takes over before the
+# waypoint's fine approach (the last 0.4 m) however long a loaded machine takes to hand over
+HANDOVER_DISTANCE = 0.8
 HANDOVER_WINDOW = 0.5  # s (sim) either side of a goal replacing another
-PASSING_SPEED = 0.15  # m/s the base keeps through a handover on a straight way (at the pass
-# radius the fine approach has slowed it to about 2 m/s per metre left)
+PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
 
 
 OBSTACLE_TOLERANCE = 0.03
@@ -295,7 +296,7 @@ class NavigationTest(unittest.TestCase):
         first = actionlib.SimpleActionClient("/navigation", NavigationAction)
         self.assertTrue(first.wait_for_server(rospy.Duration(TIMEOUT)))
         first.send_goal(goal_of(*waypoint))
-        self._when_near(waypoint, PASS_RADIUS)
+        self._when_near(waypoint, HANDOVER_DISTANCE)
         switched = rospy.Time.now()
         self.client.send_goal(goal_of(*beyond))
         self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))

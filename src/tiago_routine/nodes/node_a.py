@@ -14,7 +14,6 @@ Parameters: ``~extra_points_flag`` (default true), ``~report`` (default: none).
 from __future__ import annotations
 
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -120,7 +119,6 @@ class RosServices:
         self._status = status
         self.catalog = catalog
         self.known: dict[int, tuple[tuple, tuple]] = {}  # map pose of every tag seen, by id
-        self.pass_radius = float(config["crossing"]["pass_radius"])
         self.passing: str | None = None  # the waypoint whose goal was left running
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
@@ -174,29 +172,27 @@ class RosServices:
     def wall_clearance(self, x: float, y: float) -> float:
         return float(self.walls.distance(np.array([x]), np.array([y]))[0])
 
-    def navigate(
-        self, x: float, y: float, yaw: float, label: str, pass_through: bool = False
-    ) -> None:
+    def navigate(self, x: float, y: float, yaw: float, label: str, passed=None) -> None:
         goal = NavigationGoal()
         goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
         set_pose(goal.target_pose, (x, y, yaw))
         rospy.loginfo("node_a: navigating %s %s (%.2f, %.2f, %.0f deg)",
-                      "past" if pass_through else "to", label, x, y,
+                      "past" if passed else "to", label, x, y,
                       yaw * 57.2958)  # fmt: skip
         self.passing = None  # the goal sent now replaces one left running
-        until = (lambda: self._within(x, y, self.pass_radius)) if pass_through else None
+        until = (lambda: self._robot_passed(passed)) if passed else None
         state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]), until)
         if state == GoalStatus.ACTIVE and text == PASSING:
             self.passing = f"{label} ({x:.2f}, {y:.2f})"
         elif state != GoalStatus.SUCCEEDED:
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
 
-    def _within(self, x: float, y: float, radius: float) -> bool:
+    def _robot_passed(self, passed) -> bool:
         try:
-            rx, ry, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 0.1))
+            pose = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 0.1))
         except TF_ERRORS:
             return False
-        return math.hypot(x - rx, y - ry) <= radius
+        return passed(*pose)
 
     def _arrive(self) -> None:
         """Before anything but the next goal: wait for a waypoint's goal left running to end

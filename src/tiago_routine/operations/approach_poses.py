@@ -25,6 +25,7 @@ WallClearance = Callable[[float, float], float]
 SIDES = ("north", "east", "south", "west")  # clockwise
 NORMALS = {"north": (0.0, 1.0), "east": (1.0, 0.0), "south": (0.0, -1.0), "west": (-1.0, 0.0)}
 STAND_OFF_STEPS = 9  # stand-offs tried from the preferred to the smallest
+SEGMENT_STEP = 0.02  # m between the points table_distance checks
 
 
 PICK_SHIFT = 0.1  # m along the edge from in line with an object that the arm still reaches
@@ -147,6 +148,17 @@ def side_route(start: str, end: str, other_way: bool = False) -> list[str]:
 def _corner(a: str, b: str) -> str:
     pair = {a, b}
     return ("north" if "north" in pair else "south") + ("east" if "east" in pair else "west")
+
+
+def table_distance(table: PickTable, start, end) -> float:
+    """The least distance from the segment ``start`` -> ``end`` (x, y) to the table's top
+    (its square)."""
+    (ax, ay), (bx, by) = start, end
+    steps = max(2, int(math.hypot(bx - ax, by - ay) / SEGMENT_STEP) + 1)
+    t = np.linspace(0.0, 1.0, steps)
+    dx = np.maximum(np.abs(ax + t * (bx - ax) - table.x) - table.half, 0.0)
+    dy = np.maximum(np.abs(ay + t * (by - ay) - table.y) - table.half, 0.0)
+    return float(np.hypot(dx, dy).min())
 
 
 def corner_pose(

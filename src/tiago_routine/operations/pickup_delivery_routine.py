@@ -40,12 +40,15 @@ from tiago_routine.operations.approach_poses import (
     pick_approaches,
     pick_sides,
     side_route,
+    table_distance,
 )
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.tree import Tree
 
 CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
 SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
+PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
+# planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
 
 
@@ -68,11 +71,15 @@ class Detections:
     frame_in_map: tuple[float, float, float] | None = None
 
 
+Passed = Callable[[float, float, float], bool]  # of the robot's x, y, yaw
+
+
 class RoutineServices(Protocol):
-    # pass_through: a waypoint; return once near it, the robot driving on (the next call is
-    # a navigate, or the others wait until the robot has stopped there)
+    # passed: (x, y) is a waypoint, passed once passed(robot's x, y, yaw) holds: return then,
+    # the robot driving on (the next call is a navigate; the others first wait until the
+    # robot has stopped there)
     def navigate(
-        self, x: float, y: float, yaw: float, label: str, pass_through: bool = False
+        self, x: float, y: float, yaw: float, label: str, passed: Passed | None = None
     ) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
@@ -102,6 +109,7 @@ class RoutineConfig:
     cone_radius: float
     pick_attempts: int
     pick_view_radius: float  # m round the target: the tags a pick-up pose's look must find
+    pass_radius: float  # m: a waypoint counts as passed this near (the way on clear)
 
     @classmethod
     def from_config(cls, config: dict, room: dict) -> RoutineConfig:
@@ -136,6 +144,7 @@ class RoutineConfig:
             cone_radius=float(room["cone"]["radius"]),
             pick_attempts=int(config["recovery"]["pick_attempts"]),
             pick_view_radius=float(table["view_radius"]),
+            pass_radius=float(config["crossing"]["pass_radius"]),
         )
 
 
@@ -253,7 +262,7 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.CROSSING:
             yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
             with self._phase("navigation"):
-                self._navigate(step.x, step.y, yaw, step.label, passing=True)
+                self._navigate(step.x, step.y, yaw, step.label, self._waypoint(step.x, step.y))
             self.side = self.config.first_side
             return True
         if step.kind is PoseKind.PICKUP:
@@ -303,17 +312,41 @@ class PickupDeliveryRoutine:
         self.services.status(f"{entry.name} cannot be picked: {entry.reason}; next object")
         return False
 
-    def _navigate(self, x: float, y: float, yaw: float, label: str, passing=False) -> None:
+    def _navigate(
+        self, x: float, y: float, yaw: float, label: str, passed: Passed | None = None
+    ) -> None:
         """``services.navigate``, remembering the pose reached (None while under way, and
         after a waypoint passed) and the leg's sim time."""
         self.at = None
         start = self.services.sim_time()
         try:
-            self.services.navigate(x, y, yaw, label, pass_through=passing)
+            self.services.navigate(x, y, yaw, label, passed)
         finally:
             leg = {"label": label, "sim": round(self.services.sim_time() - start, 2)}
-            self.report.legs.append({**leg, "passed": passing})
-        self.at = None if passing else (x, y, yaw)
+            self.report.legs.append({**leg, "passed": passed is not None})
+        self.at = None if passed else (x, y, yaw)
+
+    def _waypoint(self, x: float, y: float, towards: tuple[float, float] | None = None) -> Passed:
+        """When the waypoint (x, y) counts as passed: within ``pass_radius`` of it and, when
+        the next pose ``towards`` is known, heading for it (within PASS_HEADING) with the
+        straight way there clear of the pick-up table by the navigation's lethal radius.
+        The crossing poses are there because move_base's map has no table: passed early
+        where the way turns, the robot turned on while the next goal was planned, cut the
+        table's corner and was blocked there (20 s of recoveries)."""
+        table = self.config.table
+
+        def passed(rx: float, ry: float, ryaw: float) -> bool:
+            if math.hypot(rx - x, ry - y) > self.config.pass_radius:
+                return False
+            if towards is None:
+                return True
+            bearing = math.atan2(towards[1] - ry, towards[0] - rx)
+            return (
+                abs(math.remainder(bearing - ryaw, math.tau)) <= PASS_HEADING
+                and table_distance(table, (rx, ry), towards) >= table.wall_clearance
+            )
+
+        return passed
 
     def _reach_pick_pose(self, step: NavigationStep, sides: list[str]) -> None:
         """The pick-up pose in line with the object, else one shifted along the edge; then the
@@ -431,7 +464,8 @@ class PickupDeliveryRoutine:
             nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
             yaw = math.atan2(ny - cy, nx - cx)
             try:
-                self._navigate(cx, cy, yaw, f"crossing {corners[k]}", passing=True)
+                passed = self._waypoint(cx, cy, (nx, ny))
+                self._navigate(cx, cy, yaw, f"crossing {corners[k]}", passed)
             except StepError as error:
                 raise CrossingError(str(error)) from error
 
@@ -447,7 +481,7 @@ class PickupDeliveryRoutine:
         circles: list[Circle] = []
         spares = list(self.config.observation_alternatives)
         with self._phase("observation"):
-            self._leave_table()
+            self._leave_table(self.config.observation[0][:2])
             found = None
             for x, y, yaw in self.config.observation:
                 spot = self._look(x, y, yaw, spares, circles)
@@ -496,16 +530,17 @@ class PickupDeliveryRoutine:
         self.report.tables_source = f"extra part failed: {error}"
         raise StepError(f"delivery tables not found: {error}")
 
-    def _leave_table(self) -> None:
-        """From a side of the pick-up table towards the delivery half: past the first corner
-        on the way east, or the other way round if it cannot be reached (move_base plans the
-        rest; with neither corner it plans it all)."""
+    def _leave_table(self, towards: tuple[float, float]) -> None:
+        """From a side of the pick-up table towards the delivery half (``towards``): past the
+        first corner on the way east, or the other way round if it cannot be reached
+        (move_base plans the rest; with neither corner it plans it all)."""
         if self.side in SIDES and self.side != AWAY:
             for other_way in (False, True):
                 corner = side_route(self.side, AWAY, other_way)[0]
                 cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
                 try:
-                    self._navigate(cx, cy, 0.0, f"crossing {corner}", passing=True)
+                    passed = self._waypoint(cx, cy, towards)
+                    self._navigate(cx, cy, 0.0, f"crossing {corner}", passed)
                     break
                 except StepError as error:
                     self.services.status(f"{error}; leaving the table another way")
@@ -541,7 +576,7 @@ class PickupDeliveryRoutine:
         self._status(step, f"to the {step.colour} table")
         reasons = []
         with self._phase("navigation"):
-            self._leave_table()
+            self._leave_table((poses[0].x, poses[0].y) if poses else centre)
             for pose in poses:
                 try:
                     self._navigate(pose.x, pose.y, pose.yaw, step.label)
