@@ -216,6 +216,7 @@ def main() -> None:
         "routine_wall_s": round(time.monotonic() - began, 1),
         "statuses": statuses,
         "steps": account.get("steps", []),
+        "legs": account.get("legs", []),  # each navigation's sim s, and whether passed
     }
     (out / "report.json").write_text(json.dumps(report, indent=2))
     top_view(scenario, room, path, detected, verdicts, out / "routine.png")
