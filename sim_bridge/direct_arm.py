@@ -44,7 +44,7 @@ class DirectArm:
         self.sim = sim
         self.camera = camera
         self.attached: list[str] = []
-        self._gripper = None  # the last gripper trajectory's handle
+        self._gripper = None  # the last gripper trajectory's handle, until waited for
         self._running = None  # execute's handles and time limit, until waited for
 
     def joint_positions(self, names) -> np.ndarray:
@@ -97,10 +97,13 @@ class DirectArm:
         return self.wait_gripper() if wait else None
 
     def wait_gripper(self) -> np.ndarray:
-        end = self.sim.time + 3.0
-        while self._gripper is not None and not self._gripper.done.is_set() and self.sim.time < end:
-            self.sim.step(10)
-        self.sim.step(100)
+        """At once when the last move was waited for (or there was none)."""
+        if self._gripper is not None:
+            end = self.sim.time + 3.0
+            while not self._gripper.done.is_set() and self.sim.time < end:
+                self.sim.step(10)
+            self._gripper = None
+            self.sim.step(100)  # the fingers settle
         return self.joint_positions(GRIPPER)
 
     def attach(self, name: str) -> None:

@@ -14,12 +14,13 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
-from sensor_msgs.msg import JointState, LaserScan
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.depth_camera import DepthCamera, DepthCameraError
+from tiago_routine.operations.scan_obstacles import ScanStream
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
@@ -70,14 +71,13 @@ class ArmController:
         self._lock = threading.Lock()
         self._state: dict[str, float] = {}
         self._state_event = threading.Event()
-        self._scan: LaserScan | None = None
-        self._scan_event = threading.Event()
         self._preempt = lambda: False
         self._running = None  # (controllers, duration, joints, last point) of execute's
+        self._gripper_moving = False  # a move_gripper not waited for yet
         self.tf_buffer = tf2_ros.Buffer()
         self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
-        rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+        self._scans = ScanStream(keep=1)
         self._camera = DepthCamera(self.tf_buffer)
 
     def set_preempt_check(self, check) -> None:
@@ -92,10 +92,6 @@ class ArmController:
             self._state.update(zip(message.name, message.position, strict=False))
         self._state_event.set()
 
-    def _on_scan(self, message: LaserScan) -> None:
-        self._scan = message
-        self._scan_event.set()
-
     def joint_positions(self, names) -> np.ndarray:
         self._state_event.clear()
         if not self._state_event.wait(STATE_TIMEOUT):
@@ -107,11 +103,11 @@ class ArmController:
             return np.array([self._state[n] for n in names])
 
     def scan_points(self) -> np.ndarray:
-        """The latest scan's points in the base frame (scan order; misses dropped)."""
-        self._scan_event.clear()
-        if not self._scan_event.wait(STATE_TIMEOUT):
-            raise ArmControllerError(f"no /scan within {STATE_TIMEOUT} s")
-        scan = self._scan
+        """The next scan's points in the base frame (scan order; misses dropped)."""
+        try:
+            scan = self._scans.next_scans(1, rospy.Time.now(), STATE_TIMEOUT)[0]
+        except RuntimeError as error:
+            raise ArmControllerError(str(error)) from error
         try:
             laser = from_transform(
                 lookup(self.tf_buffer, self.base_frame, scan.header.frame_id, rospy.Time(0), 1.0)
@@ -224,12 +220,16 @@ class ArmController:
             np.full((1, count), position),
             np.zeros((1, count)),
         )
+        self._gripper_moving = True
         return self.wait_gripper() if wait else None
 
     def wait_gripper(self) -> np.ndarray:
-        """Until the last ``move_gripper`` has ended; where the fingers stopped."""
-        self._wait([self.gripper_controller], self.gripper_time)
-        rospy.sleep(0.2)  # the fingers settle on the object
+        """Until the last ``move_gripper`` has ended (at once when it was waited for);
+        where the fingers stopped."""
+        if self._gripper_moving:
+            self._gripper_moving = False
+            self._wait([self.gripper_controller], self.gripper_time)
+            rospy.sleep(0.2)  # the fingers settle on the object
         return self.joint_positions(self.gripper_joints)
 
     # --- attacher ----------------------------------------------------------------------------

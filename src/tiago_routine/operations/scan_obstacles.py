@@ -1,6 +1,6 @@
 """ObstaclesDetector on the live laser: ``/scan`` through tf into the map frame, circles per
 scan (operations.obstacles_detector), merged over several scans. Used by the navigation server
-after each goal and by Node A's DeliveryTablesDetector."""
+after each goal and by Node A's DeliveryTablesDetector; ScanStream also gives Node C its scans."""
 
 from __future__ import annotations
 
@@ -36,16 +36,18 @@ class ScanStream:
             self._scans.append(scan)
             self._arrived.notify_all()
 
-    def next_scans(self, count: int, since: rospy.Time) -> list[LaserScan]:
+    def next_scans(
+        self, count: int, since: rospy.Time, timeout: float = SCAN_TIMEOUT
+    ) -> list[LaserScan]:
         """The first ``count`` scans stamped at ``since`` or later (at most ``keep``);
-        SCAN_TIMEOUT wall s for each. Raises RuntimeError without them."""
+        ``timeout`` wall s for each. Raises RuntimeError without them."""
         with self._arrived:
             while True:
                 fresh = [scan for scan in self._scans if scan.header.stamp >= since]
                 if len(fresh) >= count:
                     return fresh[:count]
-                if not self._arrived.wait(SCAN_TIMEOUT):
-                    raise RuntimeError(f"no /scan within {SCAN_TIMEOUT} s")
+                if not self._arrived.wait(timeout):
+                    raise RuntimeError(f"no /scan within {timeout} s")
 
 
 def scan_circles(
