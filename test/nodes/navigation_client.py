@@ -62,7 +62,10 @@ CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
 # m from the waypoint where the next goal is sent: far enough that it takes over before the
 # waypoint's fine approach (the last 0.4 m) however long a loaded machine takes to hand over
 HANDOVER_DISTANCE = 0.8
-HANDOVER_WINDOW = 0.5  # s (sim) either side of a goal replacing another
+# s (sim) after a goal replaced another: the base passes the waypoint in it (~0.8 m at
+# ~0.6 m/s) and is not yet in the next goal's fine approach; a stop at the waypoint falls in it.
+# Nothing before the switch counts: the first goal starts from rest 1.1 m before the waypoint.
+HANDOVER_WINDOW = 1.5
 PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
 
 
@@ -311,7 +314,7 @@ class NavigationTest(unittest.TestCase):
         speeds = [
             abs(o.twist.twist.linear.x)
             for o in odometry
-            if abs((o.header.stamp - switched).to_sec()) < HANDOVER_WINDOW
+            if 0.0 <= (o.header.stamp - switched).to_sec() < HANDOVER_WINDOW
         ]
         rospy.loginfo("navigation test: speeds round the handover %s", speeds[::5])
         self.assertTrue(speeds)
