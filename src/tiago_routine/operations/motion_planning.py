@@ -235,7 +235,9 @@ def cartesian_path(
         orientation_tolerance=ik_settings.orientation_tolerance,
         max_iterations=ik_settings.max_iterations,
     )
-    weights = None if speeds is None else np.sqrt(np.asarray(speeds, float) / np.max(speeds))
+    # The step minimizes sum((dq_j / speed_j)^2): each joint's share of the step's time.
+    # (Weighted by the speeds' square roots the torso took half of a 10 cm descent: 1.7 s.)
+    weights = None if speeds is None else np.asarray(speeds, float) / np.max(speeds)
     waypoints, previous = [start], start
     for i in range(1, steps + 1):
         s = i / steps
