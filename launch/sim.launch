@@ -6,6 +6,8 @@
   <arg name="camera" default="true" doc="render the head camera (RGB, depth, camera_info)"/>
   <arg name="camera_sync" default="false"
        doc="physics waits for each due camera frame (full camera rate in sim time, slower)"/>
+  <arg name="base_sync" default="true"
+       doc="physics waits for the next cmd_vel while the base drives (a loaded machine's late controller)"/>
   <arg name="noise" default="true" doc="laser noise as the scenario says (false: none)"/>
   <arg name="gui" default="false" doc="MuJoCo's passive viewer (needs a display)"/>
   <arg name="enable_sim_control" default="false"
@@ -22,6 +24,7 @@
     <param name="real_time_factor" value="$(arg real_time_factor)"/>
     <param name="camera" value="$(arg camera)"/>
     <param name="camera_sync" value="$(arg camera_sync)"/>
+    <param name="base_sync" value="$(arg base_sync)"/>
     <param name="noise" value="$(arg noise)"/>
     <param name="gui" value="$(arg gui)"/>
     <param name="enable_sim_control" value="$(arg enable_sim_control)"/>

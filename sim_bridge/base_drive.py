@@ -52,6 +52,18 @@ class DiffDriveCommand:
     def stop(self) -> None:
         self._target = (0.0, 0.0)
 
+    @property
+    def last_command_time(self) -> float:
+        return self._last_command_time
+
+    def command_age(self, now: float) -> float | None:
+        """Sim s since the last command while it asks the base to move (None while it asks
+        for a stop, or the timeout has stopped the base)."""
+        age = now - self._last_command_time
+        if self._target == (0.0, 0.0) or age > self.limits.cmd_vel_timeout:
+            return None
+        return age
+
     def update(self, now: float, dt: float) -> tuple[float, float]:
         """The velocities for the step ending at ``now``: ramped toward the target, zero after
         the timeout."""

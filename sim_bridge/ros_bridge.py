@@ -9,7 +9,10 @@ for the camera, which renders a copy of the state in a child process (MuJoCo's c
 GIL, so a rendering thread would stall physics for every frame).
 
 Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
-(bool), camera_sync (bool: physics waits for the camera's due frames), camera_rate,
+(bool), camera_sync (bool: physics waits for the camera's due frames), base_sync (bool, true:
+physics waits for the next cmd_vel while the base drives, as a lockstep simulator waits for
+its controllers; a loaded machine otherwise runs the base for 0.25 s sim on one stale command
+at real_time_factor 0, and it overshot a goal into a table), camera_rate,
 laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps per /clock
 message), noise (bool: laser noise as the scenario says, or none), enable_sim_control (bool).
 """
@@ -19,6 +22,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import threading
 import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
@@ -64,6 +68,11 @@ from tiago_routine.srv import (
 CAMERA_FRAME = "xtion_rgb_optical_frame"
 LASER_FRAME = "base_laser_link"
 CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera_sync
+# With ~base_sync, physics runs at most this (sim s: two of move_base's 20 Hz periods) past the
+# last cmd_vel while the base drives, then waits this long (wall s) for the next one; a
+# controller later than that is not waited for again until it commands again.
+BASE_SYNC_S = 0.1
+BASE_SYNC_TIMEOUT_S = 0.2
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
 FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
 MAX_STEP_REQUEST = 100000
@@ -276,6 +285,9 @@ class SimBridge:
         self.camera_on = bool(rospy.get_param("~camera", scenario.camera))
         self.slipping_grasps = scenario.slipping_grasps
         self.camera_sync = bool(rospy.get_param("~camera_sync", False))
+        self.base_sync = bool(rospy.get_param("~base_sync", True))
+        self._commanded = threading.Event()
+        self._late_command = None  # the last cmd_vel's time, when waiting after it timed out
         self.paused = False
         self.pending_steps = 0
         self.frames = FrameTree(self.sim.model)
@@ -336,6 +348,26 @@ class SimBridge:
     # --- callbacks ---------------------------------------------------------------------------
     def on_cmd_vel(self, twist: Twist) -> None:
         self.sim.drive.command(twist.linear.x, twist.angular.z, self.sim.time)
+        self._commanded.set()
+
+    def _wait_for_base_command(self) -> None:
+        """~base_sync: while the base drives, physics does not run ahead of its controller."""
+        drive = self.sim.drive
+        age = drive.command_age(self.sim.time)
+        last = drive.last_command_time
+        if age is None or age < BASE_SYNC_S or last == self._late_command:
+            return
+        self._commanded.clear()
+        if drive.last_command_time != last:  # one came meanwhile
+            return
+        if not self._commanded.wait(BASE_SYNC_TIMEOUT_S):
+            self._late_command = last
+            rospy.logwarn_throttle(
+                10.0,
+                "sim_bridge: no cmd_vel for %.2f s sim (%.1f s wall) while the base drives; "
+                "physics goes on without it",
+                age, BASE_SYNC_TIMEOUT_S,
+            )  # fmt: skip
 
     def on_attach(self, request) -> AttachResponse:
         hold = self.slipping_grasps <= 0  # the scenario's fault: answered as done, not welded
@@ -645,6 +677,8 @@ class SimBridge:
             if self.paused:
                 steps = min(steps, self.pending_steps)
                 self.pending_steps -= steps
+            if self.base_sync and not self.paused:
+                self._wait_for_base_command()
             start = time.perf_counter()
             self.sim.step(steps)
             step_time += time.perf_counter() - start

@@ -166,6 +166,17 @@ def test_diff_drive_clamps_ramps_and_times_out():
     assert v == pytest.approx(-0.2)
 
 
+def test_command_age_counts_only_while_the_base_is_asked_to_move():
+    """What ~base_sync waits on: a drive command's age, none for a stop or after the timeout."""
+    drive = DiffDriveCommand(BaseLimits())
+    assert drive.command_age(0.0) is None
+    drive.command(0.3, 0.0, now=1.0)
+    assert drive.command_age(1.1) == pytest.approx(0.1)
+    assert drive.command_age(1.3) is None  # the 0.25 s timeout stopped it
+    drive.command(0.0, 0.0, now=2.0)
+    assert drive.command_age(2.1) is None
+
+
 def test_odometry_drifts_by_its_scale_error_and_follows_teleports():
     odometry = Odometry(linear_scale_error=0.01)
     for _ in range(1000):

@@ -6,6 +6,7 @@ robot where it needs it, so their order does not matter.
 """
 
 import math
+import time
 import unittest
 
 import actionlib
@@ -164,6 +165,26 @@ class SimBridgeTest(unittest.TestCase):
         self.assertEqual(odom.child_frame_id, "base_footprint")
         position = odom.pose.pose.position
         self.assertLess(np.linalg.norm(np.array([position.x, position.y]) - end_odom), 0.01)
+
+    def test_physics_waits_for_the_next_cmd_vel_while_the_base_drives(self):
+        """~base_sync (on by default): a controller that falls silent mid-drive holds physics
+        at most 0.1 s sim past its last command for 0.2 s wall; then physics goes on and the
+        cmd_vel timeout stops the base. Without it the sim ran on at its full rate."""
+        self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
+        self.cmd_vel.publish(Twist(linear=type(Twist().linear)(x=0.3)))
+        deadline = time.monotonic() + TIMEOUT
+        while math.hypot(self.truth("tiago")[2].linear.x, self.truth("tiago")[2].linear.y) < 0.01:
+            self.assertLess(time.monotonic(), deadline, "the command never moved the base")
+            time.sleep(0.01)
+        moving = rospy.Time.now()  # the command came before
+        time.sleep(0.15)  # wall, within the bridge's 0.2 s wait
+        held = (rospy.Time.now() - moving).to_sec()
+        self.assertLess(held, 0.15, "physics ran on without a command")
+        time.sleep(0.5)
+        self.assertGreater((rospy.Time.now() - moving).to_sec(), 0.3, "physics stays stopped")
+        rospy.sleep(0.5)
+        twist = self.truth("tiago")[2]
+        self.assertLess(math.hypot(twist.linear.x, twist.linear.y), 0.01)
 
     def test_every_controller_reaches_its_goal(self):
         self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
