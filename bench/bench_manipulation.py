@@ -5,7 +5,8 @@ picked, the robot is put in front of the delivery table of its colour, and it is
 The detections are Node B's: the view ahead and a head sweep to each side.
 
 Prints pick and place success rates, planning time per motion (median, p95), arm time per
-pick and per place (sim s), contacts of the robot with obstacles, tables and other objects,
+pick and per place and the sim time each takes (sim s: the arm's motions, then the fingers'
+and the settling too), contacts of the robot with obstacles, tables and other objects,
 the place error, and wall time.
 
     python bench/bench_manipulation.py [--seeds 10] [--json FILE]
@@ -106,6 +107,7 @@ def main() -> None:
     room = load_room()
     xml = robot_description_xml()
     runs, planning, pick_times, place_times, place_errors = [], [], [], [], []
+    pick_sim, place_sim = [], []  # sim s a pick or place takes (the fingers' moves too)
     began = time.monotonic()
     seeds = [None, *range(1, args.seeds)] if args.only is None else [s or None for s in args.only]
     for seed in seeds:
@@ -138,6 +140,7 @@ def main() -> None:
                 continue
             sim.contacts.clear()
             rest = {b: sim.model_pose(b)[0] for b in world.object_bodies.values()}
+            started = sim.data.time
             try:
                 manipulator.pick(tag_id, detections)
             except TiagoRoutineError as error:
@@ -149,6 +152,7 @@ def main() -> None:
             run["depth_cells"] = manipulator.figures.depth_cells
             planning += manipulator.figures.planning_times
             pick_times.append(manipulator.figures.arm_time)
+            pick_sim.append(sim.data.time - started)
             moved = max(
                 float(np.linalg.norm(sim.model_pose(b)[0] - p))
                 for b, p in rest.items()
@@ -162,6 +166,7 @@ def main() -> None:
             centre = (table.x, table.y)
             teleport(world, sim, *delivery_approach(world.scenario, room, colour))
             sim.contacts.clear()
+            started = sim.data.time
             try:
                 manipulator.place()
             except TiagoRoutineError as error:
@@ -170,6 +175,7 @@ def main() -> None:
                 continue
             planning += manipulator.figures.planning_times
             place_times.append(manipulator.figures.arm_time)
+            place_sim.append(sim.data.time - started)
             sim.step(500)
             position, quaternion, _, _ = sim.model_pose(name)
             error = math.hypot(position[0] - centre[0], position[1] - centre[1])
@@ -193,6 +199,8 @@ def main() -> None:
         else None,
         "pick_arm_s_mean": round(statistics.mean(pick_times), 1) if pick_times else None,
         "place_arm_s_mean": round(statistics.mean(place_times), 1) if place_times else None,
+        "pick_sim_s_mean": round(statistics.mean(pick_sim), 1) if pick_sim else None,
+        "place_sim_s_mean": round(statistics.mean(place_sim), 1) if place_sim else None,
         "place_error_mm_mean": round(1000 * statistics.mean(place_errors), 1)
         if place_errors
         else None,

@@ -88,11 +88,13 @@ class DirectArm:
             self._running = None
             self._wait(handles, limit)
 
-    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
+    def move_gripper(
+        self, position: float, duration: float, wait: bool = True
+    ) -> np.ndarray | None:
         self._gripper = self.sim.start_trajectory(
             "gripper_controller",
             list(GRIPPER),
-            [TrajectoryPoint((position, position), (0.0, 0.0), 1.0)],
+            [TrajectoryPoint((position, position), (0.0, 0.0), duration)],
         )
         return self.wait_gripper() if wait else None
 

@@ -272,6 +272,29 @@ def test_cartesian_line_is_straight(arm):
     assert arm.forward(line.waypoints[-1])[0][2] == pytest.approx(0.85, abs=0.002)
 
 
+def test_cartesian_line_leaves_the_descent_to_the_arm_not_the_torso(arm):
+    """With the joints' speeds a line favours the fast ones: a grasp's 10 cm descent (the
+    tool 0.6 m ahead) keeps the torso (0.07 m/s) nearly still. Weighted by the square root of
+    the speeds it moved 4.8 of the 10 cm, and the line took 1.67 s instead of 1.06 at the
+    manipulation's limits."""
+    rng = np.random.default_rng(3)
+    planner = JointPlanner(arm, PlannerSettings.from_config(CONFIG["planning"]), 0.02)
+    start = solve_ik(arm, np.array([0.6, 0.0, 0.95]), down(0.0), [HOME], IkSettings(), rng)
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    velocity, acceleration = config.timing_limits(arm)
+    line = cartesian_path(
+        planner, start, np.array([0.6, 0.0, 0.85]), down(0.0), IkSettings(), rng,
+        speeds=velocity,
+    )  # fmt: skip
+    assert line.fraction == 1.0, line.reason
+    torso = line.waypoints[:, JOINTS.index("torso_lift_joint")]
+    assert np.ptp(torso) < 0.01, np.ptp(torso)
+    timed = time_parameterize(line.waypoints, velocity, acceleration, stop_at_waypoints=False)
+    assert timed.duration < 1.2, timed.duration
+
+
 @pytest.mark.parametrize("stop", [True, False])
 def test_time_parameterization_respects_limits_and_ends_at_rest(stop):
     rng = np.random.default_rng(4)
@@ -544,9 +567,11 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         manipulator.pick(3, [d for d in _detections(sim) if d.id != 3])
     others = {b: sim.model_pose(b)[0] for b in sim.world.object_bodies.values() if b != "red_cube"}
     resting = sim.model_pose("red_cube")[0]
-    arm.move_gripper(config.gripper_closed)  # as a place leaves it: it opens on the way
+    arm.move_gripper(config.gripper_closed, 1.0)  # as a place leaves it: it opens on the way
     gripper_moves, move_gripper = [], arm.move_gripper
-    arm.move_gripper = lambda p, wait=True: gripper_moves.append((p, wait)) or move_gripper(p, wait)
+    arm.move_gripper = lambda p, t, wait=True: (
+        gripper_moves.append((p, t, wait)) or move_gripper(p, t, wait)
+    )
     # The move to the safe pose starts before the rest is planned (it runs meanwhile).
     calls, plan, execute = [], manipulator._plan, arm.execute
     manipulator._plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
@@ -558,7 +583,13 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         ("plan", calls[2][1]),
     ], calls
     assert calls[2][1].startswith("moving above red_cube")
-    assert gripper_moves[0][1] is False, gripper_moves
+    # Open (on the way) and close; the fingers' check after the lift only reads them. Each
+    # move takes its travel at the fingers' 0.05 m/s (the cube: 5 cm wide, opened to 4 cm).
+    assert [(p, w) for p, _, w in gripper_moves] == [
+        (pytest.approx(0.04), False),
+        (config.gripper_closed, True),
+    ], gripper_moves
+    assert [t for _, t, _ in gripper_moves] == pytest.approx([0.8, 0.8], abs=0.03)
     assert held.spec.name == "red_cube"
     assert sim.model_pose("red_cube")[0][2] > resting[2] + 0.03
     for body, position in others.items():
@@ -585,7 +616,7 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert math.hypot(position[0] - 10.587, position[1] + 0.354) < 0.02
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert manipulator.held is None and not sim.data.eq_active.any() and records[-1] is None
-    assert gripper_moves[-1] == (config.gripper_closed, False)  # closed on the way home
+    assert gripper_moves[-1][::2] == (config.gripper_closed, False)  # closed on the way home
     fingers = arm.joint_positions(config.finger_joints)
     assert np.allclose(fingers, config.gripper_closed, atol=0.002), fingers
 

@@ -47,7 +47,6 @@ class ArmController:
         base_frame: str = "base_footprint",
         goal_time_margin: float = 2.0,
         joint_tolerance: float = 0.03,
-        gripper_time: float = 1.5,
         server_timeout: float = 30.0,
     ) -> None:
         self.controllers = {name: tuple(joints) for name, joints in controllers.items()}
@@ -57,7 +56,6 @@ class ArmController:
         self.base_frame = base_frame
         self.goal_time_margin = goal_time_margin
         self.joint_tolerance = joint_tolerance
-        self.gripper_time = gripper_time
         self._clients = {}
         for name in [*self.controllers, gripper_controller]:
             client = actionlib.SimpleActionClient(
@@ -73,7 +71,7 @@ class ArmController:
         self._state_event = threading.Event()
         self._preempt = lambda: False
         self._running = None  # (controllers, duration, joints, last point) of execute's
-        self._gripper_moving = False  # a move_gripper not waited for yet
+        self._gripper_moving = None  # the duration of a move_gripper not waited for yet
         self.tf_buffer = tf2_ros.Buffer()
         self._tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
@@ -208,27 +206,29 @@ class ArmController:
                 f"the arm did not get there: {joints[worst]} is {error[worst]:.3f} off"
             )
 
-    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
-        """Both fingers to ``position`` (m each). With ``wait``, returns where they stopped (a
-        closing gripper stalls on what it holds); without, ``wait_gripper`` does, and the arm
-        may move meanwhile."""
+    def move_gripper(
+        self, position: float, duration: float, wait: bool = True
+    ) -> np.ndarray | None:
+        """Both fingers to ``position`` (m each) in ``duration`` s. With ``wait``, returns
+        where they stopped (a closing gripper stalls on what it holds); without,
+        ``wait_gripper`` does, and the arm may move meanwhile."""
         count = len(self.gripper_joints)
         self._send(
             self.gripper_controller,
             self.gripper_joints,
-            [self.gripper_time],
+            [duration],
             np.full((1, count), position),
             np.zeros((1, count)),
         )
-        self._gripper_moving = True
+        self._gripper_moving = duration
         return self.wait_gripper() if wait else None
 
     def wait_gripper(self) -> np.ndarray:
         """Until the last ``move_gripper`` has ended (at once when it was waited for);
         where the fingers stopped."""
-        if self._gripper_moving:
-            self._gripper_moving = False
-            self._wait([self.gripper_controller], self.gripper_time)
+        if self._gripper_moving is not None:
+            duration, self._gripper_moving = self._gripper_moving, None
+            self._wait([self.gripper_controller], duration)
             rospy.sleep(0.2)  # the fingers settle on the object
         return self.joint_positions(self.gripper_joints)
 

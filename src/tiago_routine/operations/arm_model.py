@@ -64,6 +64,10 @@ class ArmModel:
         self._jacr = np.zeros((3, model.nv))
         self.set_fixed(fixed or {})
 
+    def velocity_limit(self, joint: str) -> float:
+        """Any joint's velocity limit in the description (a finger's, say)."""
+        return float(self.model.jnt_user[self.model.joint(joint).id][VELOCITY_USER_INDEX])
+
     def set_fixed(self, values: dict[str, float]) -> None:
         """Joints outside the group (fingers, head) at these positions."""
         for name, value in values.items():

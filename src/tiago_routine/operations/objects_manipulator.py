@@ -69,6 +69,9 @@ FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still c
 # MuJoCo's parent-child rule keeps them from colliding with what they hold.
 CARRYING_LINK = "gripper_link"
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
+# s: the shortest finger move commanded; longer ones take their travel at the description's
+# finger speed (0.05 m/s: 0.9 s fully open to closed)
+GRIPPER_MIN_TIME = 0.3
 HOME_TOLERANCE = 0.05  # rad or m: a restarted Node C leaves an arm this near home alone
 ON_ROUTE_TOLERANCE = 0.05  # rad or m: an arm this near a recorded motion's path is on it
 
@@ -86,8 +89,11 @@ class ArmInterface(Protocol):
         self, joints: tuple[str, ...], trajectory: TimedTrajectory, wait: bool = True
     ) -> None: ...
     def wait_execution(self) -> None: ...
-    # the fingers' positions when waited for, None without wait (until wait_gripper)
-    def move_gripper(self, position: float, wait: bool = True) -> np.ndarray | None: ...
+    # the fingers' positions when waited for, None without wait (until wait_gripper); the
+    # move takes ``duration`` s (a closing gripper stalls on what it holds before)
+    def move_gripper(
+        self, position: float, duration: float, wait: bool = True
+    ) -> np.ndarray | None: ...
     def wait_gripper(self) -> np.ndarray: ...
     def attach(self, object_name: str) -> None: ...
     def detach(self, object_name: str) -> None: ...
@@ -303,6 +309,7 @@ class ObjectsManipulator:
         self.fingers = _finger_geometry(bare, config.home)
         self.max_velocity, self.max_acceleration = config.timing_limits(bare)
         self.transit_limits = config.timing_limits(bare, transit=True)
+        self.finger_speed = min(bare.velocity_limit(j) for j in config.finger_joints)
 
     @property
     def held(self) -> Held | None:
@@ -326,7 +333,7 @@ class ObjectsManipulator:
     def resume(self, held: Held) -> str:
         """Go on holding ``held`` (recorded by a Node C that was restarted) if the fingers
         still close on it; otherwise release it. Returns what was decided, for the log."""
-        fingers = self.arm.move_gripper(self.config.gripper_closed)
+        fingers = self._gripper(self.config.gripper_closed)
         if np.all(np.abs(fingers - held.finger) <= self.config.width_tolerance):
             self.held = held
             return f"still holding {held.spec.name}: fingers at {np.round(fingers, 4).tolist()} m"
@@ -351,7 +358,7 @@ class ObjectsManipulator:
         if offset <= HOME_TOLERANCE:
             self.route = []
             return "the arm is home"
-        self.arm.move_gripper(c.gripper_open)
+        self._gripper(c.gripper_open)
         moved = f"the arm was {offset:.2f} rad from home"
         steps = way_back(self.route, current, ON_ROUTE_TOLERANCE)
         for step in steps or []:
@@ -609,6 +616,14 @@ class ObjectsManipulator:
         ]
         return motions
 
+    def _gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
+        """Fingers to ``position`` at their speed (a fixed time was 1-1.5 s a move: ~3.5 s
+        an object at two closings and an opening)."""
+        fingers = self.arm.joint_positions(self.config.finger_joints)
+        travel = float(np.max(np.abs(fingers - position)))
+        duration = max(GRIPPER_MIN_TIME, travel / self.finger_speed)
+        return self.arm.move_gripper(position, duration, wait)
+
     def _opening(self, grasp: Grasp) -> float:
         """Fingers open just wider than the object (less to hit among its neighbours)."""
         return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
@@ -621,7 +636,7 @@ class ObjectsManipulator:
         self._opened = self._opening(grasp)
         self.feedback("opening the gripper")
         fingers = self.arm.joint_positions(c.finger_joints)
-        self.arm.move_gripper(self._opened, wait=not np.all(fingers <= self._opened + FINGER_SLACK))
+        self._gripper(self._opened, wait=not np.all(fingers <= self._opened + FINGER_SLACK))
 
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp | None, motions: list[Motion]):
         """Run the pick's motions (the first already running); a failure backs the arm out
@@ -650,16 +665,16 @@ class ObjectsManipulator:
         name = object_name(spec)
         opening = self._opening(grasp)
         if opening != self._opened:  # another grasp's than the one the first motion opened to
-            self.arm.move_gripper(opening)
+            self._gripper(opening)
         for motion in motions[1:GRASP_AFTER]:
             executed.append(motion)
             self._run(motion)
         self._check_preempt()
         self.feedback("grasping")
-        fingers = self.arm.move_gripper(c.gripper_closed)
+        fingers = self._gripper(c.gripper_closed)
         expected = grasp.width / 2
         if np.any(np.abs(fingers - expected) > c.width_tolerance):
-            self.arm.move_gripper(c.gripper_open)
+            self._gripper(c.gripper_open)
             raise ManipulationError(
                 f"grasp of {spec.name} failed: fingers at {np.round(fingers, 4).tolist()} m, "
                 f"expected about {expected:.4f} (the object is not between them)"
@@ -670,7 +685,8 @@ class ObjectsManipulator:
         try:
             executed.append(motions[GRASP_AFTER])
             self._run(motions[GRASP_AFTER])  # lifting
-            fingers = self.arm.move_gripper(c.gripper_closed)
+            # Still commanded closed: with nothing between them the fingers have closed.
+            fingers = self.arm.joint_positions(c.finger_joints)
             if np.any(np.abs(fingers - expected) > c.width_tolerance):
                 self.release_held()  # nothing to carry back: the fingers open before going down
                 raise ManipulationError(
@@ -715,7 +731,7 @@ class ObjectsManipulator:
         try:
             self.arm.detach(name)
         finally:
-            self.arm.move_gripper(self.config.gripper_open)
+            self._gripper(self.config.gripper_open)
 
     # --- place -------------------------------------------------------------------------------
     def place(self) -> None:
@@ -794,13 +810,13 @@ class ObjectsManipulator:
             for motion in (to_above, lower):
                 self._run(motion)
             self.feedback("releasing")
-            self.arm.move_gripper(c.gripper_open)
+            self._gripper(c.gripper_open)
             self.arm.detach(name)
             self.held = None
             self._run(retreat)
             # Closing on the way home keeps the fingers inside the open model; the next pick
             # then opens them on its way to the safe pose.
-            self.arm.move_gripper(c.gripper_closed, wait=False)
+            self._gripper(c.gripper_closed, wait=False)
             self._run(home)
             self.arm.wait_gripper()
             self.feedback(f"placed {spec.name}")
