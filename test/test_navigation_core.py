@@ -190,6 +190,22 @@ def test_the_fine_approach_slows_in_proportion_to_the_distance_left():
     assert fast < 0.7 * slow, durations
 
 
+def test_a_command_at_the_same_instant_does_not_ramp():
+    """move_base passes the sim time since its last command: a loop catching up runs several
+    times at one instant, and ramping a nominal period each, the commands ran ahead of the
+    base (0.02 m/s asked, 0.32 driven, a goal passed by 6 cm and turned round to)."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([]))
+    planner = LocalPlanner(settings)
+    planner.set_plan(np.array([[0.5, 1.5], [0.9, 1.5]]), 0.0)
+    planner.reset_velocity((settings.max_linear, 0.0))
+    pose = (0.7, 1.5, 0.0)  # in the fine approach: it wants to brake
+    assert planner.command(pose, costmap.clearance, 0.0).linear == settings.max_linear
+    assert planner.command(pose, costmap.clearance, 0.05).linear == pytest.approx(
+        settings.max_linear - 0.05 * settings.linear_acceleration
+    )
+
+
 def test_a_plan_that_replaces_another_ramps_from_the_speed_driven_at():
     """move_base hands a replaced goal's last command to the next one: on a straight way the
     first command keeps the speed (a fresh ramp from standing would brake the base to one

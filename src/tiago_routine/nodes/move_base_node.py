@@ -62,9 +62,10 @@ ESCAPE_SPEED = 0.1  # m/s, a recovery's drive away from an obstacle
 ESCAPE_ANGULAR = 0.5  # rad/s, its turn first
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
 HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
-# s (sim): the local planner ramps over the time since its last command, at most this (the
-# base's cmd_vel timeout): a loaded machine stretches the loop's 0.05 s to 0.2 s, and a ramp
-# of one nominal period a command then braked 4 times too slowly (a goal overrun by 0.35 m)
+# s (sim): the local planner ramps over the sim time since its last command, at most this
+# (the base's cmd_vel timeout). A loop late by 0.2 s then braked at one nominal period's ramp
+# (a goal overrun by 0.35 m); catching up, several commands at one sim instant ramped one
+# period each (the commands ran ahead of the base: 0.02 m/s asked, 0.32 driven).
 MAX_CONTROL_PERIOD = 0.25
 
 
@@ -261,7 +262,6 @@ class MoveBase:
         if handover is not None and (rospy.Time.now() - handover[1]).to_sec() < HANDOVER_S:
             local.reset_velocity(handover[0])
         rate = rospy.Rate(self.rate)
-        period = 1.0 / self.rate
         started = rospy.Time.now()
         last_plan = last_command = started
         best_distance, best_time = math.inf, started
@@ -331,7 +331,7 @@ class MoveBase:
                 last_plan = now
             with self.lock:
                 clearance = self.costmap.local_clearance(pose[0], pose[1])
-            dt = min(max(period, (now - last_command).to_sec()), MAX_CONTROL_PERIOD)
+            dt = min(max(0.0, (now - last_command).to_sec()), MAX_CONTROL_PERIOD)
             last_command = now
             command = local.command(pose, clearance, dt)
             command_state = command.state
