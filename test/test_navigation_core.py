@@ -19,6 +19,7 @@ from tiago_routine.operations.global_planner import (
 )
 from tiago_routine.operations.local_planner import (
     ALIGN_BRAKING_SHARE,
+    BRAKING_SHARE,
     LocalPlanner,
     LocalPlannerSettings,
     escape_motion,
@@ -188,6 +189,45 @@ def test_the_fine_approach_slows_in_proportion_to_the_distance_left():
         durations[gain] = 0.05 * len(states)
     slow, fast = durations.values()
     assert fast < 0.7 * slow, durations
+
+
+def test_the_approach_brakes_within_the_bases_deceleration():
+    """The speed allowed at each distance from the goal is one the base can brake from
+    (BRAKING_SHARE of its acceleration): v = 2 d alone asked 1.6 m/s² at the fine
+    approach's edge; and the approach from full speed is never commanded faster."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    planner = LocalPlanner(settings)
+    d = np.linspace(0.0, 1.0, 2001)
+    v = np.array([planner.braking_speed(x) for x in d])
+    deceleration = np.diff(v**2) / (2 * np.diff(d))  # v dv/dd
+    assert deceleration.max() <= BRAKING_SHARE * settings.linear_acceleration + 1e-6
+    assert v[d >= 0.6].min() >= settings.max_linear  # the last half metre only
+    costmap = Costmap(small_grid([]))
+    planner.set_plan(np.array([[0.3, 1.5], [3.3, 1.5]]), 0.0)
+    planner.reset_velocity((settings.max_linear, 0.0))
+    x = 1.0
+    for _ in range(400):
+        command = planner.command((x, 1.5, 0.0), costmap.clearance, 0.05)
+        if command.state == "arrived":
+            break
+        assert command.linear <= planner.braking_speed(3.3 - x) + 1e-9
+        x += command.linear * 0.05
+    assert command.state == "arrived" and 3.3 - x < settings.xy_tolerance
+
+
+def test_a_goal_just_passed_is_backed_up_to_not_turned_round_to():
+    """4 cm past the goal (the base braked late): backing up straight, no turn (turning
+    round to drive 4 cm and back took 7 s); further past, it turns as before."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([]))
+    planner = LocalPlanner(settings)
+    planner.set_plan(np.array([[0.5, 1.5], [1.0, 1.5]]), 0.0)
+    (x, _, yaw), states = follow(planner, costmap, (1.04, 1.5, 0.0))
+    assert states[0] == "reversing" and "turning" not in states, states
+    assert states[-1] == "arrived"
+    assert abs(x - 1.0) <= settings.xy_tolerance and abs(yaw) < math.radians(2)
+    planner.set_plan(np.array([[0.5, 1.5], [1.0, 1.5]]), 0.0)
+    assert planner.command((1.3, 1.5, 0.0), costmap.clearance, 0.05).state == "turning"
 
 
 def test_a_command_at_the_same_instant_does_not_ramp():

@@ -22,6 +22,13 @@ MIN_ANGULAR = 0.15  # rad/s, so the last degrees of a turn finish
 # The turn to the goal's yaw brakes at this share of the angular acceleration (the rest is
 # margin for the control loop's latency): w = sqrt(2 share a |error|), the quickest stop.
 ALIGN_BRAKING_SHARE = 0.5
+# The approach to the goal brakes at this share of the linear acceleration (the rest covers
+# the base's lag behind its commands): from full speed the law v = gain * d alone asked
+# 1.6 m/s² at the fine approach's edge, and the base passed a goal by 4 cm.
+BRAKING_SHARE = 0.8
+# m: a goal passed by at most this is backed up to (the laser does not see behind; turning
+# round to drive 4 cm and turning back took 7 s)
+REVERSE_DISTANCE = 0.1
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
 MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
@@ -33,6 +40,7 @@ REAPPROACH_FACTOR = 2.0  # aligning, a pose estimate this many tolerances off dr
 class LocalPlannerSettings:
     max_linear: float = 0.6
     min_linear: float = 0.05
+    max_reverse: float = 0.2
     max_angular: float = 1.0
     linear_acceleration: float = 1.0
     angular_acceleration: float = 2.0
@@ -56,7 +64,7 @@ class LocalPlannerSettings:
 class Command:
     linear: float
     angular: float
-    state: str  # "following", "turning", "approaching", "aligning", "arrived", "blocked"
+    state: str  # following, turning, approaching, reversing, aligning, arrived, blocked
 
 
 def wrap(angle: float) -> float:
@@ -131,25 +139,42 @@ class LocalPlanner:
             lookahead = float(np.clip(free, MIN_LOOKAHEAD, s.lookahead))
             target, state = self._lookahead_point(x, y, lookahead), "following"
         heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
+        reverse = distance < REVERSE_DISTANCE and abs(heading) > math.pi / 2
+        if reverse:  # just passed: the rear's bearing steers, as the front's would
+            heading, state = wrap(heading + math.pi), "reversing"
         if abs(heading) > HEADING_TURN_IN_PLACE or (
-            state == "approaching" and abs(heading) > math.radians(20)
+            state != "following" and abs(heading) > math.radians(20)
         ):
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
-        speed = s.max_linear * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
-        if state == "approaching":
-            speed = min(speed, max(s.min_linear, s.fine_approach_gain * distance))
+        top = s.max_reverse if reverse else s.max_linear
+        speed = top * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
+        speed = min(speed, self.braking_speed(distance))
         speed *= max(0.0, math.cos(heading))
         to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
         w = 2.0 * speed * math.sin(heading) / to_target
         if abs(w) > s.max_angular:
             speed *= s.max_angular / abs(w)
             w = math.copysign(s.max_angular, w)
+        if reverse:
+            speed = -speed
         # Near the goal only the stretch to it matters (a goal beside a wall stays reachable).
-        horizon = distance if state == "approaching" else math.inf
+        horizon = distance if state != "following" else math.inf
         if not self._path_clear(x, y, yaw, speed, w, clearance, horizon):
             return self._limited(0.0, 0.0, dt, "blocked", hard_stop=True)
         return self._limited(speed, w, dt, state)
+
+    def braking_speed(self, distance: float) -> float:
+        """The fastest speed from which the base still stops ``distance`` from here: at
+        constant deceleration, and near the goal at ``fine_approach_gain`` per metre left (an
+        exponential approach, once that asks no more than the same deceleration)."""
+        s = self.settings
+        deceleration = BRAKING_SHARE * s.linear_acceleration
+        near_speed = deceleration / s.fine_approach_gain  # where gain * v = the deceleration
+        near = near_speed / s.fine_approach_gain
+        if distance <= near:
+            return max(s.min_linear, s.fine_approach_gain * distance)
+        return math.sqrt(near_speed**2 + 2.0 * deceleration * (distance - near))
 
     def _lookahead_point(self, x: float, y: float, lookahead: float) -> np.ndarray:
         """The plan's point ``lookahead`` past its point nearest the robot (never going back
@@ -167,7 +192,7 @@ class LocalPlanner:
         s = self.settings
         length = min(max(abs(v) * CHECK_HORIZON_S, CHECK_MIN_DISTANCE), max(horizon, 1e-3))
         count = 6
-        t = np.linspace(length / count, length, count)
+        t = np.linspace(length / count, length, count) * (-1.0 if v < 0 else 1.0)
         if abs(w) < 1e-3 or abs(v) < 1e-6:
             xs, ys = x + t * math.cos(yaw), y + t * math.sin(yaw)
         else:
