@@ -230,6 +230,23 @@ def test_a_goal_just_passed_is_backed_up_to_not_turned_round_to():
     assert planner.command((1.3, 1.5, 0.0), costmap.clearance, 0.05).state == "turning"
 
 
+def test_near_the_goal_the_base_steers_in_rather_than_turning_to_face_it():
+    """7 cm from the goal and 40 deg off the heading (the plan's last bend): it arcs in and
+    then turns to the goal's yaw; turning to face the goal first, then to the yaw, took 5 s.
+    Further out the fine approach still turns to face the goal first."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    costmap = Costmap(small_grid([]))
+    planner = LocalPlanner(settings)
+    goal = (1.0 + 0.07 * math.cos(math.radians(40)), 1.5 + 0.07 * math.sin(math.radians(40)))
+    planner.set_plan(np.array([[0.5, 1.5], goal]), math.radians(90))
+    (x, y, _), states = follow(planner, costmap, (1.0, 1.5, 0.0))
+    assert states[0] == "approaching" and "turning" not in states, states
+    assert states[-1] == "arrived"
+    assert math.hypot(x - goal[0], y - goal[1]) <= settings.xy_tolerance
+    planner.set_plan(np.array([[0.5, 1.5], [1.2, 1.7]]), 0.0)
+    assert planner.command((1.0, 1.5, 0.0), costmap.clearance, 0.05).state == "turning"
+
+
 def test_a_command_at_the_same_instant_does_not_ramp():
     """move_base passes the sim time since its last command: a loop catching up runs several
     times at one instant, and ramping a nominal period each, the commands ran ahead of the

@@ -26,9 +26,13 @@ ALIGN_BRAKING_SHARE = 0.5
 # the base's lag behind its commands): from full speed the law v = gain * d alone asked
 # 1.6 m/s² at the fine approach's edge, and the base passed a goal by 4 cm.
 BRAKING_SHARE = 0.8
-# m: a goal passed by at most this is backed up to (the laser does not see behind; turning
-# round to drive 4 cm and turning back took 7 s)
-REVERSE_DISTANCE = 0.1
+# m: this near the goal the base steers in with the goal up to NEAR_HEADING off its heading
+# (beyond: it turns to face it first, then to the goal's yaw: 5 s for the last 7 cm), and
+# backs up to a goal it has passed (the laser does not see behind; turning round to drive
+# 4 cm and turning back took 7 s)
+NEAR_GOAL = 0.1
+NEAR_HEADING = math.radians(60)
+APPROACH_HEADING = math.radians(20)  # further out the fine approach drives straight at it
 PLAN_SPACING = 0.05  # m between the followed plan's points
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
 MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
@@ -139,12 +143,15 @@ class LocalPlanner:
             lookahead = float(np.clip(free, MIN_LOOKAHEAD, s.lookahead))
             target, state = self._lookahead_point(x, y, lookahead), "following"
         heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
-        reverse = distance < REVERSE_DISTANCE and abs(heading) > math.pi / 2
+        near = distance < NEAR_GOAL
+        reverse = near and abs(heading) > math.pi / 2
         if reverse:  # just passed: the rear's bearing steers, as the front's would
             heading, state = wrap(heading + math.pi), "reversing"
-        if abs(heading) > HEADING_TURN_IN_PLACE or (
-            state != "following" and abs(heading) > math.radians(20)
-        ):
+        if state == "following":
+            turn_beyond = HEADING_TURN_IN_PLACE
+        else:
+            turn_beyond = NEAR_HEADING if near else APPROACH_HEADING
+        if abs(heading) > turn_beyond:
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
         top = s.max_reverse if reverse else s.max_linear
