@@ -295,6 +295,21 @@ def test_cartesian_line_leaves_the_descent_to_the_arm_not_the_torso(arm):
     assert timed.duration < 1.2, timed.duration
 
 
+def test_a_dense_path_speeds_up_inside_a_segment_slow_at_both_ends():
+    """A lift's last IK step moved the torso 7 mm in 1 cm of path, after a turn: a constant
+    path acceleration within that segment crawled from the turn's speed to rest (4.5 s of a
+    6.7 s lift). Cut into pieces it takes about the slow joint's own trapezoid."""
+    v_max, a_max = np.array([0.07, 1.0]), np.array([0.1, 1.5])
+    approach = np.column_stack([np.full(20, 0.25), np.linspace(0.0, 0.2, 20)])
+    waypoints = np.vstack([approach, [0.257, 0.207]])  # the steep last step
+    timed = time_parameterize(waypoints, v_max, a_max, 0.05, stop_at_waypoints=False)
+    assert np.allclose(timed.positions[-1], waypoints[-1])
+    torso_alone = 2 * math.sqrt(0.007 / 0.1)  # rest to rest over 7 mm at 0.1 m/s²
+    arm_alone = 2 * math.sqrt(0.2 / 1.5)
+    assert timed.duration < 1.5 * (torso_alone + arm_alone), timed.duration
+    assert np.all(np.abs(timed.velocities) <= v_max * (1 + 1e-6))
+
+
 @pytest.mark.parametrize("stop", [True, False])
 def test_time_parameterization_respects_limits_and_ends_at_rest(stop):
     rng = np.random.default_rng(4)
