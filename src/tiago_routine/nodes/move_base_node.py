@@ -42,6 +42,7 @@ from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
 from tiago_routine.util.planar import (
+    compose,
     from_transform,
     scan_points,
     set_pose,
@@ -51,7 +52,7 @@ from tiago_routine.util.planar import (
 from tiago_routine.util.pose_checks import navigation_goal_problem
 from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
 
-MAP_FRAME, BASE_FRAME = "map", "base_footprint"
+MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
 CMD_VEL = "/mobile_base_controller/cmd_vel"
 REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
@@ -67,6 +68,8 @@ HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the b
 # (a goal overrun by 0.35 m); catching up, several commands at one sim instant ramped one
 # period each (the commands ran ahead of the base: 0.02 m/s asked, 0.32 driven).
 MAX_CONTROL_PERIOD = 0.25
+# s (sim): the base is driven only on odometry at most this old (the bridge's is at 50 Hz)
+MAX_POSE_AGE = 0.2
 
 
 class MoveBase:
@@ -110,6 +113,19 @@ class MoveBase:
 
     def on_info(self, info: CameraInfo) -> None:
         self.camera_matrix = np.array(info.K, float).reshape(3, 3)
+
+    def _robot_pose(self) -> tuple[tuple, float] | None:
+        """map -> base_footprint for control, and its age (sim s): the latest odometry through
+        the latest localization correction (map -> odom, slowly varying). The chain looked up
+        as one froze at localization's latest stamp: 1.5 s behind on a loaded machine, the
+        base drove on a stale pose into the pick-up table."""
+        try:
+            correction = self.tf_buffer.lookup_transform(MAP_FRAME, ODOM_FRAME, rospy.Time(0))
+            odometry = self.tf_buffer.lookup_transform(ODOM_FRAME, BASE_FRAME, rospy.Time(0))
+        except TF_ERRORS:
+            return None
+        age = (rospy.Time.now() - odometry.header.stamp).to_sec()
+        return compose(from_transform(correction), from_transform(odometry)), age
 
     def _pose(self, frame: str, stamp: rospy.Time) -> tuple | None:
         try:
@@ -281,9 +297,18 @@ class MoveBase:
                 self.server.set_preempted(MoveBaseResult(), "preempted")
                 return False
             now = rospy.Time.now()
-            pose = self._pose(BASE_FRAME, rospy.Time(0))
-            if pose is None:
+            located = self._robot_pose()
+            if located is None:
                 return self._refuse("lost the transform map -> base_footprint")
+            pose, age = located
+            if age > MAX_POSE_AGE:  # odometry late (a loaded machine): never drive blind
+                self._stop()
+                local.reset_velocity()
+                rospy.logwarn_throttle(
+                    2.0, "move_base: odometry %.2f s old; stopped until it is fresh", age
+                )
+                rate.sleep()
+                continue
             if (now - started).to_sec() > float(self.recovery["goal_timeout"]):
                 return self._refuse(f"goal not reached within {self.recovery['goal_timeout']} s")
             distance = math.hypot(goal_pose[0] - pose[0], goal_pose[1] - pose[1])
