@@ -68,8 +68,9 @@ HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the b
 # (a goal overrun by 0.35 m); catching up, several commands at one sim instant ramped one
 # period each (the commands ran ahead of the base: 0.02 m/s asked, 0.32 driven).
 MAX_CONTROL_PERIOD = 0.25
-# s (sim): the base is driven only on odometry at most this old (the bridge's is at 50 Hz)
-MAX_POSE_AGE = 0.2
+# s (sim): the base is driven only on odometry at most this old (the bridge's is at 50 Hz;
+# 0.2-0.3 s a few times a run on a loaded machine; the stop rule looks 0.6 s of travel ahead)
+MAX_POSE_AGE = 0.3
 
 
 class MoveBase:
