@@ -30,6 +30,10 @@ from sim_bridge.world import ATTACH_LINK, World
 from tiago_routine.util.paths import config_file
 
 PREEMPTED = Outcome(code=1, message="preempted")  # not a control_msgs code: the caller's word
+FINGER_BODIES = ("gripper_left_finger_link", "gripper_right_finger_link")
+# The finger pads' sliding friction while a slipping grasp (a fault) holds nothing: without the
+# weld their own friction held the object as firmly, and nothing slipped.
+SLIP_FRICTION = 0.05
 
 
 @dataclass
@@ -106,6 +110,13 @@ class Simulation:
         self.joint_names = [j for spec in self.controllers.values() for j in spec.joints]
         self._joint_qpos = np.array([self._qpos[j] for j in self.joint_names])
         self._joint_dof = np.array([self._dof[j] for j in self.joint_names])
+        self._finger_geoms = [
+            g
+            for body in FINGER_BODIES
+            for g in range(self.model.ngeom)
+            if self.model.geom_bodyid[g] == self.model.body(body).id
+        ]
+        self._finger_friction = self.model.geom_friction[self._finger_geoms, 0].copy()
         # Ground truth for tests: every contact between a robot geom and the world or an object.
         self._robot_geom = (self.model.geom_contype & CONTACT_ROBOT) != 0
         self.contacts: dict[tuple[str, str], ContactRecord] = {}
@@ -338,17 +349,27 @@ class Simulation:
             return False, f"the robot attaches at {ATTACH_LINK!r}, not {robot[0][1]!r}"
         if held[0][0] not in self.world.welds:
             return False, f"unknown object {held[0][0]!r}; objects: {sorted(self.world.welds)}"
+        self._slipping(not hold)
         if not hold:
             return True, f"{held[0][0]} not attached to {ATTACH_LINK}: the grasp slips (a fault)"
         with self.lock:
             self.world.attach(self.data, held[0][0])
         return True, f"{held[0][0]} attached to {ATTACH_LINK}"
 
+    def _slipping(self, slipping: bool) -> None:
+        """A slipping grasp's fingers let what they hold slide out, until the next attach or
+        detach."""
+        with self.lock:
+            self.model.geom_friction[self._finger_geoms, 0] = (
+                SLIP_FRICTION if slipping else self._finger_friction
+            )
+
     def detach(self, model_1: str, link_1: str, model_2: str, link_2: str) -> tuple[bool, str]:
         """Detach always works for a known object (a no-op if it was not attached)."""
         names = [m for m in (model_1, model_2) if m in self.world.welds]
         if not names:
             return False, f"no known object in ({model_1!r}, {model_2!r})"
+        self._slipping(False)
         with self.lock:
             for name in names:
                 self.world.detach(self.data, name)

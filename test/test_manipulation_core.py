@@ -598,15 +598,14 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         ("plan", calls[2][1]),
     ], calls
     assert calls[2][1].startswith("moving above red_cube")
-    # Open (on the way), close, and close again after the lift (the check: from the cube's
-    # faces, 2.5 cm each). Each move takes its travel at the fingers' 0.05 m/s (the cube:
-    # 5 cm wide, opened to 4 cm); they were 1-1.5 s each.
+    # Open (on the way) and close; the check after the lift only reads the fingers. Each move
+    # takes its travel at the fingers' 0.05 m/s (the cube: 5 cm wide, opened to 4 cm); they
+    # were 1-1.5 s each, and a second closing after the lift 1.7 s.
     assert [(p, w) for p, _, w in gripper_moves] == [
         (pytest.approx(0.04), False),
         (config.gripper_closed, True),
-        (config.gripper_closed, True),
     ], gripper_moves
-    assert [t for _, t, _ in gripper_moves] == pytest.approx([0.8, 0.8, 0.5], abs=0.03)
+    assert [t for _, t, _ in gripper_moves] == pytest.approx([0.8, 0.8], abs=0.03)
     assert held.spec.name == "red_cube"
     assert sim.model_pose("red_cube")[0][2] > resting[2] + 0.03
     for body, position in others.items():

@@ -7,7 +7,7 @@ import pytest
 
 from sim_bridge.base_drive import BaseLimits, DiffDriveCommand, Odometry
 from sim_bridge.scenario import load_scenario
-from sim_bridge.simulation import Simulation
+from sim_bridge.simulation import FINGER_BODIES, SLIP_FRICTION, Simulation
 from sim_bridge.trajectory import (
     GOAL_TOLERANCE_VIOLATED,
     INVALID_GOAL,
@@ -164,6 +164,23 @@ def test_diff_drive_clamps_ramps_and_times_out():
     for k in range(1, 25):
         v, _ = drive.update(10.0 + k * 0.01, 0.01)
     assert v == pytest.approx(-0.2)
+
+
+def test_a_slipping_grasp_lets_the_object_slide_out_until_the_next_attach(world):
+    """The fault (an attach answered, nothing welded) now slips: the finger pads' friction
+    held an unwelded object as firmly as the weld. The next attach or a detach restores it."""
+    sim = Simulation(world)
+    geoms = [
+        g
+        for g in range(sim.model.ngeom)
+        if sim.model.body(sim.model.geom_bodyid[g]).name in FINGER_BODIES
+    ]
+    normal = sim.model.geom_friction[geoms, 0].copy()
+    assert sim.attach("tiago", "arm_7_link", "red_cube", "link", hold=False)[0]
+    assert np.allclose(sim.model.geom_friction[geoms, 0], SLIP_FRICTION)
+    assert not sim.data.eq_active.any()
+    assert sim.detach("tiago", "arm_7_link", "red_cube", "link")[0]
+    assert np.allclose(sim.model.geom_friction[geoms, 0], normal)
 
 
 def test_command_age_counts_only_while_the_base_is_asked_to_move():

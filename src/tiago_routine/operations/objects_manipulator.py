@@ -685,10 +685,9 @@ class ObjectsManipulator:
         try:
             executed.append(motions[GRASP_AFTER])
             self._run(motions[GRASP_AFTER])  # lifting
-            # Closing again: the new command starts from where the fingers stand, easing the
-            # squeeze, and what is not held slips out. Only reading them missed a slipping
-            # grasp (faults.test) that fell out later.
-            fingers = self._gripper(c.gripper_closed)
+            # Still commanded closed: with nothing between them the fingers have closed (closing
+            # them again, 1.7 s, eased the squeeze: only then did an unwelded object slip).
+            fingers = self.arm.joint_positions(c.finger_joints)
             if np.any(np.abs(fingers - expected) > c.width_tolerance):
                 self.release_held()  # nothing to carry back: the fingers open before going down
                 raise ManipulationError(
