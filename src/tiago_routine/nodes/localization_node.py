@@ -11,6 +11,7 @@ says "tracking" or "lost: <why>".
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import rospy
@@ -35,6 +36,10 @@ from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
 TF_RATE = 20.0  # Hz (sim): map -> odom is re-sent between scans
 TF_TIMEOUT = 0.3  # s (wall)
+# wall s after a simulator restart when scans wait and then the tf buffer is cleared once more:
+# the dead simulator's last transforms may still arrive after tf's own clear, and a lookup mixed
+# both (map -> odom 1.4 m off, bridge_restart.test)
+RESTART_DRAIN_S = 1.0
 SETTLE_ITERATIONS = 3  # fits of the first scan after an initial pose (the guess may be cm off)
 
 
@@ -55,6 +60,8 @@ class Localization:
         self.laser_in_base: tuple | None = None
         self.matcher: ScanMatcher | None = None
         self.last_sent = rospy.Time(0)
+        self.last_scan: rospy.Time | None = None
+        self.restarted_at: float | None = None  # wall s of a simulator restart being drained
         rospy.Subscriber("/localization_map", OccupancyGrid, self.on_map, queue_size=1)
         rospy.Subscriber("/initialpose", PoseWithCovarianceStamped, self.on_initial_pose)
         rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
@@ -78,7 +85,25 @@ class Localization:
             rospy.logwarn_throttle(5.0, "localization: no %s -> %s: %s", target, source, error)
             return None
 
+    def _restarted(self) -> None:
+        self.restarted_at = time.monotonic()
+
+    def _draining(self, stamp: rospy.Time) -> bool:
+        """True while a simulator restart's old transforms may still come in."""
+        if self.last_scan is not None and stamp < self.last_scan:
+            self._restarted()
+        self.last_scan = stamp
+        if self.restarted_at is None:
+            return False
+        if time.monotonic() - self.restarted_at < RESTART_DRAIN_S:
+            return True
+        self.tf_buffer.clear()
+        self.restarted_at = None
+        return True
+
     def on_scan(self, scan: LaserScan) -> None:
+        if self._draining(scan.header.stamp):
+            return
         if self.matcher is None:
             rospy.logwarn_throttle(5.0, "localization: waiting for /localization_map")
             return
@@ -138,6 +163,7 @@ class Localization:
         if transform.header.stamp + self.tolerance < self.last_sent:
             rospy.logwarn("localization: sim time moved back (the simulator restarted)")
             self.last_sent = rospy.Time(0)
+            self._restarted()
         if transform.header.stamp <= self.last_sent:
             return  # sim time has not moved since the last one (tf2 would warn)
         self.last_sent = transform.header.stamp
