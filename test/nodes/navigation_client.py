@@ -3,6 +3,7 @@
 delivery approaches, against the simulator's ground truth and contact log; bad goals aborted
 with their reason; ObstaclesDetector's circles against the delivery tables' true centres."""
 
+import itertools
 import math
 import time
 import unittest
@@ -62,10 +63,10 @@ CROSSING_OFFSET = 0.65  # m beyond the table's edge: midway to the divider
 # m from the waypoint where the next goal is sent: far enough that it takes over before the
 # waypoint's fine approach (the last 0.4 m) however long a loaded machine takes to hand over
 HANDOVER_DISTANCE = 0.8
-# s (sim) after a goal replaced another: the base passes the waypoint in it (~0.8 m at
-# ~0.6 m/s) and is not yet in the next goal's fine approach; a stop at the waypoint falls in it.
-# Nothing before the switch counts: the first goal starts from rest 1.1 m before the waypoint.
-HANDOVER_WINDOW = 1.5
+# m either side of the waypoint where the base's speed (ground truth) counts: a stop there
+# would fall in it. By place, not by time: under load the test's clock lagged the sim's, and
+# a window from "now" at the switch held the first goal's ramp from rest (0.29 m/s).
+PASSING_WINDOW = 0.3
 PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
 
 
@@ -298,12 +299,14 @@ class NavigationTest(unittest.TestCase):
         """Node A passes its crossing poses this way: near the waypoint it sends the next
         goal; the base drives on at speed (a stop and a turn to the waypoint's yaw: ~3 s)."""
         waypoint, beyond = self._east_of_the_table()
-        odometry, subscriber = self._odometry()
+        track = []
+        subscriber = rospy.Subscriber(
+            "/sim/base_pose_ground_truth", Odometry, track.append, queue_size=100
+        )
         first = actionlib.SimpleActionClient("/navigation", NavigationAction)
         self.assertTrue(first.wait_for_server(rospy.Duration(TIMEOUT)))
         first.send_goal(goal_of(*waypoint))
         self._when_near(waypoint, HANDOVER_DISTANCE)
-        switched = rospy.Time.now()
         self.client.send_goal(goal_of(*beyond))
         self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
         self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
@@ -311,12 +314,13 @@ class NavigationTest(unittest.TestCase):
         self.assertTrue(self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)))
         self.assertEqual(self.client.get_state(), GoalStatus.SUCCEEDED)
         subscriber.unregister()
-        speeds = [
-            abs(o.twist.twist.linear.x)
-            for o in odometry
-            if 0.0 <= (o.header.stamp - switched).to_sec() < HANDOVER_WINDOW
-        ]
-        rospy.loginfo("navigation test: speeds round the handover %s", speeds[::5])
+        speeds = []
+        for before, after in itertools.pairwise(track):
+            a, b = before.pose.pose.position, after.pose.pose.position
+            dt = (after.header.stamp - before.header.stamp).to_sec()
+            if dt > 0 and abs(b.y - waypoint[1]) <= PASSING_WINDOW:
+                speeds.append(math.hypot(b.x - a.x, b.y - a.y) / dt)
+        rospy.loginfo("navigation test: speeds past the waypoint %s", speeds[::5])
         self.assertTrue(speeds)
         self.assertGreater(min(speeds), PASSING_SPEED, "the base slowed down at the handover")
         x, y, _ = self.robot()
