@@ -617,8 +617,7 @@ class ObjectsManipulator:
         return motions
 
     def _gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
-        """Fingers to ``position`` at their speed (a fixed time was 1-1.5 s a move: ~3.5 s
-        an object at two closings and an opening)."""
+        """Fingers to ``position`` at their speed (a fixed 1-1.5 s a move before)."""
         fingers = self.arm.joint_positions(self.config.finger_joints)
         travel = float(np.max(np.abs(fingers - position)))
         duration = max(GRIPPER_MIN_TIME, travel / self.finger_speed)
