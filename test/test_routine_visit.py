@@ -58,6 +58,7 @@ class Lab:
         self.pose = (0.0, 0.0, 0.0)
         self.route: list[tuple[float, float]] = [(0.0, 0.0)]  # where the robot went
         self.goals: list[tuple[float, float]] = []  # the goals sent
+        self.tried: list[tuple[float, float]] = []  # and those refused
         self.held: int | None = None
         self.placed: list[tuple[int, str]] = []  # (id, colour of the table it went on)
         self.place_poses: list[tuple[float, float]] = []
@@ -75,6 +76,7 @@ class Lab:
 
     def navigate(self, x, y, yaw, label, passed=None):
         self.clock += 10.0
+        self.tried.append((x, y))
         if any(math.hypot(x - bx, y - by) < 0.05 for bx, by in self.blocked):
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
         self.goals.append((x, y))
@@ -379,6 +381,20 @@ def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
     assert lab.scan_poses[0] == (pytest.approx(ax), pytest.approx(ay))
     # The alternative keeps the replaced pose's heading.
     assert lab.scan_yaws[0] == pytest.approx(ROUTINE.observation[0][2])
+
+
+def test_the_other_way_turns_at_the_spare_spot_reached_not_at_a_spot_known_unreachable():
+    """bench_routine seed 7: the observation spot blocked (a table beside it), the first spare
+    reached, a table south out of view; the other heading went back to the blocked spot, then
+    to the second spare (blocked too) and the routine stopped with 0 of 3 delivered."""
+    x, y, _ = ROUTINE.observation[0]
+    first, second = ROUTINE.observation_alternatives[:2]
+    tables = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.6, -4.0)}
+    lab = Lab(blocked=[(x, y), second], tables=tables)
+    report = run(lab)
+    assert report.delivered == 3, report.error
+    assert lab.scan_poses == [pytest.approx(first)] * 2  # turned on the spot it reached
+    assert sum(math.hypot(gx - x, gy - y) < 0.05 for gx, gy in lab.tried) == 1
 
 
 def test_a_table_out_of_the_first_view_makes_the_robot_scan_the_other_way():

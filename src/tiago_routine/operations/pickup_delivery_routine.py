@@ -480,11 +480,20 @@ class PickupDeliveryRoutine:
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
         spares = list(self.config.observation_alternatives)
+        unreachable: list[tuple[float, float]] = []
         with self._phase("observation"):
             self._leave_table(self.config.observation[0][:2])
-            found = None
+            found, spot = None, None
             for x, y, yaw in self.config.observation:
-                spot = self._look(x, y, yaw, spares, circles)
+                if spot is not None and (x, y) in unreachable:
+                    x, y = spot[:2]  # turn where the last scan was made
+                try:
+                    spot = self._look(x, y, yaw, spares, circles, unreachable)
+                except StepError as error:
+                    if spot is None:
+                        raise
+                    missing = error  # what the scans so far hold may still do
+                    continue
                 try:
                     found = self.services.detect_tables(circles)
                     break
@@ -500,15 +509,18 @@ class PickupDeliveryRoutine:
             + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
         )
 
-    def _look(self, x, y, yaw, spares: list, circles: list[Circle]) -> tuple[float, float, float]:
+    def _look(
+        self, x, y, yaw, spares: list, circles: list[Circle], unreachable: list
+    ) -> tuple[float, float, float]:
         """Scan from (x, y, yaw), or from the next spare spot with that heading; the pose
-        scanned from."""
+        scanned from. Spots that could not be reached join ``unreachable``."""
         while True:
             try:
                 self._navigate(x, y, yaw, "observation")
                 circles += self.services.scan_circles()
                 return x, y, yaw
             except StepError as error:
+                unreachable.append((x, y))
                 if not spares:
                     raise
                 self.services.status(f"observation pose unreachable ({error}); another")
