@@ -169,22 +169,28 @@ class SimBridgeTest(unittest.TestCase):
     def test_physics_waits_for_the_next_cmd_vel_while_the_base_drives(self):
         """~base_sync (on by default): a controller that falls silent mid-drive holds physics
         at most 0.1 s sim past its last command for 0.2 s wall; then physics goes on and the
-        cmd_vel timeout stops the base. Without it the sim ran on at its full rate."""
+        cmd_vel timeout stops the base. Without it the sim ran on at its full rate. Sim time
+        is read from the bridge's odometry stamps (the test's own clock may lag under load)."""
         self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
+        odometry = []
+        subscriber = rospy.Subscriber(
+            "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
+        )
         self.cmd_vel.publish(Twist(linear=type(Twist().linear)(x=0.3)))
         deadline = time.monotonic() + TIMEOUT
-        while math.hypot(self.truth("tiago")[2].linear.x, self.truth("tiago")[2].linear.y) < 0.01:
+        while not odometry or abs(odometry[-1].twist.twist.linear.x) < 0.01:
             self.assertLess(time.monotonic(), deadline, "the command never moved the base")
             time.sleep(0.01)
-        moving = rospy.Time.now()  # the command came before
+        moving = odometry[-1].header.stamp  # the command came before
         time.sleep(0.15)  # wall, within the bridge's 0.2 s wait
-        held = (rospy.Time.now() - moving).to_sec()
+        held = (odometry[-1].header.stamp - moving).to_sec()
         self.assertLess(held, 0.15, "physics ran on without a command")
-        time.sleep(0.5)
-        self.assertGreater((rospy.Time.now() - moving).to_sec(), 0.3, "physics stays stopped")
-        rospy.sleep(0.5)
-        twist = self.truth("tiago")[2]
-        self.assertLess(math.hypot(twist.linear.x, twist.linear.y), 0.01)
+        time.sleep(1.0)
+        subscriber.unregister()
+        self.assertGreater(
+            (odometry[-1].header.stamp - moving).to_sec(), 0.3, "physics stays stopped"
+        )
+        self.assertLess(abs(odometry[-1].twist.twist.linear.x), 0.01, "the timeout stops the base")
 
     def test_every_controller_reaches_its_goal(self):
         self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
