@@ -112,9 +112,8 @@ class Simulation:
         self._joint_dof = np.array([self._dof[j] for j in self.joint_names])
         self._finger_geoms = [
             g
-            for body in FINGER_BODIES
-            for g in range(self.model.ngeom)
-            if self.model.geom_bodyid[g] == self.model.body(body).id
+            for body in map(self.model.body, FINGER_BODIES)
+            for g in range(body.geomadr[0], body.geomadr[0] + body.geomnum[0])
         ]
         self._finger_friction = self.model.geom_friction[self._finger_geoms, 0].copy()
         # Ground truth for tests: every contact between a robot geom and the world or an object.

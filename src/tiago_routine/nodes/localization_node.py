@@ -85,13 +85,11 @@ class Localization:
             rospy.logwarn_throttle(5.0, "localization: no %s -> %s: %s", target, source, error)
             return None
 
-    def _restarted(self) -> None:
-        self.restarted_at = time.monotonic()
-
     def _draining(self, stamp: rospy.Time) -> bool:
-        """True while a simulator restart's old transforms may still come in."""
+        """True while a simulator restart's old transforms may still come in (the restart
+        seen as a scan stamped before the last one)."""
         if self.last_scan is not None and stamp < self.last_scan:
-            self._restarted()
+            self.restarted_at = time.monotonic()
         self.last_scan = stamp
         if self.restarted_at is None:
             return False
@@ -163,7 +161,6 @@ class Localization:
         if transform.header.stamp + self.tolerance < self.last_sent:
             rospy.logwarn("localization: sim time moved back (the simulator restarted)")
             self.last_sent = rospy.Time(0)
-            self._restarted()
         if transform.header.stamp <= self.last_sent:
             return  # sim time has not moved since the last one (tf2 would warn)
         self.last_sent = transform.header.stamp

@@ -616,9 +616,13 @@ class ObjectsManipulator:
         ]
         return motions
 
-    def _gripper(self, position: float, wait: bool = True) -> np.ndarray | None:
-        """Fingers to ``position`` at their speed (a fixed 1-1.5 s a move before)."""
-        fingers = self.arm.joint_positions(self.config.finger_joints)
+    def _gripper(
+        self, position: float, wait: bool = True, fingers: np.ndarray | None = None
+    ) -> np.ndarray | None:
+        """Fingers to ``position`` at their speed (a fixed 1-1.5 s a move before), from
+        ``fingers`` when the caller has just read them."""
+        if fingers is None:
+            fingers = self.arm.joint_positions(self.config.finger_joints)
         travel = float(np.max(np.abs(fingers - position)))
         duration = max(GRIPPER_MIN_TIME, travel / self.finger_speed)
         return self.arm.move_gripper(position, duration, wait)
@@ -635,7 +639,8 @@ class ObjectsManipulator:
         self._opened = self._opening(grasp)
         self.feedback("opening the gripper")
         fingers = self.arm.joint_positions(c.finger_joints)
-        self._gripper(self._opened, wait=not np.all(fingers <= self._opened + FINGER_SLACK))
+        wait = not np.all(fingers <= self._opened + FINGER_SLACK)
+        self._gripper(self._opened, wait, fingers)
 
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp | None, motions: list[Motion]):
         """Run the pick's motions (the first already running); a failure backs the arm out
