@@ -73,6 +73,10 @@ MAX_CONTROL_PERIOD = 0.25
 MAX_POSE_AGE = 0.3
 
 
+def _times(state_time: dict[str, float]) -> str:
+    return ", ".join(f"{state or 'start'} {s:.1f}" for state, s in state_time.items())
+
+
 class MoveBase:
     def __init__(self) -> None:
         config = load_navigation_config()
@@ -285,12 +289,16 @@ class MoveBase:
         recoveries = 0
         blocked_since, command_state = None, ""
         settled = False
+        state_time: dict[str, float] = {}  # sim s in each controller state (for the log)
         feedback = MoveBaseFeedback()
         while not rospy.is_shutdown():
             if self.server.is_preempt_requested():
                 if self.server.is_new_goal_available():
                     self.handover = (local.velocity, rospy.Time.now())
-                    rospy.loginfo("move_base: replaced by a new goal")
+                    rospy.loginfo(
+                        "move_base: replaced by a new goal after %.1f s: %s",
+                        (rospy.Time.now() - started).to_sec(), _times(state_time),
+                    )  # fmt: skip
                     self.server.set_preempted(MoveBaseResult(), "replaced by a new goal")
                     return True
                 self._stop()
@@ -360,6 +368,7 @@ class MoveBase:
             dt = min(max(0.0, (now - last_command).to_sec()), MAX_CONTROL_PERIOD)
             last_command = now
             command = local.command(pose, clearance, dt)
+            state_time[command_state] = state_time.get(command_state, 0.0) + dt
             command_state = command.state
             if command.state == "arrived" and not settled:
                 # Under load the pose (tf) can lag the robot: stand still, look again.
@@ -371,9 +380,11 @@ class MoveBase:
             if command.state == "arrived":
                 self._stop()
                 rospy.loginfo(
-                    "move_base: goal reached (%.3f m, %.1f deg)",
+                    "move_base: goal reached (%.3f m, %.1f deg) in %.1f s: %s",
                     distance,
                     math.degrees(abs(wrap(goal_pose[2] - pose[2]))),
+                    (now - started).to_sec(),
+                    _times(state_time),
                 )
                 self.server.set_succeeded(MoveBaseResult(), "goal reached")
                 return
