@@ -15,6 +15,7 @@ from tiago_routine.operations.global_planner import (
     densify,
     path_cost,
     plan,
+    route_costs,
     worth_switching,
 )
 from tiago_routine.operations.local_planner import (
@@ -160,6 +161,26 @@ def follow(planner, costmap, start, steps=2000, dt=0.05, track=None):
         if track is not None:
             track.append((x, y))
     return (x, y, yaw), states
+
+
+def test_route_costs_go_round_walls_and_discs_in_one_search():
+    """The costs ``plan`` minimizes, for many points at once: round the wall's end (not the
+    straight-line distance), inf where no way leads, and round a disc marked on the map."""
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 2.0)]))  # a wall with a gap north of it
+    near, beyond, walled = (1.0, 0.5), (3.0, 0.5), (2.0, 1.0)
+    costs = route_costs(costmap, (0.5, 0.5), [near, beyond, walled, (9.0, 9.0)])
+    assert costs[0] == pytest.approx(0.5, abs=0.1)
+    assert costs[1] > 2 * 2.5  # up through the gap and down again: > 2 x the straight 2.5 m
+    assert path_cost(costmap, plan(costmap, (0.5, 0.5), beyond)) == pytest.approx(
+        costs[1], rel=0.15
+    )  # the plan's shortcut path costs about the same
+    assert costs[2:] == [math.inf, math.inf]  # inside the wall, outside the map
+    open_costmap = Costmap(small_grid([]))
+    open_costmap.mark_discs([(2.0, 1.5, 0.4)])
+    open_costmap.update()
+    assert open_costmap.clearance(np.array([2.0]), np.array([1.5]))[0] == 0.0
+    straight = route_costs(Costmap(small_grid([])), (0.5, 1.5), [(3.5, 1.5)])[0]
+    assert route_costs(open_costmap, (0.5, 1.5), [(3.5, 1.5)])[0] > straight + 0.3
 
 
 def test_the_controller_reaches_the_goal_within_tolerance():

@@ -73,6 +73,7 @@ class Lab:
         self.passing = False
         self.depth = True
         self.looks = 0  # calls of unexplained
+        self.routes: list = []  # route_costs calls: (origin, points, obstacles)
 
     def navigate(self, x, y, yaw, label, passed=None):
         self.clock += 10.0
@@ -139,9 +140,9 @@ class Lab:
         self.clock += 20.0
         assert self.held == target
         x, y, yaw = self.pose
-        colour, (tx, ty) = min(self.tables.items(), key=lambda t: math.dist(t[1], (x, y)))
         reach = ROUTINE.delivery_stand_off
         ahead = (x + reach * math.cos(yaw), y + reach * math.sin(yaw))
+        colour, (tx, ty) = min(self.tables.items(), key=lambda t: math.dist(t[1], ahead))
         assert math.dist(ahead, (tx, ty)) < 0.05, f"placing beside the {colour} table"
         self.placed.append((target, colour))
         self.place_poses.append((x, y))
@@ -185,6 +186,12 @@ class Lab:
 
     def wall_clearance(self, x, y):
         return 10.0
+
+    def route_costs(self, origin, points, obstacles):
+        """Straight-line lengths (the lab has no divider); ``routes`` records each call."""
+        origin = origin or self.pose[:2]
+        self.routes.append((tuple(origin), list(points), list(obstacles)))
+        return [math.dist(origin, p) for p in points]
 
     def status(self, text):
         self.statuses.append(text)
@@ -362,6 +369,36 @@ def test_an_unreachable_delivery_pose_gives_way_to_the_next_best():
     assert report.delivered == 3
     assert lab.placed[0] == (1, "blue")
     assert math.dist(lab.place_poses[0], probe.place_poses[0]) > 0.3
+
+
+def test_a_delivery_pose_is_chosen_by_its_route_there_and_on_among_the_clear_ones():
+    """The clearest side of the red table was its north one, 16 s round the divider from the
+    observation spot where the south one was 5 s away: among the poses clear by
+    DOCK_CLEARANCE the cheapest route wins (there, plus on to the next pick-up pose when the
+    next object was seen)."""
+    lab = Lab()
+    report = run(lab, order=(1, 3, 2))
+    assert report.delivered == 3
+    first, second = lab.routes[0], lab.routes[1]
+    # Blue first, from the observation spot; red's tag was seen in the same survey: the
+    # ranking adds the way on to red's pick-up pose.
+    origin, points, obstacles = first
+    assert origin == pytest.approx(ROUTINE.observation[0][:2])
+    assert second[1] == points
+    onward = second[0]
+    assert math.dist(onward, (OBJECTS[3][0], -2.0)) < 0.1  # red's pick-up pose, north side
+    best = min(points, key=lambda p: math.dist(origin, p) + math.dist(onward, p))
+    assert lab.place_poses[0] == pytest.approx(best)
+    blue = TABLES["blue"]
+    assert any(math.dist((x, y), blue) < 1e-6 for x, y, _ in obstacles)  # its own table
+    table = (ROUTINE.table.x, ROUTINE.table.y)
+    assert any(math.dist((x, y), table) < 1e-6 for x, y, _ in obstacles)  # the pick-up table
+    assert all(
+        min(math.dist(p, t) for t in TABLES.values()) - 0.21 >= 0.45 - 1e-6 for p in points
+    )  # only the clear ones are ranked
+    # Red's way on is unknown (green's tag faces south, not seen yet), green is the last: one
+    # route call for each.
+    assert len(lab.routes) == 4
 
 
 def test_the_tables_all_in_the_first_view_end_the_observation_without_a_turn():

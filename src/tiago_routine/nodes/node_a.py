@@ -38,11 +38,13 @@ from tiago_routine.msg import (
     PickUpObject,
     PickUpObstacle,
 )
+from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.delivery_tables_detector import (
     DeliveryTablesDetector,
     TablesSettings,
 )
 from tiago_routine.operations.depth_camera import DepthCamera
+from tiago_routine.operations.global_planner import route_costs
 from tiago_routine.operations.human_order import ask_valid_order
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.pickup_delivery_routine import (
@@ -130,8 +132,12 @@ class RosServices:
             grid = rospy.wait_for_message("/map", OccupancyGrid, timeout=start)
         except rospy.ROSException as error:
             raise StartError(f"no /map within {start} s (map_server down?)") from error
-        self.walls = ScanMatcher(grid_from_message(grid))
-        self.obstacle_settings = ObstaclesSettings.from_config(load_navigation_config())
+        self.grid = grid_from_message(grid)
+        self.walls = ScanMatcher(self.grid)
+        navigation = load_navigation_config()
+        self.obstacle_settings = ObstaclesSettings.from_config(navigation)
+        self.costmap_settings = CostmapSettings.from_config(navigation)
+        self.cost_scale = float(navigation["costmap"]["cost_scale"])
         self.scans = ScanStream(self.obstacle_settings.scans)
         try:
             head = TiagoHeadController(self.tf, server_timeout=start)
@@ -171,6 +177,20 @@ class RosServices:
 
     def wall_clearance(self, x: float, y: float) -> float:
         return float(self.walls.distance(np.array([x]), np.array([y]))[0])
+
+    def route_costs(self, origin, points, obstacles) -> list[float]:
+        """The global planner's costs on the map with ``obstacles`` (x, y, radius) marked, from
+        ``origin`` (None: where the robot is) to each point (the way the routine ranks
+        delivery poses)."""
+        if origin is None:
+            try:
+                origin = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
+            except TF_ERRORS:
+                return [float("inf")] * len(points)  # no ranking: the poses keep their order
+        costmap = Costmap(self.grid, self.costmap_settings)
+        costmap.mark_discs(obstacles)
+        costmap.update()
+        return route_costs(costmap, origin[:2], points, self.cost_scale)
 
     def navigate(self, x: float, y: float, yaw: float, label: str, passed=None) -> None:
         goal = NavigationGoal()

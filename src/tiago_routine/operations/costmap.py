@@ -88,6 +88,14 @@ class Costmap:
         points = np.asarray(points, float).reshape(-1, 2)
         self._set(self.camera, points[:, 0], points[:, 1], True)
 
+    def mark_discs(self, discs: list[tuple[float, float, float]]) -> None:
+        """Round obstacles (x, y, radius) known otherwise (the tables the laser found), into
+        the camera's layer."""
+        rows, cols = np.ogrid[0 : self.grid.height, 0 : self.grid.width]
+        cx, cy = self.grid.to_world(rows, cols)
+        for x, y, radius in discs:
+            self.camera |= (cx - x) ** 2 + (cy - y) ** 2 <= radius**2
+
     def clear_obstacles(self, camera: bool = True) -> None:
         """Forget the sensor layers (a recovery); the walls stay. ``camera=False`` keeps the
         depth camera's marks: the laser re-marks what it sees at once, but a table top only

@@ -77,22 +77,8 @@ def plan(
     passable |= near_start & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
     passable[start_row, start_col] = True
     weight = 1.0 + cost_scale * costmap.cost()
-    height, width = passable.shape
-    index = np.arange(height * width).reshape(height, width)
-    sources, targets, costs = [], [], []
-    for d_row, d_col in NEIGHBOURS:
-        rows = slice(0, height - d_row)
-        cols = slice(max(0, -d_col), width - max(0, d_col))
-        rows_to = slice(d_row, height)
-        cols_to = slice(max(0, d_col), width - max(0, -d_col))
-        both = passable[rows, cols] & passable[rows_to, cols_to]
-        length = math.hypot(d_row, d_col) * grid.resolution
-        edge_cost = length * 0.5 * (weight[rows, cols] + weight[rows_to, cols_to])
-        sources.append(index[rows, cols][both])
-        targets.append(index[rows_to, cols_to][both])
-        costs.append(edge_cost[both])
-    sources, targets, costs = (np.concatenate(v) for v in (sources, targets, costs))
-    graph = csr_matrix((costs, (sources, targets)), shape=(height * width,) * 2)
+    graph, index = _graph(grid.resolution, passable, weight)
+    width = passable.shape[1]
     goal_index, start_index = index[goal_row, goal_col], index[start_row, start_col]
     distances, predecessors = dijkstra(
         graph, directed=False, indices=goal_index, return_predecessors=True
@@ -113,6 +99,54 @@ def plan(
     path = np.column_stack([xs, ys])
     path[0], path[-1] = start, goal
     return shortcut(costmap, path, weight)
+
+
+def _graph(resolution: float, passable: np.ndarray, weight: np.ndarray):
+    """The 8-connected graph of the passable cells (edges cost length times the mean weight of
+    their ends) and the cells' node indices."""
+    height, width = passable.shape
+    index = np.arange(height * width).reshape(height, width)
+    sources, targets, costs = [], [], []
+    for d_row, d_col in NEIGHBOURS:
+        rows = slice(0, height - d_row)
+        cols = slice(max(0, -d_col), width - max(0, d_col))
+        rows_to = slice(d_row, height)
+        cols_to = slice(max(0, d_col), width - max(0, -d_col))
+        both = passable[rows, cols] & passable[rows_to, cols_to]
+        length = math.hypot(d_row, d_col) * resolution
+        edge_cost = length * 0.5 * (weight[rows, cols] + weight[rows_to, cols_to])
+        sources.append(index[rows, cols][both])
+        targets.append(index[rows_to, cols_to][both])
+        costs.append(edge_cost[both])
+    sources, targets, costs = (np.concatenate(v) for v in (sources, targets, costs))
+    return csr_matrix((costs, (sources, targets)), shape=(height * width,) * 2), index
+
+
+def route_costs(
+    costmap: Costmap,
+    origin: tuple[float, float],
+    points: list[tuple[float, float]],
+    cost_scale: float = 4.0,
+) -> list[float]:
+    """The cost ``plan`` would minimize from ``origin`` to each of ``points`` (one Dijkstra
+    for all; inf for a point outside the map, in the lethal margin, or unreachable). The
+    origin may stand inside the lethal margin (a robot at a table), as ``plan``'s start."""
+    grid, settings = costmap.grid, costmap.settings
+    row, col = (int(v) for v in grid.to_cell(*origin))
+    if not grid.inside(row, col):
+        return [math.inf] * len(points)
+    passable = ~costmap.lethal
+    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
+    near = (rows - row) ** 2 + (cols - col) ** 2 <= (ESCAPE_RADIUS / grid.resolution) ** 2
+    passable |= near & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
+    passable[row, col] = True
+    graph, index = _graph(grid.resolution, passable, 1.0 + cost_scale * costmap.cost())
+    distances = dijkstra(graph, directed=False, indices=index[row, col])
+    costs = []
+    for x, y in points:
+        r, c = (int(v) for v in grid.to_cell(x, y))
+        costs.append(float(distances[index[r, c]]) if grid.inside(r, c) else math.inf)
+    return costs
 
 
 def shortcut(costmap: Costmap, path: np.ndarray, weight: np.ndarray) -> np.ndarray:

@@ -50,6 +50,11 @@ SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
 PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
 # planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
+# m: delivery poses at least this clear of walls and obstacles (0.17 beyond the footprint) are
+# ranked by their route (there and on to the next pick-up) rather than by clearance: the
+# clearest side of the red table was its north one, 16 s round the divider from the
+# observation spot where the south one was 5 s away
+DOCK_CLEARANCE = 0.45
 
 
 class StepError(TiagoRoutineError):
@@ -91,6 +96,12 @@ class RoutineServices(Protocol):
     # (map x, y) on them; raises StepError
     def unexplained(self, tags: list[tuple[float, float]]) -> list[tuple[float, float]]: ...
     def wall_clearance(self, x: float, y: float) -> float: ...
+    def route_costs(
+        self,
+        origin: tuple[float, float] | None,
+        points: list[tuple[float, float]],
+        obstacles: list[tuple[float, float, float]],
+    ) -> list[float]: ...
     def status(self, text: str) -> None: ...
     def sim_time(self) -> float: ...
 
@@ -584,7 +595,9 @@ class PickupDeliveryRoutine:
         ]  # the cones (and anything else round) the observation's scans saw
         poses = delivery_approaches(
             centre, self.config.delivery_stand_off, others, self.services.wall_clearance
-        )[: self.config.delivery_attempts]
+        )
+        blocking = [*others, (*centre, self.config.table_radius), self._pick_table_disc()]
+        poses = self._by_route(step, poses, blocking)[: self.config.delivery_attempts]
         self._status(step, f"to the {step.colour} table")
         reasons = []
         with self._phase("navigation"):
@@ -610,6 +623,41 @@ class PickupDeliveryRoutine:
         entry.delivered, entry.table, entry.reason = True, centre, ""
         self.services.status(f"{entry.name} delivered to the {step.colour} table")
         return True
+
+    def _by_route(
+        self, step: NavigationStep, poses: list[Approach], obstacles: list
+    ) -> list[Approach]:
+        """The poses clear by DOCK_CLEARANCE first, cheapest route first (from where the robot
+        is, plus on to the next object's pick-up pose when that is known), then the others as
+        they came (by clearance)."""
+        ample = [p for p in poses if p.clearance >= DOCK_CLEARANCE]
+        if len(ample) < 2:
+            return poses
+        points = [(p.x, p.y) for p in ample]
+        costs = self.services.route_costs(self.at[:2] if self.at else None, points, obstacles)
+        onward = self._next_pick_pose(step)
+        if onward is not None:
+            back = self.services.route_costs(onward, points, obstacles)
+            costs = [a + b for a, b in zip(costs, back, strict=True)]
+        order = sorted(range(len(ample)), key=lambda k: costs[k])  # stable: clearance breaks ties
+        return [ample[k] for k in order] + [p for p in poses if p.clearance < DOCK_CLEARANCE]
+
+    def _next_pick_pose(self, step: NavigationStep) -> tuple[float, float] | None:
+        """Where the next object in the order will be picked from, when its tag was seen."""
+        position = self._entry(step.target).position_in_order
+        later = (o for o in self.report.objects if o.position_in_order > position)
+        following = next((o for o in later if not o.picked), None)
+        if following is None or following.id not in self.seen:
+            return None
+        x, y = self.seen[following.id]
+        table = self.config.table
+        side = pick_sides(table, x, y)[0]
+        pose = pick_approaches(table, x, y, self.services.wall_clearance, side=side)[0]
+        return pose.x, pose.y
+
+    def _pick_table_disc(self) -> tuple[float, float, float]:
+        table = self.config.table
+        return table.x, table.y, table.half
 
     # --- helpers -----------------------------------------------------------------------------
     def _entry(self, tag_id: int) -> ObjectReport:
