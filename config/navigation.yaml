@@ -30,10 +30,10 @@ global_planner:
   replan_hysteresis: 0.15
 
 local_planner:
-  max_linear: 0.8
+  max_linear: 1.0  # the controller's limit (0.8 cost 8 s a routine)
   min_linear: 0.05
   max_reverse: 0.2
-  max_angular: 1.0
+  max_angular: 1.5  # of the controller's 2.09 (at 1.0 each turn to a goal's yaw took 1.5-3 s)
   linear_acceleration: 1.0
   angular_acceleration: 2.0
   lookahead: 0.6  # m along the plan

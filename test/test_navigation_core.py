@@ -222,7 +222,7 @@ def test_the_approach_brakes_within_the_bases_deceleration():
     v = np.array([planner.braking_speed(x) for x in d])
     deceleration = np.diff(v**2) / (2 * np.diff(d))  # v dv/dd
     assert deceleration.max() <= BRAKING_SHARE * settings.linear_acceleration + 1e-6
-    assert v[d >= 0.6].min() >= settings.max_linear  # the last half metre only
+    assert v[d >= 0.8].min() >= settings.max_linear  # the last 0.8 m only (1 m/s: 0.63 m)
     costmap = Costmap(small_grid([]))
     planner.set_plan(np.array([[0.3, 1.5], [3.3, 1.5]]), 0.0)
     planner.reset_velocity((settings.max_linear, 0.0))

@@ -486,11 +486,25 @@ def test_a_blocked_corridor_stops_the_routine_with_the_reason():
     assert lab.statuses[-1].startswith("stopped:")
 
 
+def test_an_object_within_reach_of_the_survey_pose_is_picked_from_there_then_in_line():
+    """The blue hexagon stands 0.27 m along the edge from the north survey pose: picked from
+    there (the shift cost 7 s); when that pick fails the robot moves in line with it."""
+    table = ROUTINE.table
+    survey = pick_approach(table, table.x, table.y, lambda x, y: 10.0, "north")
+    lab = Lab()
+    run(lab, order=(1, 2, 3))
+    assert lab.pick_poses[1][:2] == pytest.approx((survey.x, survey.y))
+    lab = Lab(fail_picks={1: 1})
+    report = run(lab, order=(1, 2, 3))
+    assert report.delivered == 3 and report.objects[0].pick_attempts == 2
+    assert lab.pick_poses[1][0] == pytest.approx(OBJECTS[1][0])  # the retry: in line
+
+
 def test_an_unreachable_pick_up_pose_gives_way_to_one_shifted_along_the_edge():
-    probe = Lab()
+    probe = Lab(fail_picks={1: 1})  # the first try from the survey pose: then in line
     run(probe, order=(1, 2, 3))
     blue_pose = next(p for p in probe.route if abs(p[0] - OBJECTS[1][0]) < 1e-6)  # in line
-    lab = Lab(blocked=[blue_pose])
+    lab = Lab(blocked=[blue_pose], fail_picks={1: 1})
     report = run(lab, order=(1, 2, 3))
     assert report.delivered == 3
     assert any("pick-up pose unreachable" in s for s in lab.statuses)
@@ -503,7 +517,9 @@ def test_an_object_near_a_corner_is_picked_from_the_other_edge_when_its_side_is_
     assert pick_sides(table, *OBJECTS[3]) == ["north", "west"]  # 0.13 and 0.15 m in
     assert pick_sides(table, *OBJECTS[2]) == ["south"]  # 0.10 m from the south edge only
     north = pick_approaches(table, *OBJECTS[3], lambda x, y: 10.0, side="north")
-    lab = Lab(blocked=[(p.x, p.y) for p in north], view_depth=table.reach_depth)
+    survey = pick_approach(table, table.x, table.y, lambda x, y: 10.0, "north")
+    blocked = [(p.x, p.y) for p in north] + [(survey.x, survey.y)]  # red is in reach from it
+    lab = Lab(blocked=blocked, view_depth=table.reach_depth)
     report = run(lab, order=(3, 1, 2))
     assert report.delivered == 3
     x, y, yaw = lab.pick_poses[3]

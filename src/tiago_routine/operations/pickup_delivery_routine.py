@@ -50,6 +50,10 @@ SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
 PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
 # planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
+# m: a robot this far along the edge from an object's pick-up pose (at the survey pose) picks
+# from where it stands (the default scene's blue hexagon, 0.27 m left of the survey pose:
+# picked; the shift cost 7 s); after a failed pick the robot moves in line (PICK_SHIFT)
+REACH_SHIFT = 0.35
 # m: delivery poses at least this clear of walls and obstacles (0.17 beyond the footprint) are
 # ranked by their route (there and on to the next pick-up) rather than by clearance: the
 # clearest side of the red table was its north one, 16 s round the divider from the
@@ -296,8 +300,11 @@ class PickupDeliveryRoutine:
         entry = self._entry(step.target)
         try:
             self._locate(step.target, entry)
-            self._reach_pick_pose(step, pick_sides(self.config.table, *self.seen[step.target]))
+            sides = pick_sides(self.config.table, *self.seen[step.target])
+            self._reach_pick_pose(step, sides)
             for attempt in range(1, self.config.pick_attempts + 1):
+                if attempt > 1:  # from where the arm reaches it square-on, if not there yet
+                    self._reach_pick_pose(step, sides, PICK_SHIFT)
                 entry.pick_attempts = attempt
                 self._status(step, f"detecting (attempt {attempt})")
                 with self._phase("detection"):
@@ -359,17 +366,19 @@ class PickupDeliveryRoutine:
 
         return passed
 
-    def _reach_pick_pose(self, step: NavigationStep, sides: list[str]) -> None:
+    def _reach_pick_pose(
+        self, step: NavigationStep, sides: list[str], reach: float = REACH_SHIFT
+    ) -> None:
         """The pick-up pose in line with the object, else one shifted along the edge; then the
         same at the next side the arm reaches the object from. A robot already on that side
-        within reach of the object (the survey pose, say) stays: a shift of a few cm is a
-        turn, a creep and a turn back (~5 s)."""
+        within ``reach`` of it along the edge (the survey pose, say) stays: a shift of a few
+        cm is a turn, a creep and a turn back (5-7 s)."""
         reasons = []
         for side in sides:
             approaches = pick_approaches(
                 self.config.table, *self.seen[step.target], self.services.wall_clearance, side=side
             )
-            if self.side == side and self._within_reach(approaches[0]):
+            if self.side == side and self._within_reach(approaches[0], reach):
                 return
             self._status(step, f"to the pick-up pose ({side} side)")
             for approach in approaches:
@@ -381,14 +390,14 @@ class PickupDeliveryRoutine:
                     self._status(step, f"pick-up pose unreachable ({error}); another")
         raise StepError("no pick-up pose reached: " + " | ".join(reasons))
 
-    def _within_reach(self, pose: Approach) -> bool:
-        """Whether the robot stands where ``pose`` is, or as far along the edge as the arm
-        still reaches from (PICK_SHIFT), facing the same way."""
+    def _within_reach(self, pose: Approach, reach: float) -> bool:
+        """Whether the robot stands where ``pose`` is, or at most ``reach`` from it, facing
+        the same way."""
         if self.at is None:
             return False
         x, y, yaw = self.at
         return (
-            math.hypot(pose.x - x, pose.y - y) <= PICK_SHIFT
+            math.hypot(pose.x - x, pose.y - y) <= reach
             and abs(math.remainder(pose.yaw - yaw, math.tau)) <= SAME_HEADING
         )
 
