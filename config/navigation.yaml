@@ -38,6 +38,7 @@ local_planner:
   angular_acceleration: 2.0
   lookahead: 0.6  # m along the plan
   slow_clearance: 0.5  # below this clearance (beyond the footprint) speed scales down
+  slow_wall_clearance: 0.2  # the same beside the map's walls alone (0.5 held the corridor to 0.52)
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm

@@ -322,6 +322,34 @@ def test_the_turn_to_the_goals_yaw_brakes_as_late_as_the_acceleration_share_allo
     assert 0.05 * len(states) < optimal + 0.1, (0.05 * len(states), optimal)  # proportional: +0.33
 
 
+def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_sensed():
+    """Down the corridor (0.26 m beyond the footprint each side) the clearance law held the
+    base to 0.52 m/s: walls of the map are known before they are seen and the plan keeps off
+    them, so only a mark the map lacks (a table, a person), at the same distance, slows it."""
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
+    costmap = Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
+    costmap.mark_laser((1.0, 0.835), np.array([[1.5, 0.3], [2.0, 1.37]]))  # hits on the walls
+    costmap.update()
+
+    def speed(unmapped: float | None) -> float:
+        planner = LocalPlanner(settings)
+        planner.set_plan(np.array([[0.5, 0.835], [3.8, 0.835]]), 0.0)
+        planner.reset_velocity((settings.max_linear, 0.0))
+        for _ in range(40):  # past the ramp from full speed
+            command = planner.command((1.0, 0.835, 0.0), costmap.clearance, 0.05, unmapped)
+        return command.linear
+
+    assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(2.0)  # nothing but walls
+    assert speed(costmap.unmapped_clearance(1.0, 0.835)) == pytest.approx(settings.max_linear)
+    assert speed(None) < 0.6 * settings.max_linear  # every obstacle as sensed: the old law
+    costmap.mark_laser((1.0, 0.835), np.array([[1.3, 0.835 + 0.535]]))  # a box on the wall
+    assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(2.0)  # the wall's own
+    costmap.mark_laser((1.0, 0.835), np.array([[1.0, 0.45]]))  # 0.15 m off the wall
+    assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(0.385, abs=0.05)  # cells
+    assert speed(costmap.unmapped_clearance(1.0, 0.835)) < 0.5 * settings.max_linear
+
+
 def test_the_controller_keeps_its_distance_round_a_corner():
     """Round a table-like block the robot stays at least 5 cm beyond its footprint (the
     tucked arm stands out to 0.28 m at the table's height)."""

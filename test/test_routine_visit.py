@@ -182,7 +182,11 @@ class Lab:
         if not self.depth:
             raise StepError("no /xtion/depth_registered/image_raw within 3.0 s")
         self.looks += 1
-        return [p for p in self.objects.values() if all(math.dist(p, t) > 0.03 for t in tags)]
+        return [
+            (*p, CATALOG[tag_id].height)
+            for tag_id, p in self.objects.items()
+            if all(math.dist(p, t) > 0.03 for t in tags)
+        ]
 
     def wall_clearance(self, x, y):
         return 10.0
@@ -245,7 +249,7 @@ def test_a_body_with_no_tag_seen_sends_the_survey_to_its_nearest_side():
     run(lab, order=(1, 2, 3))
     assert looked_from(lab) == ["north side", "south side"]
     assert lab.looks == 1  # after the north survey only: the south one saw every object
-    assert any("bodies with no tag seen at (7.77, -3.34)" in s for s in lab.statuses)
+    assert any("bodies with no tag seen at (7.77, -3.34, 3 cm high)" in s for s in lab.statuses)
     blind = Lab()
     blind.depth = False
     report = run(blind, order=(1, 2, 3))
@@ -260,6 +264,17 @@ def test_an_untagged_body_by_the_west_edge_sends_the_survey_round_the_other_way(
     report = run(lab, order=(2, 1, 3))
     assert report.delivered == 3
     assert looked_from(lab) == ["north side", "west side"]
+
+
+def test_the_survey_goes_first_to_the_side_of_the_body_as_high_as_the_target():
+    """bench_routine seed 2: nothing seen from the north, untagged bodies by the east, south
+    and west edges; clockwise the robot surveyed east and south (~45 s) before the west side,
+    where the triangle stood. Of the bodies, the 3 cm high one is the triangle's."""
+    lab = Lab()
+    lab.objects = {2: (7.48, -3.15), 3: (7.90, -3.35), 1: (8.20, -3.00)}  # west, south, east
+    report = run(lab, order=(2, 3, 1))
+    assert report.delivered == 3
+    assert looked_from(lab)[:2] == ["north side", "west side"]
 
 
 def test_a_robot_already_within_reach_of_the_object_picks_from_where_it_surveyed():
@@ -432,6 +447,20 @@ def test_the_other_way_turns_at_the_spare_spot_reached_not_at_a_spot_known_unrea
     assert report.delivered == 3, report.error
     assert lab.scan_poses == [pytest.approx(first)] * 2  # turned on the spot it reached
     assert sum(math.hypot(gx - x, gy - y) < 0.05 for gx, gy in lab.tried) == 1
+
+
+def test_a_spare_observation_spot_with_a_table_on_it_is_skipped_without_driving_there():
+    """bench_routine seed 2: the blue table stood on the first spare spot (11.3, -1.9); the
+    scans had seen it, yet move_base was sent there twice (~10 s of driving and recovery
+    before each refusal)."""
+    first, second = ROUTINE.observation_alternatives[:2]
+    tables = {"red": (11.587, -0.354), "green": (12.587, -0.354), "blue": (11.4, -1.75)}
+    lab = Lab(hidden_tables=3, tables=tables)  # the tables told only from the second spare
+    report = run(lab)
+    assert report.delivered == 3, report.error
+    assert all(math.dist(p, first) > 0.05 for p in lab.tried)
+    assert any(math.dist(p, second) < 0.05 for p in lab.scan_poses)
+    assert any("from the spot (11.30, -1.90)" in s for s in lab.statuses)
 
 
 def test_a_table_out_of_the_first_view_makes_the_robot_scan_the_other_way():

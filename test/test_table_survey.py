@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import yaml
 
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
@@ -36,7 +37,8 @@ def test_only_the_bodies_on_the_top_with_no_tag_seen_are_returned():
     points = np.vstack([table_top(), tagged, hidden, floor, crumb])
     found = unexplained_bodies(points, CENTRE, HALF, TOP, [(8.10, -2.65)], SETTINGS)
     assert len(found) == 1
-    assert np.allclose(found[0], (7.77, -3.34), atol=0.02)
+    assert np.allclose(found[0][:2], (7.77, -3.34), atol=0.02)
+    assert found[0][2] == pytest.approx(0.0325, abs=0.005)  # its height tells what it is
 
 
 def test_with_every_tag_seen_or_nothing_above_the_top_there_is_no_body():

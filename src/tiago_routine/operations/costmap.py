@@ -19,6 +19,7 @@ from scipy import ndimage
 from tiago_routine.models.occupancy_grid import OccupancyGrid
 
 LOCAL_WINDOW = 2.0  # m, half the side of the local controller's fresh clearance window
+MAPPED_MARGIN = 2  # cells: sensor marks this near a wall of the map are that wall
 
 
 @dataclass
@@ -50,6 +51,7 @@ class Costmap:
         self.grid = static
         self.settings = settings or CostmapSettings()
         self.static = static.occupied.copy()
+        self._near_walls = ndimage.binary_dilation(self.static, iterations=MAPPED_MARGIN)
         self.laser = np.zeros_like(self.static)
         self.camera = np.zeros_like(self.static)
         self.distance = np.zeros(self.static.shape)
@@ -182,6 +184,21 @@ class Costmap:
             return result
 
         return clearance
+
+    def unmapped_clearance(self, x: float, y: float, half_size: float = LOCAL_WINDOW) -> float:
+        """Distance (m) from (x, y) to the nearest sensor mark that is not a wall of the map
+        (a table, a cone, a person), at most ``half_size``: what may have been seen late."""
+        grid = self.grid
+        row, col = (int(v) for v in grid.to_cell(x, y))
+        n = int(half_size / grid.resolution)
+        r0, c0 = max(0, row - n), max(0, col - n)
+        r1, c1 = min(grid.height, row + n + 1), min(grid.width, col + n + 1)
+        marks = (self.laser | self.camera)[r0:r1, c0:c1] & ~self._near_walls[r0:r1, c0:c1]
+        rows, cols = np.nonzero(marks)
+        if rows.size == 0:
+            return half_size
+        nearest = np.hypot(rows + r0 - row, cols + c0 - col).min() * grid.resolution
+        return float(min(nearest, half_size))
 
     def footprint_free(self, x, y) -> np.ndarray:
         """True where a robot centred at (x, y) overlaps no obstacle cell."""

@@ -205,6 +205,9 @@ class DeliveryTablesDetector:
         self.settings = settings
         self.colours = colours
         self.turn_to = turn_to
+        # (table, fractions) of every look that told a colour: a table does not change it, and
+        # looking again (turning the base to it) cost 2-3 s each time the routine asked
+        self._told: list[tuple[Circle, dict[str, float]]] = []
 
     def detect(self, circles: list[Circle]) -> dict[str, Circle]:
         """The table of each colour; raises DeliveryTablesError with the reason."""
@@ -233,7 +236,11 @@ class DeliveryTablesDetector:
 
     def _look(self, table: Circle) -> dict[str, float]:
         """The colour fractions at the table's axis, best of ``looks`` images (the base
-        turned to face it first when it is beyond the head's reach)."""
+        turned to face it first when it is beyond the head's reach); those of an earlier look
+        that told the colour of a table at the same place (``merge_distance``)."""
+        for told, fractions in self._told:
+            if math.hypot(told.x - table.x, told.y - table.y) < self.settings.merge_distance:
+                return fractions
         best = dict.fromkeys(self.colours, 0.0)
         middle = float(np.mean(self.settings.sample_heights))
         x, y, yaw = self._robot()
@@ -270,6 +277,8 @@ class DeliveryTablesDetector:
             "delivery tables: (%.2f, %.2f) r %.3f: %s", table.x, table.y, table.radius,
             {c: round(f, 2) for c, f in best.items()},
         )  # fmt: skip
+        if max(best.values()) >= self.settings.min_fraction:
+            self._told.append((table, best))
         return best
 
     def _fresh_image(self) -> tuple[Image, CameraInfo]:

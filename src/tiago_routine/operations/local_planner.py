@@ -50,6 +50,7 @@ class LocalPlannerSettings:
     angular_acceleration: float = 2.0
     lookahead: float = 0.6
     slow_clearance: float = 0.6
+    slow_wall_clearance: float = 0.2  # beside the map's walls alone: known before they are seen
     stop_margin: float = 0.1
     robot_radius: float = 0.275
     xy_tolerance: float = 0.05
@@ -116,9 +117,11 @@ class LocalPlanner:
         pose: tuple[float, float, float],
         clearance: Callable[[np.ndarray, np.ndarray], np.ndarray],
         dt: float,
+        unmapped: float | None = None,
     ) -> Command:
         """(v, w) for the next ``dt``; ``clearance(xs, ys)`` is the distance from points to the
-        nearest obstacle (costmap and latest scan)."""
+        nearest obstacle (costmap and latest scan), ``unmapped`` the robot's distance to the
+        nearest one that is not a wall of the map (None: every obstacle counts as unmapped)."""
         s = self.settings
         x, y, yaw = pose
         goal = self.path[-1]
@@ -155,7 +158,7 @@ class LocalPlanner:
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
         top = s.max_reverse if reverse else s.max_linear
-        speed = top * float(np.clip(free / s.slow_clearance, 0.25, 1.0))
+        speed = top * self._proximity_scale(free, unmapped)
         speed = min(speed, self.braking_speed(distance))
         speed *= max(0.0, math.cos(heading))
         to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
@@ -170,6 +173,16 @@ class LocalPlanner:
         if not self._path_clear(x, y, yaw, speed, w, clearance, horizon):
             return self._limited(0.0, 0.0, dt, "blocked", hard_stop=True)
         return self._limited(speed, w, dt, state)
+
+    def _proximity_scale(self, free: float, unmapped: float | None) -> float:
+        """The share of the top speed allowed ``free`` metres beyond the footprint from the
+        nearest obstacle: from ``slow_clearance`` down for what the sensors saw, from
+        ``slow_wall_clearance`` down beside the map's walls alone."""
+        s = self.settings
+        if unmapped is None:
+            return float(np.clip(free / s.slow_clearance, 0.25, 1.0))
+        sensed = (unmapped - s.robot_radius) / s.slow_clearance
+        return float(np.clip(min(sensed, free / s.slow_wall_clearance), 0.25, 1.0))
 
     def braking_speed(self, distance: float) -> float:
         """The fastest speed from which the base still stops ``distance`` from here: at

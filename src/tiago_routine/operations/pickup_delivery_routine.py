@@ -98,7 +98,7 @@ class RoutineServices(Protocol):
     def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
     # the bodies the depth camera sees on the pick-up table's top with none of these tags
     # (map x, y) on them; raises StepError
-    def unexplained(self, tags: list[tuple[float, float]]) -> list[tuple[float, float]]: ...
+    def unexplained(self, tags: list[tuple[float, float]]) -> list[tuple[float, float, float]]: ...
     def wall_clearance(self, x: float, y: float) -> float: ...
     def route_costs(
         self,
@@ -238,7 +238,7 @@ class PickupDeliveryRoutine:
         self.side = ""  # the pick-up table's side the robot is at ("" before the table)
         self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
         self.surveyed: set[str] = set()  # the pick-up table's sides surveyed from
-        self.untagged: list[tuple[float, float]] = []  # bodies on the table with no tag seen
+        self.untagged: list[tuple[float, float, float]] = []  # bodies with no tag seen: x, y, h
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, tuple[float, float]] = {}
@@ -406,7 +406,7 @@ class PickupDeliveryRoutine:
         each look, until ``target``'s tag has been seen."""
         tried: set[str] = set()
         while target not in self.seen:
-            side = next((s for s in self._survey_order() if s not in tried), None)
+            side = next((s for s in self._survey_order(target) if s not in tried), None)
             if side is None:
                 raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
             tried.add(side)
@@ -424,7 +424,7 @@ class PickupDeliveryRoutine:
                 self.surveyed.add(side)
                 self.untagged = self._untagged() if self._unseen() else []
 
-    def _untagged(self) -> list[tuple[float, float]]:
+    def _untagged(self) -> list[tuple[float, float, float]]:
         """Where on the table the objects still unseen may stand: the bodies the depth
         camera sees with no tag seen on them (none when it cannot tell: the survey goes on
         round the table)."""
@@ -434,20 +434,33 @@ class PickupDeliveryRoutine:
             self.services.status(f"no look at the table's top ({error}); surveying round it")
             return []
         if bodies:
-            where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in bodies)
+            where = ", ".join(f"({x:.2f}, {y:.2f}, {h * 100:.0f} cm high)" for x, y, h in bodies)
             self.services.status(f"bodies with no tag seen at {where}")
         return bodies
 
-    def _survey_order(self) -> list[str]:
+    def _survey_order(self, target: int) -> list[str]:
         """The sides clockwise from the current one (one corner between each): first those
         not surveyed yet, the sides nearest a body with no tag seen (``untagged``) before
         the others (pickable objects stand within reach of their nearest edge, and the
-        triangle's sloped tag faces it); then the surveyed ones again (a picked object may
+        triangle's sloped tag faces it), those nearest a body as high as ``target`` first
+        (of the catalogue's heights, its own is the nearest: the triangle 3 cm, the cube 5,
+        the hexagon 10, the obstacles 20); then the surveyed ones again (a picked object may
         have hidden a tag)."""
         start = SIDES.index(self.side or self.config.first_side)
         clockwise = [SIDES[(start + k) % len(SIDES)] for k in range(len(SIDES))]
-        hinted = {nearest_side(self.config.table, x, y) for x, y in self.untagged}
-        return sorted(clockwise, key=lambda side: (side in self.surveyed, side not in hinted))
+        table = self.config.table
+        hinted = {nearest_side(table, x, y) for x, y, _ in self.untagged}
+        likely = {nearest_side(table, x, y) for x, y, h in self.untagged if self._is(target, h)}
+        return sorted(
+            clockwise,
+            key=lambda side: (side in self.surveyed, side not in likely, side not in hinted),
+        )
+
+    def _is(self, tag_id: int, height: float) -> bool:
+        """Whether a body ``height`` high is more likely ``tag_id``'s than any other shape's
+        in the catalogue."""
+        heights = {spec.height for spec in self.catalog.specs}
+        return min(heights, key=lambda h: abs(h - height)) == self.catalog[tag_id].height
 
     def _neighbourhood(self, target: int) -> tuple[int, ...]:
         """The target and the tags seen within ``pick_view_radius`` of it: Node B sweeps the
@@ -536,6 +549,7 @@ class PickupDeliveryRoutine:
         scanned from. Spots that could not be reached join ``unreachable``."""
         while True:
             try:
+                self._check_spot(x, y, circles)
                 self._navigate(x, y, yaw, "observation")
                 circles += self.services.scan_circles()
                 return x, y, yaw
@@ -546,6 +560,18 @@ class PickupDeliveryRoutine:
                 self.services.status(f"observation pose unreachable ({error}); another")
                 x, y = spares.pop(0)
 
+    def _check_spot(self, x: float, y: float, circles: list[Circle]) -> None:
+        """Raises StepError when a circle the scans saw stands within the navigation's lethal
+        radius of the spot (x, y): a table on a spare spot cost ~10 s of move_base's drive
+        and recovery before it refused the goal."""
+        for c in circles:
+            gap = math.hypot(c.x - x, c.y - y) - c.radius
+            if gap < self.config.table.wall_clearance:
+                raise StepError(
+                    f"a circle seen at ({c.x:.2f}, {c.y:.2f}) is {gap:.2f} m from the spot "
+                    f"({x:.2f}, {y:.2f})"
+                )
+
     def _look_again(self, spot, spares: list, circles: list[Circle], error: StepError) -> dict:
         x, y, yaw = spot
         headings = [h for *_, h in self.config.observation]
@@ -554,6 +580,7 @@ class PickupDeliveryRoutine:
         for lx, ly, lyaw in looks:
             self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
             try:
+                self._check_spot(lx, ly, circles)
                 self._navigate(lx, ly, lyaw, "observation")
                 circles += self.services.scan_circles()
                 return self.services.detect_tables(circles)

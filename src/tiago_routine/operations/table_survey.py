@@ -41,15 +41,16 @@ def unexplained_bodies(
     top: float,
     tags: list[tuple[float, float]],
     settings: SurveySettings,
-) -> list[tuple[float, float]]:
-    """The (x, y) centres of the bodies standing on the square top (``centre``, ``half``,
-    square to the frame, its surface at height ``top``) among ``points`` (N, 3), but for
-    those with a point within ``explained_radius`` of one of ``tags`` (x, y)."""
+) -> list[tuple[float, float, float]]:
+    """The bodies standing on the square top (``centre``, ``half``, square to the frame, its
+    surface at height ``top``) among ``points`` (N, 3), as (x, y) centres and the height of
+    their highest point above the top (which tells an object from another), but for those
+    with a point within ``explained_radius`` of one of ``tags`` (x, y)."""
     points = np.asarray(points, float).reshape(-1, 3)
     low, high = settings.band
     keep = (points[:, 2] > top + low) & (points[:, 2] < top + high)
     keep &= np.all(np.abs(points[:, :2] - np.asarray(centre, float)) <= half, axis=1)
-    xy = points[keep, :2]
+    xy, heights = points[keep, :2], points[keep, 2] - top
     if not len(xy):
         return []
     body = label_bodies(xy, settings.body_cell)
@@ -62,5 +63,5 @@ def unexplained_bodies(
         if np.any(explained & members) or members.sum() < settings.min_points:
             continue
         x, y = xy[members].mean(axis=0)
-        found.append((float(x), float(y)))
+        found.append((float(x), float(y), float(heights[members].max())))
     return found
