@@ -325,16 +325,17 @@ def test_the_turn_to_the_goals_yaw_brakes_as_late_as_the_acceleration_share_allo
 def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_sensed():
     """Down the corridor (0.26 m beyond the footprint each side) the clearance law held the
     base to 0.52 m/s: walls of the map are known before they are seen and the plan keeps off
-    them, so only a mark the map lacks (a table, a person), at the same distance, slows it."""
+    them, so only a mark the map lacks (a table, a person), at the same distance, slows it,
+    or a corner of the plan ahead (the base cut the divider's end at speed and was blocked)."""
     settings = LocalPlannerSettings.from_config(load_navigation_config())
     walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
     costmap = Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
     costmap.mark_laser((1.0, 0.835), np.array([[1.5, 0.3], [2.0, 1.37]]))  # hits on the walls
     costmap.update()
 
-    def speed(unmapped: float | None) -> float:
+    def speed(unmapped: float | None, plan=((0.5, 0.835), (3.8, 0.835))) -> float:
         planner = LocalPlanner(settings)
-        planner.set_plan(np.array([[0.5, 0.835], [3.8, 0.835]]), 0.0)
+        planner.set_plan(np.array(plan), 0.0)
         planner.reset_velocity((settings.max_linear, 0.0))
         for _ in range(40):  # past the ramp from full speed
             command = planner.command((1.0, 0.835, 0.0), costmap.clearance, 0.05, unmapped)
@@ -343,6 +344,9 @@ def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_s
     assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(2.0)  # nothing but walls
     assert speed(costmap.unmapped_clearance(1.0, 0.835)) == pytest.approx(settings.max_linear)
     assert speed(None) < 0.6 * settings.max_linear  # every obstacle as sensed: the old law
+    # A corner 0.6 m ahead (the divider's end): beside a wall the base slows as before.
+    corner = ((0.5, 0.835), (1.6, 0.835), (1.6, 1.2))
+    assert speed(costmap.unmapped_clearance(1.0, 0.835), corner) == pytest.approx(speed(None))
     costmap.mark_laser((1.0, 0.835), np.array([[1.3, 0.835 + 0.535]]))  # a box on the wall
     assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(2.0)  # the wall's own
     costmap.mark_laser((1.0, 0.835), np.array([[1.0, 0.45]]))  # 0.15 m off the wall

@@ -34,6 +34,11 @@ NEAR_GOAL = 0.1
 NEAR_HEADING = math.radians(60)
 APPROACH_HEADING = math.radians(20)  # further out the fine approach drives straight at it
 PLAN_SPACING = 0.05  # m between the followed plan's points
+# The map's walls are passed at full speed only where the plan runs straight: within this
+# stretch ahead (m) it turns by more than CORNER_ANGLE (rad), every obstacle slows the base (at
+# full speed round the divider's end the base cut the corner to 0.35 m and was blocked: 40 s)
+CORNER_AHEAD = 1.0
+CORNER_ANGLE = 0.35
 PROGRESS_WINDOW = 40  # points searched ahead for the nearest (2 m: no jumps across loops)
 MIN_LOOKAHEAD = 0.25  # m: the look-ahead beside obstacles
 ESCAPE_DIRECTIONS = 36  # directions tried by escape_motion
@@ -158,7 +163,7 @@ class LocalPlanner:
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
         top = s.max_reverse if reverse else s.max_linear
-        speed = top * self._proximity_scale(free, unmapped)
+        speed = top * self._proximity_scale(free, None if self._corner_ahead() else unmapped)
         speed = min(speed, self.braking_speed(distance))
         speed *= max(0.0, math.cos(heading))
         to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
@@ -176,13 +181,30 @@ class LocalPlanner:
 
     def _proximity_scale(self, free: float, unmapped: float | None) -> float:
         """The share of the top speed allowed ``free`` metres beyond the footprint from the
-        nearest obstacle: from ``slow_clearance`` down for what the sensors saw, from
-        ``slow_wall_clearance`` down beside the map's walls alone."""
+        nearest obstacle: from ``slow_clearance`` down for what the sensors saw (every
+        obstacle when ``unmapped`` is None), from ``slow_wall_clearance`` down beside the
+        map's walls alone."""
         s = self.settings
         if unmapped is None:
             return float(np.clip(free / s.slow_clearance, 0.25, 1.0))
         sensed = (unmapped - s.robot_radius) / s.slow_clearance
         return float(np.clip(min(sensed, free / s.slow_wall_clearance), 0.25, 1.0))
+
+    def _corner_ahead(self) -> bool:
+        """Whether the plan turns by more than CORNER_ANGLE within CORNER_AHEAD of the
+        robot's progress point, the turn to the goal's yaw at its end included (a waypoint's
+        yaw is the way on: it is passed at speed)."""
+        count = int(CORNER_AHEAD / PLAN_SPACING) + 1
+        ahead = self.path[self._progress : self._progress + count]
+        steps = np.diff(ahead, axis=0)
+        steps = steps[np.linalg.norm(steps, axis=1) > 1e-9]
+        if not len(steps):
+            return False
+        headings = np.arctan2(steps[:, 1], steps[:, 0])
+        if self._progress + count >= len(self.path):
+            headings = np.append(headings, self.goal_yaw)
+        turned = np.abs((headings - headings[0] + math.pi) % (2 * math.pi) - math.pi)
+        return bool(turned.max() > CORNER_ANGLE)
 
     def braking_speed(self, distance: float) -> float:
         """The fastest speed from which the base still stops ``distance`` from here: at
