@@ -197,19 +197,41 @@ def test_one_to_one_assignment_with_an_extra_and_a_missing_circle():
 
 def test_a_table_whose_colour_was_told_is_not_looked_at_again():
     """bench_routine seed 2: with the red table hidden, each new scan asked the colours again
-    and the base turned to the green and blue tables three times (2-3 s a turn). A colour
-    told stays told for a table at the same place; the others are looked at (no head here:
-    any look at them would fail)."""
-    detector = DeliveryTablesDetector(None, None, TablesSettings(), COLOURS, turn_to=None)
+    and the base turned to the green and blue tables (and a cone) three times (2-3 s a turn).
+    A colour told stays told for a table at the same place; the others are looked at (the
+    head and the turn here raise LookedError)."""
+
+    class LookedError(Exception):
+        pass
+
+    class Head:
+        def look_at(self, *args, **kwargs):
+            raise LookedError
+
+    def turn_to(yaw):
+        raise LookedError
+
+    detector = DeliveryTablesDetector(Head(), None, TablesSettings(), COLOURS, turn_to)
     detector._robot = lambda: (11.0, -2.8, math.pi / 2)
     told = {"red": (12.24, 0.51), "green": (12.98, -2.36), "blue": (11.44, -1.66)}
+    elsewhere = (12.3, -1.9)  # the spots the looks were made from
     for colour, (x, y) in told.items():
-        detector._told.append((Circle(x, y, 0.21), {c: float(c == colour) for c in COLOURS}))
+        fractions = {c: float(c == colour) for c in COLOURS}
+        detector._looks.append((Circle(x, y, 0.21), elsewhere, fractions))
     circles = [Circle(x + 0.03, y - 0.02, 0.208) for x, y in told.values()]
     found = detector.detect(circles)
     assert {c: (round(t.x - 0.03, 2), round(t.y + 0.02, 2)) for c, t in found.items()} == told
-    with pytest.raises(AttributeError):  # a table never told is looked at: the head moves
+    with pytest.raises(LookedError):  # a table never looked at is
         detector.detect([Circle(10.0, -1.0, 0.21), *circles[1:]])
+    # A look that told nothing (a cone) is not made again from the same spot; from another
+    # spot (the robot moved) it is.
+    cone = Circle(10.0, -1.0, 0.21)
+    detector._looks.append((cone, (11.1, -2.7), dict.fromkeys(COLOURS, 0.0)))
+    with pytest.raises(DeliveryTablesError, match="unsure"):
+        detector.detect([cone, *circles[1:]])  # no look: the cone is still unsure
+    detector._robot = lambda: (12.3, -1.9, math.pi / 2)
+    with pytest.raises(LookedError):
+        detector.detect([cone, *circles[1:]])
 
 
 def test_the_colours_told_by_the_tables_in_view_leave_a_circle_behind_unlooked_at():

@@ -74,6 +74,7 @@ class Lab:
         self.depth = True
         self.looks = 0  # calls of unexplained
         self.routes: list = []  # route_costs calls: (origin, points, obstacles)
+        self.hidden_from: dict[str, set[int]] = {}  # side: the objects its depth look misses
 
     def navigate(self, x, y, yaw, label, passed=None):
         self.clock += 10.0
@@ -182,10 +183,11 @@ class Lab:
         if not self.depth:
             raise StepError("no /xtion/depth_registered/image_raw within 3.0 s")
         self.looks += 1
+        hidden = self.hidden_from.get(self._facing_pick_table(), set())
         return [
             (*p, CATALOG[tag_id].height)
             for tag_id, p in self.objects.items()
-            if all(math.dist(p, t) > 0.03 for t in tags)
+            if all(math.dist(p, t) > 0.03 for t in tags) and tag_id not in hidden
         ]
 
     def wall_clearance(self, x, y):
@@ -275,6 +277,18 @@ def test_the_survey_goes_first_to_the_side_of_the_body_as_high_as_the_target():
     report = run(lab, order=(2, 3, 1))
     assert report.delivered == 3
     assert looked_from(lab)[:2] == ["north side", "west side"]
+
+
+def test_a_body_seen_from_an_earlier_side_still_guides_the_survey():
+    """bench_routine seed 2: the cube's body, seen from the north, was hidden from the west,
+    where the triangle was picked; the bodies of the last look alone sent the cube's survey
+    east (25 s) before the south side it stood by."""
+    lab = Lab()
+    lab.objects = {2: (7.48, -3.15), 3: (7.90, -3.35), 1: (8.20, -3.00)}  # west, south, east
+    lab.hidden_from = {"west": {3}}
+    report = run(lab, order=(2, 3, 1))
+    assert report.delivered == 3
+    assert looked_from(lab)[:3] == ["north side", "west side", "south side"]
 
 
 def test_a_robot_already_within_reach_of_the_object_picks_from_where_it_surveyed():

@@ -35,6 +35,7 @@ from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 IMAGE_TOPIC = "/xtion/rgb/image_raw"
 INFO_TOPIC = "/xtion/rgb/camera_info"
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
+SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
 
 
 class DeliveryTablesError(TiagoRoutineError):
@@ -205,9 +206,10 @@ class DeliveryTablesDetector:
         self.settings = settings
         self.colours = colours
         self.turn_to = turn_to
-        # (table, fractions) of every look that told a colour: a table does not change it, and
-        # looking again (turning the base to it) cost 2-3 s each time the routine asked
-        self._told: list[tuple[Circle, dict[str, float]]] = []
+        # (table, robot position, fractions) of every look: a colour told stays told, and what
+        # a look could not tell it cannot tell from the same spot either (the cone behind the
+        # robot faced three times from one spot in bench seed 2: 2-3 s a turn)
+        self._looks: list[tuple[Circle, tuple[float, float], dict[str, float]]] = []
 
     def detect(self, circles: list[Circle]) -> dict[str, Circle]:
         """The table of each colour; raises DeliveryTablesError with the reason."""
@@ -237,13 +239,18 @@ class DeliveryTablesDetector:
     def _look(self, table: Circle) -> dict[str, float]:
         """The colour fractions at the table's axis, best of ``looks`` images (the base
         turned to face it first when it is beyond the head's reach); those of an earlier look
-        that told the colour of a table at the same place (``merge_distance``)."""
-        for told, fractions in self._told:
-            if math.hypot(told.x - table.x, told.y - table.y) < self.settings.merge_distance:
+        of a table at the same place (``merge_distance``) that told its colour, or that did
+        not from where the robot stands (within SAME_SPOT)."""
+        x, y, yaw = self._robot()
+        for looked, (lx, ly), fractions in self._looks:
+            same_table = math.hypot(looked.x - table.x, looked.y - table.y)
+            if same_table < self.settings.merge_distance and (
+                max(fractions.values()) >= self.settings.min_fraction
+                or math.hypot(lx - x, ly - y) < SAME_SPOT
+            ):
                 return fractions
         best = dict.fromkeys(self.colours, 0.0)
         middle = float(np.mean(self.settings.sample_heights))
-        x, y, yaw = self._robot()
         bearing = math.atan2(table.y - y, table.x - x)
         if abs(math.remainder(bearing - yaw, math.tau)) > self.settings.max_bearing:
             self.turn_to(bearing)
@@ -277,8 +284,7 @@ class DeliveryTablesDetector:
             "delivery tables: (%.2f, %.2f) r %.3f: %s", table.x, table.y, table.radius,
             {c: round(f, 2) for c, f in best.items()},
         )  # fmt: skip
-        if max(best.values()) >= self.settings.min_fraction:
-            self._told.append((table, best))
+        self._looks.append((table, (x, y), best))
         return best
 
     def _fresh_image(self) -> tuple[Image, CameraInfo]:

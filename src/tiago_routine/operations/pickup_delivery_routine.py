@@ -50,6 +50,7 @@ SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
 PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
 # planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
+SAME_BODY = 0.05  # m: a body seen this near another (or near a tag) is that one
 # m: a robot this far along the edge from an object's pick-up pose (at the survey pose) picks
 # from where it stands (the default scene's blue hexagon, 0.27 m left of the survey pose:
 # picked; the shift cost 7 s); after a failed pick the robot moves in line (PICK_SHIFT)
@@ -239,6 +240,7 @@ class PickupDeliveryRoutine:
         self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
         self.surveyed: set[str] = set()  # the pick-up table's sides surveyed from
         self.untagged: list[tuple[float, float, float]] = []  # bodies with no tag seen: x, y, h
+        self.picked_from: list[tuple[float, float]] = []  # where picked objects stood
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, tuple[float, float]] = {}
@@ -323,7 +325,7 @@ class PickupDeliveryRoutine:
                     entry.reason = f"pick: {error}"
                     continue
                 entry.picked, entry.reason = True, ""
-                self.seen.pop(step.target, None)
+                self.picked_from.append(self.seen.pop(step.target))
                 return True
         except StepError as error:
             entry.reason = str(error)
@@ -422,7 +424,7 @@ class PickupDeliveryRoutine:
                 detections = self.services.detect(self._unseen())
                 self._remember(detections)
                 self.surveyed.add(side)
-                self.untagged = self._untagged() if self._unseen() else []
+                self.untagged = self._bodies(self._untagged()) if self._unseen() else []
 
     def _untagged(self) -> list[tuple[float, float, float]]:
         """Where on the table the objects still unseen may stand: the bodies the depth
@@ -437,6 +439,20 @@ class PickupDeliveryRoutine:
             where = ", ".join(f"({x:.2f}, {y:.2f}, {h * 100:.0f} cm high)" for x, y, h in bodies)
             self.services.status(f"bodies with no tag seen at {where}")
         return bodies
+
+    def _bodies(self, new: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
+        """The bodies with no tag seen so far: ``new`` (the last look) and those earlier looks
+        saw that it did not (a side sees what stands near it: seed 2's cube, seen from the
+        north, was hidden from the west, and the next survey went east first), but for those
+        where a tag has been seen since or an object was picked."""
+        gone = [*self.seen.values(), *self.picked_from]
+        kept = [
+            (x, y, h)
+            for x, y, h in self.untagged
+            if all(math.hypot(x - bx, y - by) > SAME_BODY for bx, by, _ in new)
+            and all(math.hypot(x - gx, y - gy) > SAME_BODY for gx, gy in gone)
+        ]
+        return new + kept
 
     def _survey_order(self, target: int) -> list[str]:
         """The sides clockwise from the current one (one corner between each): first those
