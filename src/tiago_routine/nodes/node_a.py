@@ -138,6 +138,7 @@ class RosServices:
         self.obstacle_settings = ObstaclesSettings.from_config(navigation)
         self.costmap_settings = CostmapSettings.from_config(navigation)
         self.cost_scale = float(navigation["costmap"]["cost_scale"])
+        self._route_map: tuple[tuple, Costmap] | None = None  # route_costs' last (obstacles, map)
         self.scans = ScanStream(self.obstacle_settings.scans)
         try:
             head = TiagoHeadController(self.tf, server_timeout=start)
@@ -187,10 +188,13 @@ class RosServices:
                 origin = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
             except TF_ERRORS:
                 return [float("inf")] * len(points)  # no ranking: the poses keep their order
-        costmap = Costmap(self.grid, self.costmap_settings)
-        costmap.mark_discs(obstacles)
-        costmap.update()
-        return route_costs(costmap, origin[:2], points, self.cost_scale)
+        key = tuple(map(tuple, obstacles))
+        if self._route_map is None or self._route_map[0] != key:  # one per delivery, not per call
+            costmap = Costmap(self.grid, self.costmap_settings)
+            costmap.mark_discs(obstacles)
+            costmap.update()
+            self._route_map = (key, costmap)
+        return route_costs(self._route_map[1], origin[:2], points, self.cost_scale)
 
     def navigate(self, x: float, y: float, yaw: float, label: str, passed=None) -> None:
         goal = NavigationGoal()

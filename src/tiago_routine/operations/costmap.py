@@ -165,10 +165,7 @@ class Costmap:
         around (x, y) (cheap enough for every control step; the full ``update`` is not).
         Points outside the window read ``half_size``."""
         grid = self.grid
-        row, col = (int(v) for v in grid.to_cell(x, y))
-        n = int(half_size / grid.resolution)
-        r0, c0 = max(0, row - n), max(0, col - n)
-        r1, c1 = min(grid.height, row + n + 1), min(grid.width, col + n + 1)
+        r0, r1, c0, c1 = self._window(x, y, half_size)
         window = self.obstacles[r0:r1, c0:c1]
         if window.any():
             distance = ndimage.distance_transform_edt(~window) * grid.resolution
@@ -188,17 +185,24 @@ class Costmap:
     def unmapped_clearance(self, x: float, y: float, half_size: float = LOCAL_WINDOW) -> float:
         """Distance (m) from (x, y) to the nearest sensor mark that is not a wall of the map
         (a table, a cone, a person), at most ``half_size``: what may have been seen late."""
+        row, col = (int(v) for v in self.grid.to_cell(x, y))
+        r0, r1, c0, c1 = self._window(x, y, half_size)
+        window = np.s_[r0:r1, c0:c1]
+        marks = (self.laser[window] | self.camera[window]) & ~self._near_walls[window]
+        rows, cols = np.nonzero(marks)
+        if rows.size == 0:
+            return half_size
+        nearest = np.hypot(rows + r0 - row, cols + c0 - col).min() * self.grid.resolution
+        return float(min(nearest, half_size))
+
+    def _window(self, x: float, y: float, half_size: float) -> tuple[int, int, int, int]:
+        """Rows r0:r1 and columns c0:c1 of the cells within ``half_size`` of (x, y), clipped
+        to the grid."""
         grid = self.grid
         row, col = (int(v) for v in grid.to_cell(x, y))
         n = int(half_size / grid.resolution)
         r0, c0 = max(0, row - n), max(0, col - n)
-        r1, c1 = min(grid.height, row + n + 1), min(grid.width, col + n + 1)
-        marks = (self.laser | self.camera)[r0:r1, c0:c1] & ~self._near_walls[r0:r1, c0:c1]
-        rows, cols = np.nonzero(marks)
-        if rows.size == 0:
-            return half_size
-        nearest = np.hypot(rows + r0 - row, cols + c0 - col).min() * grid.resolution
-        return float(min(nearest, half_size))
+        return r0, min(grid.height, row + n + 1), c0, min(grid.width, col + n + 1)
 
     def footprint_free(self, x, y) -> np.ndarray:
         """True where a robot centred at (x, y) overlaps no obstacle cell."""

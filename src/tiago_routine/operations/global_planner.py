@@ -68,14 +68,7 @@ def plan(
         GOAL_APPROACH_RADIUS / grid.resolution
     ) ** 2
     passable |= near_goal & (costmap.distance >= goal_clearance)
-    # A start inside the lethal margin may still leave: near it, cells with the escape margin
-    # are passable (the tucked arm and the torso reach 0.28 m at the table's height: the bare
-    # footprint would let them brush a table top).
-    near_start = (rows - start_row) ** 2 + (cols - start_col) ** 2 <= (
-        ESCAPE_RADIUS / grid.resolution
-    ) ** 2
-    passable |= near_start & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
-    passable[start_row, start_col] = True
+    _let_out(costmap, passable, start_row, start_col)
     weight = 1.0 + cost_scale * costmap.cost()
     graph, index = _graph(grid.resolution, passable, weight)
     width = passable.shape[1]
@@ -99,6 +92,17 @@ def plan(
     path = np.column_stack([xs, ys])
     path[0], path[-1] = start, goal
     return shortcut(costmap, path, weight)
+
+
+def _let_out(costmap: Costmap, passable: np.ndarray, row: int, col: int) -> None:
+    """Make a start inside the lethal margin able to leave: near it, cells with the escape
+    margin are passable (the tucked arm and the torso reach 0.28 m at the table's height: the
+    bare footprint would let them brush a table top)."""
+    grid, settings = costmap.grid, costmap.settings
+    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
+    near = (rows - row) ** 2 + (cols - col) ** 2 <= (ESCAPE_RADIUS / grid.resolution) ** 2
+    passable |= near & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
+    passable[row, col] = True
 
 
 def _graph(resolution: float, passable: np.ndarray, weight: np.ndarray):
@@ -131,15 +135,12 @@ def route_costs(
     """The cost ``plan`` would minimize from ``origin`` to each of ``points`` (one Dijkstra
     for all; inf for a point outside the map, in the lethal margin, or unreachable). The
     origin may stand inside the lethal margin (a robot at a table), as ``plan``'s start."""
-    grid, settings = costmap.grid, costmap.settings
+    grid = costmap.grid
     row, col = (int(v) for v in grid.to_cell(*origin))
     if not grid.inside(row, col):
         return [math.inf] * len(points)
     passable = ~costmap.lethal
-    rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
-    near = (rows - row) ** 2 + (cols - col) ** 2 <= (ESCAPE_RADIUS / grid.resolution) ** 2
-    passable |= near & (costmap.distance >= settings.robot_radius + ESCAPE_MARGIN)
-    passable[row, col] = True
+    _let_out(costmap, passable, row, col)
     graph, index = _graph(grid.resolution, passable, 1.0 + cost_scale * costmap.cost())
     distances = dijkstra(graph, directed=False, indices=index[row, col])
     costs = []
