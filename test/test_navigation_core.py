@@ -1,6 +1,7 @@
 """Navigation's pure cores without ROS: the map, the costmap, the global planner, the local
 controller's rules, circle fitting, obstacle extraction and scan matching."""
 
+import dataclasses
 import itertools
 import math
 import time
@@ -327,7 +328,11 @@ def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_s
     base to 0.52 m/s: walls of the map are known before they are seen and the plan keeps off
     them, so only a mark the map lacks (a table, a person), at the same distance, slows it,
     or a corner of the plan ahead (the base cut the divider's end at speed and was blocked)."""
-    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    # the mechanism at the dataclass default 0.2 (the config keeps 0.5 until the look-ahead
+    # beside walls is fixed: the base weaved down the corridor at 1 m/s)
+    settings = dataclasses.replace(
+        LocalPlannerSettings.from_config(load_navigation_config()), slow_wall_clearance=0.2
+    )
     walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
     costmap = Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
     costmap.mark_laser((1.0, 0.835), np.array([[1.5, 0.3], [2.0, 1.37]]))  # hits on the walls
