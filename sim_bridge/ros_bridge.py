@@ -12,7 +12,8 @@ Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as poss
 (bool), camera_sync (bool: physics waits for the camera's due frames), base_sync (bool, true:
 physics waits for the next cmd_vel while the base drives, as a lockstep simulator waits for
 its controllers; a loaded machine otherwise runs the base for 0.25 s sim on one stale command
-at real_time_factor 0, and it overshot a goal into a table), camera_rate,
+at real_time_factor 0, and it overshot a goal into a table), base_sync_timeout (wall s it
+waits for that command, 0.2), camera_rate,
 laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps per /clock
 message), noise (bool: laser noise as the scenario says, or none), enable_sim_control (bool).
 """
@@ -69,8 +70,8 @@ CAMERA_FRAME = "xtion_rgb_optical_frame"
 LASER_FRAME = "base_laser_link"
 CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera_sync
 # With ~base_sync, physics runs at most this (sim s: two of move_base's 20 Hz periods) past the
-# last cmd_vel while the base drives, then waits this long (wall s) for the next one; a
-# controller later than that is not waited for again until it commands again.
+# last cmd_vel while the base drives, then waits ~base_sync_timeout (wall s) for the next one;
+# a controller later than that is not waited for again until it commands again.
 BASE_SYNC_S = 0.1
 BASE_SYNC_TIMEOUT_S = 0.2
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
@@ -286,6 +287,7 @@ class SimBridge:
         self.slipping_grasps = scenario.slipping_grasps
         self.camera_sync = bool(rospy.get_param("~camera_sync", False))
         self.base_sync = bool(rospy.get_param("~base_sync", True))
+        self.base_sync_timeout = float(rospy.get_param("~base_sync_timeout", BASE_SYNC_TIMEOUT_S))
         self._commanded = threading.Event()
         self._late_command = None  # the last cmd_vel's time, when waiting after it timed out
         self.paused = False
@@ -360,13 +362,13 @@ class SimBridge:
         self._commanded.clear()
         if drive.last_command_time != last:  # one came meanwhile
             return
-        if not self._commanded.wait(BASE_SYNC_TIMEOUT_S):
+        if not self._commanded.wait(self.base_sync_timeout):
             self._late_command = last
             rospy.logwarn_throttle(
                 10.0,
                 "sim_bridge: no cmd_vel for %.2f s sim (%.1f s wall) while the base drives; "
                 "physics goes on without it",
-                age, BASE_SYNC_TIMEOUT_S,
+                age, self.base_sync_timeout,
             )  # fmt: skip
 
     def on_attach(self, request) -> AttachResponse:

@@ -168,9 +168,10 @@ class SimBridgeTest(unittest.TestCase):
 
     def test_physics_waits_for_the_next_cmd_vel_while_the_base_drives(self):
         """~base_sync (on by default): a controller that falls silent mid-drive holds physics
-        at most 0.1 s sim past its last command for 0.2 s wall; then physics goes on and the
-        cmd_vel timeout stops the base. Without it the sim ran on at its full rate. Sim time
-        is read from the bridge's odometry stamps (the test's own clock may lag under load)."""
+        at most 0.1 s sim past its last command for ~base_sync_timeout wall (this launch: 2 s,
+        so a test process starved for a second still sees the hold); then physics goes on and
+        the cmd_vel timeout stops the base. Without it the sim ran on at its full rate. Sim
+        time is read from the bridge's odometry stamps (the test's own clock may lag)."""
         self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
         odometry = []
         subscriber = rospy.Subscriber(
@@ -182,14 +183,13 @@ class SimBridgeTest(unittest.TestCase):
             self.assertLess(time.monotonic(), deadline, "the command never moved the base")
             time.sleep(0.01)
         moving = odometry[-1].header.stamp  # the command came before
-        time.sleep(0.15)  # wall, within the bridge's 0.2 s wait
+        time.sleep(0.5)  # wall, well within the bridge's wait
         held = (odometry[-1].header.stamp - moving).to_sec()
         self.assertLess(held, 0.15, "physics ran on without a command")
-        time.sleep(1.0)
+        while (odometry[-1].header.stamp - moving).to_sec() < 1.0:
+            self.assertLess(time.monotonic(), deadline, "physics stays stopped")
+            time.sleep(0.05)
         subscriber.unregister()
-        self.assertGreater(
-            (odometry[-1].header.stamp - moving).to_sec(), 0.3, "physics stays stopped"
-        )
         self.assertLess(abs(odometry[-1].twist.twist.linear.x), 0.01, "the timeout stops the base")
 
     def test_every_controller_reaches_its_goal(self):
