@@ -17,6 +17,7 @@ import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
+from cases import skip_unless_selected
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
@@ -61,6 +62,9 @@ class ManipulationTest(unittest.TestCase):
         cls.room = load_room()
         cls.order = [int(i) for i in rospy.get_param("~objects", [3, 1, 2])]
         rospy.ServiceProxy("/sim/reset", Trigger)()
+
+    def setUp(self):
+        skip_unless_selected(self)
 
     # --- helpers ------------------------------------------------------------------------------
     def teleport(self, x, y, yaw):

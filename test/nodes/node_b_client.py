@@ -13,6 +13,7 @@ import unittest
 import numpy as np
 import rospy
 import rostest
+from cases import skip_unless_selected
 from std_srvs.srv import Trigger
 
 from tiago_routine.msg import ModelState
@@ -50,6 +51,9 @@ class NodeBTest(unittest.TestCase):
         cls.occluded_id = rospy.get_param("~occluded_id", None)
         cls.occluded_view = rospy.get_param("~occluded_view", None)
         rospy.ServiceProxy("/sim/reset", Trigger)()
+
+    def setUp(self):
+        skip_unless_selected(self)
 
     def place_robot(self, x, y, yaw):
         state = ModelState(model_name="tiago")
