@@ -229,8 +229,9 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     # camera's body there sends the survey to the south side next.
     assert looked_from(lab) == ["north side", "south side"]
     # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for the
-    # target and what was seen near it (the hexagon and the cube are over 0.7 m away).
-    assert lab.asked[:3] == [(2, 3, 1), (2,), (2,)]
+    # target and what was seen near it (the hexagon and the cube are over 0.7 m away). The
+    # triangle is picked from the south survey pose: that survey's sweep serves its pick.
+    assert lab.asked[:3] == [(2, 3, 1), (2,), (3,)]
     steps = report.steps
     assert steps.index("*P1") < steps.index("*O1") < steps.index("*D1") < steps.index("*P2")
     assert steps.count("*O1") == 3  # on every object's branch; the tables are found once
@@ -315,7 +316,7 @@ def test_each_pick_has_the_objects_seen_from_earlier_views_in_its_scene():
 
 
 def test_a_pick_up_pose_looks_for_the_target_and_the_tags_seen_near_it():
-    lab = Lab()
+    lab = Lab(fail_picks={1: 1})  # its first pick, with the survey's sweep, fails
     lab.objects[3] = (7.75, -2.66)  # the cube 0.35 m from the hexagon (the view radius 0.5)
     run(lab, order=(1, 3, 2))
     picks = [asked for asked in lab.asked if asked and asked[0] in (1, 3)]
@@ -537,10 +538,14 @@ def test_an_object_within_reach_of_the_survey_pose_is_picked_from_there_then_in_
     lab = Lab()
     run(lab, order=(1, 2, 3))
     assert lab.pick_poses[1][:2] == pytest.approx((survey.x, survey.y))
+    # with the survey's sweep from there: no second one before the pick (3 views, ~5 s)
+    assert lab.asked[:2] == [(1, 2, 3), (2,)]
+    assert any("detected by the survey from here" in s for s in lab.statuses)
     lab = Lab(fail_picks={1: 1})
     report = run(lab, order=(1, 2, 3))
     assert report.delivered == 3 and report.objects[0].pick_attempts == 2
     assert lab.pick_poses[1][0] == pytest.approx(OBJECTS[1][0])  # the retry: in line
+    assert lab.asked[1][0] == 1  # detected afresh there
 
 
 def test_an_unreachable_pick_up_pose_gives_way_to_one_shifted_along_the_edge():

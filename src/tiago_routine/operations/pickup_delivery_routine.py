@@ -242,6 +242,10 @@ class PickupDeliveryRoutine:
         self.untagged: list[tuple[float, float, float]] = []  # bodies with no tag seen: x, y, h
         self.picked_from: list[tuple[float, float]] = []  # where picked objects stood
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
+        # The survey's detection while the robot stands where it made it and nothing was
+        # picked since: a pick from the survey pose starts from it (the same sweep again from
+        # the same spot cost the default scene's hexagon 3 views, ~5 s)
+        self.look: Detections | None = None
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, tuple[float, float]] = {}
         self.report: RoutineReport | None = None
@@ -308,9 +312,13 @@ class PickupDeliveryRoutine:
                 if attempt > 1:  # from where the arm reaches it square-on, if not there yet
                     self._reach_pick_pose(step, sides, PICK_SHIFT)
                 entry.pick_attempts = attempt
-                self._status(step, f"detecting (attempt {attempt})")
-                with self._phase("detection"):
-                    detections = self.services.detect(self._neighbourhood(step.target))
+                detections, self.look = self.look, None
+                if detections is None or step.target not in detections.positions:
+                    self._status(step, f"detecting (attempt {attempt})")
+                    with self._phase("detection"):
+                        detections = self.services.detect(self._neighbourhood(step.target))
+                else:
+                    self._status(step, "detected by the survey from here")
                 self._remember(detections)
                 if step.target not in detections.positions:
                     entry.reason = f"not seen at its pick-up pose: {detections.message}"
@@ -337,7 +345,7 @@ class PickupDeliveryRoutine:
     ) -> None:
         """``services.navigate``, remembering the pose reached (None while under way, and
         after a waypoint passed) and the leg's sim time."""
-        self.at = None
+        self.at, self.look = None, None
         start = self.services.sim_time()
         try:
             self.services.navigate(x, y, yaw, label, passed)
@@ -423,6 +431,7 @@ class PickupDeliveryRoutine:
             with self._phase("detection"):  # Node B sweeps for the objects still unseen
                 detections = self.services.detect(self._unseen())
                 self._remember(detections)
+                self.look = detections
                 self.surveyed.add(side)
                 self.untagged = self._bodies(self._untagged()) if self._unseen() else []
 
