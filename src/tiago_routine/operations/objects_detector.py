@@ -44,7 +44,7 @@ class DetectionSettings:
     # A second row of views (every pan at each of these tilts) for what is still missing: at
     # -0.65 the view ends about 0.7 m ahead, short of the table's far half.
     sweep_tilts: tuple[float, ...] = (-0.4,)
-    settle: float = 0.5  # sim s after a head move before frames count (the servo converges)
+    settle: float = 0.25  # sim s after a head move before frames count (the servo converges)
     expected_ids: tuple[int, ...] = ()
 
 

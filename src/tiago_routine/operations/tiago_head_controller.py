@@ -37,7 +37,10 @@ from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"
-HEAD_SPEED = 1.0  # rad/s used to time a move (the joints allow 3.0)
+# rad/s used to time a move (the joints allow 3.0). At 1.0, with the detector's 0.5 s settle,
+# a six-view sweep took 10.0 s sim; at 2.0 and 0.25 s, 7.1 s with the same error (1.9 mm mean:
+# bench_node_b --seeds 3 --camera-sync; each frame is placed by tf at its image's stamp)
+HEAD_SPEED = 2.0
 MIN_DURATION = 0.3  # s
 # rad: a head this near the target is not moved (a goal costs MIN_DURATION): the head
 # controller's goal tolerance, where its moves end
