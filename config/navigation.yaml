@@ -38,9 +38,8 @@ local_planner:
   angular_acceleration: 2.0
   lookahead: 0.6  # m along the plan
   slow_clearance: 0.5  # below this clearance (beyond the footprint) speed scales down
-  # the same beside the map's walls alone: 0.2 ran the corridor at 1 m/s, but pure pursuit
-  # (its look-ahead shrunk to 0.25 m there) weaved into the wall (navigation_seed3, 4 recoveries)
-  slow_wall_clearance: 0.5
+  # the same beside the map's walls alone, on a straight plan: the corridor at 1 m/s (0.5: 0.52)
+  slow_wall_clearance: 0.2
   stop_margin: 0.1  # anything inside radius + this in the direction of travel: stop
   rate: 20.0  # Hz (sim)
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm

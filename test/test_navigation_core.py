@@ -1,7 +1,6 @@
 """Navigation's pure cores without ROS: the map, the costmap, the global planner, the local
 controller's rules, circle fitting, obstacle extraction and scan matching."""
 
-import dataclasses
 import itertools
 import math
 import time
@@ -328,11 +327,7 @@ def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_s
     base to 0.52 m/s: walls of the map are known before they are seen and the plan keeps off
     them, so only a mark the map lacks (a table, a person), at the same distance, slows it,
     or a corner of the plan ahead (the base cut the divider's end at speed and was blocked)."""
-    # the mechanism at the dataclass default 0.2 (the config keeps 0.5 until the look-ahead
-    # beside walls is fixed: the base weaved down the corridor at 1 m/s)
-    settings = dataclasses.replace(
-        LocalPlannerSettings.from_config(load_navigation_config()), slow_wall_clearance=0.2
-    )
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
     walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
     costmap = Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
     costmap.mark_laser((1.0, 0.835), np.array([[1.5, 0.3], [2.0, 1.37]]))  # hits on the walls
@@ -357,6 +352,37 @@ def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_s
     costmap.mark_laser((1.0, 0.835), np.array([[1.0, 0.45]]))  # 0.15 m off the wall
     assert costmap.unmapped_clearance(1.0, 0.835) == pytest.approx(0.385, abs=0.05)  # cells
     assert speed(costmap.unmapped_clearance(1.0, 0.835)) < 0.5 * settings.max_linear
+
+
+def test_down_a_corridor_at_speed_the_base_converges_onto_the_plan_not_weaving():
+    """Beside the map's walls on a straight plan the look-ahead keeps its length: shrunk to
+    0.25 m there at 1 m/s, the base started 6 cm off the plan swung to 0.2 m the other side
+    and was blocked at the wall (navigation_seed3's corridor; here with the commands taking
+    effect 0.1 s late, as the control loop's latency)."""
+    config = load_navigation_config()
+    settings = LocalPlannerSettings.from_config(config)
+    walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
+    costmap = Costmap(small_grid(walls), CostmapSettings.from_config(config))
+    costmap.update()
+    planner = LocalPlanner(settings)
+    planner.set_plan(np.array([(0.3, 0.835), (3.9, 0.835)]), 0.0)
+    planner.reset_velocity((settings.max_linear, 0.0))
+    x, y, yaw, dt = 0.5, 0.835 + 0.06, 0.15, 0.05
+    pending = [(settings.max_linear, 0.0)] * 2
+    offsets, speeds = [], []
+    while x < 3.3:
+        command = planner.command(
+            (x, y, yaw), costmap.clearance, dt, costmap.unmapped_clearance(x, y)
+        )
+        assert command.state == "following"
+        pending.append((command.linear, command.angular))
+        v, w = pending.pop(0)
+        x, y, yaw = x + v * math.cos(yaw) * dt, y + v * math.sin(yaw) * dt, yaw + w * dt
+        offsets.append(y - 0.835)
+        speeds.append(v)
+    assert max(abs(o) for o in offsets) < 0.15  # the first swing only
+    assert max(abs(o) for o in offsets[-10:]) < 0.01  # on the plan
+    assert max(speeds) > 0.9 * settings.max_linear
 
 
 def test_the_controller_keeps_its_distance_round_a_corner():

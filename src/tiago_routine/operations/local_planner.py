@@ -143,12 +143,16 @@ class LocalPlanner:
             return self._limited(0.0, w, dt, "aligning")
         own = float(clearance(np.array([x]), np.array([y]))[0])
         free = own - s.robot_radius
+        walls_only = unmapped is not None and not self._corner_ahead()
         if distance < s.fine_approach_distance:
             target, state = goal, "approaching"
         else:
             # Near obstacles look less far ahead: pure pursuit cuts a corner by a fraction of
-            # its look-ahead, and the tucked arm stands out above the footprint.
-            lookahead = float(np.clip(free, MIN_LOOKAHEAD, s.lookahead))
+            # its look-ahead, and the tucked arm stands out above the footprint. Beside the
+            # map's walls on a straight plan there is no corner to cut, and a short look-ahead
+            # at speed weaves (down the corridor into its wall: navigation_seed3).
+            near = unmapped - s.robot_radius if walls_only else free
+            lookahead = float(np.clip(near, MIN_LOOKAHEAD, s.lookahead))
             target, state = self._lookahead_point(x, y, lookahead), "following"
         heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
         near = distance < NEAR_GOAL
@@ -163,7 +167,7 @@ class LocalPlanner:
             w = math.copysign(min(s.max_angular, YAW_GAIN * abs(heading)), heading)
             return self._limited(0.0, w, dt, "turning")
         top = s.max_reverse if reverse else s.max_linear
-        speed = top * self._proximity_scale(free, None if self._corner_ahead() else unmapped)
+        speed = top * self._proximity_scale(free, unmapped if walls_only else None)
         speed = min(speed, self.braking_speed(distance))
         speed *= max(0.0, math.cos(heading))
         to_target = max(math.hypot(target[0] - x, target[1] - y), 1e-6)
