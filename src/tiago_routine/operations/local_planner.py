@@ -151,8 +151,8 @@ class LocalPlanner:
             # its look-ahead, and the tucked arm stands out above the footprint. Beside the
             # map's walls on a straight plan there is no corner to cut, and a short look-ahead
             # at speed weaves (down the corridor into its wall: navigation_seed3).
-            near = unmapped - s.robot_radius if walls_only else free
-            lookahead = float(np.clip(near, MIN_LOOKAHEAD, s.lookahead))
+            room = unmapped - s.robot_radius if walls_only else free
+            lookahead = float(np.clip(room, MIN_LOOKAHEAD, s.lookahead))
             target, state = self._lookahead_point(x, y, lookahead), "following"
         heading = wrap(math.atan2(target[1] - y, target[0] - x) - yaw)
         near = distance < NEAR_GOAL
