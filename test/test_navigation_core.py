@@ -145,6 +145,12 @@ def test_plans_on_the_room_map_from_the_start_to_the_pick_and_delivery_halves(ro
         assert costmap.footprint_free(dense[:, 0], dense[:, 1]).all(), goal
 
 
+def corridor_costmap() -> Costmap:
+    """Walls along y = 0.3 and y = 1.37: 1.07 m wide, as the corridor (its centre y 0.835)."""
+    walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]
+    return Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
+
+
 def follow(planner, costmap, start, steps=2000, dt=0.05, track=None):
     """Integrate the unicycle under the planner's commands; the final pose and the states
     (``track`` collects every pose)."""
@@ -328,8 +334,7 @@ def test_beside_the_maps_walls_the_base_keeps_its_speed_but_slows_for_what_was_s
     them, so only a mark the map lacks (a table, a person), at the same distance, slows it,
     or a corner of the plan ahead (the base cut the divider's end at speed and was blocked)."""
     settings = LocalPlannerSettings.from_config(load_navigation_config())
-    walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
-    costmap = Costmap(small_grid(walls), CostmapSettings.from_config(load_navigation_config()))
+    costmap = corridor_costmap()
     costmap.mark_laser((1.0, 0.835), np.array([[1.5, 0.3], [2.0, 1.37]]))  # hits on the walls
     costmap.update()
 
@@ -359,10 +364,8 @@ def test_down_a_corridor_at_speed_the_base_converges_onto_the_plan_not_weaving()
     0.25 m there at 1 m/s, the base started 6 cm off the plan swung to 0.2 m the other side
     and was blocked at the wall (navigation_seed3's corridor; here with the commands taking
     effect 0.1 s late, as the control loop's latency)."""
-    config = load_navigation_config()
-    settings = LocalPlannerSettings.from_config(config)
-    walls = [(0.0, 0.0, 4.0, 0.3), (0.0, 1.37, 4.0, 3.0)]  # 1.07 m wide, as the corridor
-    costmap = Costmap(small_grid(walls), CostmapSettings.from_config(config))
+    settings = LocalPlannerSettings.from_config(load_navigation_config())
+    costmap = corridor_costmap()
     costmap.update()
     planner = LocalPlanner(settings)
     planner.set_plan(np.array([(0.3, 0.835), (3.9, 0.835)]), 0.0)

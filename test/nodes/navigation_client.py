@@ -13,6 +13,7 @@ import rospy
 import rostest
 import yaml
 from actionlib_msgs.msg import GoalStatus
+from cases import skip_unless_selected
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
@@ -94,7 +95,6 @@ class NavigationTest(unittest.TestCase):
         status = rospy.wait_for_message("/localization/status", String, timeout=TIMEOUT)
         assert status.data == "tracking", status.data
         seed = rospy.get_param("~seed", "")
-        cls.seeded = seed not in ("", None)
         cls.scenario = load_scenario(seed=None if seed in ("", None) else int(seed))
         cls.room = load_room()
         if seed not in ("", None):  # the start is jittered: give it, as an operator would
@@ -109,6 +109,9 @@ class NavigationTest(unittest.TestCase):
             )
             publisher.publish(initial)
             rospy.sleep(1.0)
+
+    def setUp(self):
+        skip_unless_selected(self)
 
     def robot(self):
         pose = self.truth(model_name="tiago", relative_entity_name="world").pose
@@ -277,8 +280,6 @@ class NavigationTest(unittest.TestCase):
         """The waypoint (east side's middle) and the goal beyond it (the south-east crossing)
         on the way south past the pick-up table's east end, after a start at its north-east
         crossing (the tables's surroundings are free in every scene: test_1's route)."""
-        if self.seeded:
-            self.skipTest("the handover does not depend on the scene: the default one's run")
         table_x, table_y = self.scenario.pick_table
         east = table_x + self.room.table_half + CROSSING_OFFSET
         south = table_y - self.room.table_half - CROSSING_OFFSET
