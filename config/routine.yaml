@@ -23,16 +23,22 @@ pick_table:
   # m: at a pick-up pose Node B looks (sweeping the head) until it has found the target and
   # the tags seen this near it; those further away join the planning scene from memory
   view_radius: 0.5
-# The extra part: one spot, each way in turn until the tables are told (the laser sees +-110
-# deg). The spot is nearer the south passage round the divider than the north one: from the
-# pick-up table's north side the planner (which knows only the walls) took the north way at
-# (11.3, -1.9), met the row of tables and turned back (routine.test: 32 s sim; 15 s the south way).
+# The extra part: two spots in turn until the tables are told (the laser sees +-110 deg). The
+# first faces north-east from beside the south passage round the divider, the way the robot
+# comes, so the whole delivery half but its south-west corner is in view; the second, at the
+# east end, looks back behind the tables the first saw in front. Of 100 scenes (the default and
+# seeds 1-99, the laser ray-cast over the scene's tables and cones, tables by the detector's
+# radius gate), the first look saw all three tables in 64 and two looks in 93 (the single spot
+# (11.0, -2.8) facing north, then south: 20 of 50 and 39). The spots are south of the middle:
+# from the pick-up table's north side the planner (which knows only the walls) took the north
+# way to (11.3, -1.9), met the row of tables and turned back (routine.test: 32 s sim; 15 s the
+# south way).
 observation:
   poses:
-    - [11.0, -2.8, 90]  # first: facing where the default scene's tables stand
-    - [11.0, -2.8, -90]
+    - [11.0, -3.4, 45]
+    - [12.8, -3.4, 135]
   alternatives:  # x, y: where to look from instead when a pose above cannot be reached (a
-    # table on it); the yaw stays the replaced pose's, so both ways are still scanned
+    # table on it); the yaw stays the replaced pose's, so both headings are still scanned
     - [11.3, -1.9]
     - [12.3, -1.9]
 delivery:
@@ -52,7 +58,8 @@ survey:
   stride: 2  # every 2nd depth pixel each way
   max_range: 2.5  # m
 tables_detector:
-  radius_tolerance: 0.02
+  radius_tolerance: 0.02  # m
+  loose_tolerance: 0.04  # m: when fewer than three are within radius_tolerance (a far table)
   merge_distance: 0.15
   sample_heights: [0.2, 0.35, 0.5]
   patch_half: 6

@@ -150,6 +150,20 @@ def test_table_candidates_gate_the_radius_and_merge_views():
     assert (found[0].x, found[0].y) == pytest.approx((10.61, -0.355))
 
 
+def test_too_few_candidates_let_in_a_far_tables_looser_fit_and_the_cone_alike():
+    settings = TablesSettings()
+    circles = [
+        Circle(11.58, -1.23, 0.209), Circle(10.88, 0.72, 0.213),
+        Circle(12.03, 1.21, 0.233),  # a far table: its fit is off
+        Circle(11.83, -3.07, 0.182),  # the cone: its colour tells it apart
+        Circle(12.6, -2.0, 0.30),  # still too big
+    ]  # fmt: skip
+    assert len(table_candidates(circles, settings)) == 2
+    assert len(table_candidates(circles, settings, needed=2)) == 2  # enough: strict
+    loose = table_candidates(circles, settings, needed=3)
+    assert [(c.x, c.y) for c in loose] == [(11.58, -1.23), (10.88, 0.72), (12.03, 1.21), (11.83, -3.07)]
+
+
 def test_projection_of_points_ahead_and_behind():
     k = np.array([[522.19, 0, 320.0], [0, 522.19, 240.0], [0, 0, 1]])
     pixels = project(np.array([[0.0, 0.0, 2.0], [0.5, -0.25, 1.0], [0.0, 0.0, -1.0]]), k)

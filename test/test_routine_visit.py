@@ -8,6 +8,7 @@ held object on the table the robot faces."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -36,6 +37,10 @@ from tiago_routine.util.paths import config_file
 CONFIG = yaml.safe_load(config_file("routine.yaml").read_text())
 ROOM = yaml.safe_load(config_file("room.yaml").read_text())
 ROUTINE = RoutineConfig.from_config(CONFIG, ROOM)
+# one spot scanned both ways (the observation of sessions before 17): the turns on the spot
+TWO_WAYS = dataclasses.replace(
+    ROUTINE, observation=[(11.0, -2.8, math.pi / 2), (11.0, -2.8, -math.pi / 2)]
+)
 CATALOG = load_catalog()
 OBJECTS = {1: (8.10, -2.65), 2: (7.77, -3.34), 3: (7.52, -2.66)}  # the default scene
 TABLES = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.587, -0.354)}
@@ -206,8 +211,8 @@ class Lab:
         return self.clock
 
 
-def run(lab: Lab, order=(2, 3, 1), extra=True):
-    routine = PickupDeliveryRoutine(lab, ROUTINE, CATALOG, extra, clock=lambda: lab.clock)
+def run(lab: Lab, order=(2, 3, 1), extra=True, config=ROUTINE):
+    routine = PickupDeliveryRoutine(lab, config, CATALOG, extra, clock=lambda: lab.clock)
     return routine.run(list(order))
 
 
@@ -454,11 +459,11 @@ def test_the_other_way_turns_at_the_spare_spot_reached_not_at_a_spot_known_unrea
     """bench_routine seed 7: the observation spot blocked (a table beside it), the first spare
     reached, a table south out of view; the other heading went back to the blocked spot, then
     to the second spare (blocked too) and the routine stopped with 0 of 3 delivered."""
-    x, y, _ = ROUTINE.observation[0]
-    first, second = ROUTINE.observation_alternatives[:2]
+    x, y, _ = TWO_WAYS.observation[0]
+    first, second = TWO_WAYS.observation_alternatives[:2]
     tables = {"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.6, -4.0)}
     lab = Lab(blocked=[(x, y), second], tables=tables)
-    report = run(lab)
+    report = run(lab, config=TWO_WAYS)
     assert report.delivered == 3, report.error
     assert lab.scan_poses == [pytest.approx(first)] * 2  # turned on the spot it reached
     assert sum(math.hypot(gx - x, gy - y) < 0.05 for gx, gy in lab.tried) == 1
@@ -478,9 +483,19 @@ def test_a_spare_observation_spot_with_a_table_on_it_is_skipped_without_driving_
     assert any("from the spot (11.30, -1.90)" in s for s in lab.statuses)
 
 
+def test_a_table_out_of_the_first_view_is_seen_from_the_second_spot():
+    # south-west of the first spot: behind the robot facing north-east
+    lab = Lab(tables={"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (10.6, -4.0)})
+    report = run(lab)
+    assert report.delivered == 3
+    assert lab.scan_poses == [pytest.approx(p[:2]) for p in ROUTINE.observation]
+    assert lab.scan_yaws == [pytest.approx(p[2]) for p in ROUTINE.observation]
+    assert not any("looking again from" in s for s in lab.statuses)
+
+
 def test_a_table_out_of_the_first_view_makes_the_robot_scan_the_other_way():
     lab = Lab(tables={"red": (10.587, -0.354), "green": (11.587, -0.354), "blue": (12.6, -4.0)})
-    report = run(lab)
+    report = run(lab, config=TWO_WAYS)
     assert report.delivered == 3
     (ax, ay), (bx, by) = lab.scan_poses
     assert (ax, ay) == (bx, by)  # turned on the spot
@@ -488,21 +503,36 @@ def test_a_table_out_of_the_first_view_makes_the_robot_scan_the_other_way():
     assert not any("looking again from" in s for s in lab.statuses)
 
 
-def test_tables_missing_after_both_ways_make_the_robot_turn_round_and_look_again():
+def test_tables_missing_after_both_ways_are_looked_for_from_a_spare_spot_not_again():
+    lab = Lab(hidden_tables=2)
+    report = run(lab, config=TWO_WAYS)
+    assert report.delivered == 3
+    assert sum("looking again from" in s for s in lab.statuses) == 1
+    # turning round at the spot would face the first heading again: no new look
+    assert lab.scan_poses[2] == pytest.approx(TWO_WAYS.observation_alternatives[0])
+    assert lab.scan_yaws[2] == pytest.approx(TWO_WAYS.observation[0][2])
+    looks = [
+        (round(x, 3), round(y, 3), round(yaw, 3))
+        for (x, y), yaw in zip(lab.scan_poses, lab.scan_yaws)
+    ]
+    assert len(set(looks)) == len(looks)
+
+
+def test_a_table_hidden_behind_another_is_looked_for_from_the_spare_spots_both_ways():
+    lab = Lab(hidden_tables=3)
+    report = run(lab, config=TWO_WAYS)
+    assert report.delivered == 3
+    assert lab.scan_poses[3] == pytest.approx(TWO_WAYS.observation_alternatives[0])
+    assert lab.scan_yaws[3] == pytest.approx(TWO_WAYS.observation[1][2])
+
+
+def test_tables_missing_from_both_spots_are_looked_for_turned_round_then_from_the_spares():
     lab = Lab(hidden_tables=2)
     report = run(lab)
     assert report.delivered == 3
-    assert sum("looking again from" in s for s in lab.statuses) == 1
-    assert len(set(lab.scan_poses)) == 1  # turned on the spot
-    assert abs(math.remainder(lab.scan_yaws[2] - lab.scan_yaws[1] - math.pi, math.tau)) < 1e-9
-
-
-def test_a_table_hidden_behind_another_is_looked_for_from_the_spare_spots():
-    lab = Lab(hidden_tables=3)  # turning round does not help: another spot does
-    report = run(lab)
-    assert report.delivered == 3
-    assert lab.scan_poses[3] == pytest.approx(ROUTINE.observation_alternatives[0])
-    assert lab.scan_yaws[3] == pytest.approx(ROUTINE.observation[0][2])
+    x, y, yaw = ROUTINE.observation[-1]
+    assert lab.scan_poses[2] == pytest.approx((x, y))  # turned round where it stands
+    assert abs(math.remainder(lab.scan_yaws[2] - yaw - math.pi, math.tau)) < 1e-9
 
 
 def test_tables_still_missing_stop_the_routine_with_the_reason_for_every_object():

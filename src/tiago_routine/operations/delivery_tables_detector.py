@@ -46,6 +46,9 @@ class DeliveryTablesError(TiagoRoutineError):
 class TablesSettings:
     radius: float = 0.21  # a delivery table's (room.yaml)
     radius_tolerance: float = 0.02  # circles within this of ``radius`` are candidates
+    # ... and within this when those are too few: a far table's fit is off by more (0.233 m at
+    # 4.1 m in bench seed 6: five more looks); a cone let in is told apart by its colour
+    loose_tolerance: float = 0.04
     merge_distance: float = 0.15  # circles nearer than this are one table
     sample_heights: tuple[float, ...] = (0.2, 0.35, 0.5)  # m: points of the axis projected
     patch_half: int = 6  # px around each projected point
@@ -72,12 +75,21 @@ class TablesSettings:
         return from_section(cls, config)
 
 
-def table_candidates(circles: list[Circle], settings: TablesSettings) -> list[Circle]:
+def table_candidates(
+    circles: list[Circle], settings: TablesSettings, needed: int = 0
+) -> list[Circle]:
     """The circles of a delivery table's radius, duplicates (seen from two headings) merged
-    into their mean."""
+    into their mean; when fewer than ``needed``, those within ``loose_tolerance`` of it."""
+    found = _within(circles, settings, settings.radius_tolerance)
+    if len(found) < needed:
+        found = _within(circles, settings, settings.loose_tolerance)
+    return found
+
+
+def _within(circles: list[Circle], settings: TablesSettings, tolerance: float) -> list[Circle]:
     kept: list[list[Circle]] = []
     for circle in circles:
-        if abs(circle.radius - settings.radius) > settings.radius_tolerance:
+        if abs(circle.radius - settings.radius) > tolerance:
             continue
         for group in kept:
             if math.hypot(group[0].x - circle.x, group[0].y - circle.y) < settings.merge_distance:
@@ -213,10 +225,11 @@ class DeliveryTablesDetector:
 
     def detect(self, circles: list[Circle]) -> dict[str, Circle]:
         """The table of each colour; raises DeliveryTablesError with the reason."""
-        candidates = table_candidates(circles, self.settings)
+        candidates = table_candidates(circles, self.settings, len(self.colours))
         if len(candidates) < len(self.colours):
             raise DeliveryTablesError(
-                f"{len(candidates)} circle(s) of radius {self.settings.radius} m among "
+                f"{len(candidates)} circle(s) of radius {self.settings.radius} m "
+                f"(± {self.settings.loose_tolerance}) among "
                 f"{[(round(c.x, 2), round(c.y, 2), round(c.radius, 3)) for c in circles]}; "
                 f"{len(self.colours)} delivery tables needed"
             )

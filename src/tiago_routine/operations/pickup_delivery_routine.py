@@ -47,6 +47,7 @@ from tiago_routine.util.tree import Tree
 
 CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
 SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
+SAME_SPOT = 0.05  # m: two poses this near stand at the same spot
 PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
 # planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
@@ -247,6 +248,7 @@ class PickupDeliveryRoutine:
         # the same spot cost the default scene's hexagon 3 views, ~5 s)
         self.look: Detections | None = None
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
+        self.scanned: list[tuple[float, float, float]] = []  # the observation's scan poses
         self.tables: dict[str, tuple[float, float]] = {}
         self.report: RoutineReport | None = None
 
@@ -400,6 +402,13 @@ class PickupDeliveryRoutine:
                     self._status(step, f"pick-up pose unreachable ({error}); another")
         raise StepError("no pick-up pose reached: " + " | ".join(reasons))
 
+    @staticmethod
+    def _same_pose(a: tuple[float, float, float], b: tuple[float, float, float]) -> bool:
+        return (
+            math.hypot(a[0] - b[0], a[1] - b[1]) <= SAME_SPOT
+            and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
+        )
+
     def _within_reach(self, pose: Approach, reach: float) -> bool:
         """Whether the robot stands where ``pose`` is, or at most ``reach`` from it, facing
         the same way."""
@@ -537,6 +546,7 @@ class PickupDeliveryRoutine:
         spots both ways."""
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
+        self.scanned = []
         spares = list(self.config.observation_alternatives)
         unreachable: list[tuple[float, float]] = []
         with self._phase("observation"):
@@ -574,9 +584,7 @@ class PickupDeliveryRoutine:
         scanned from. Spots that could not be reached join ``unreachable``."""
         while True:
             try:
-                self._check_spot(x, y, circles)
-                self._navigate(x, y, yaw, "observation")
-                circles += self.services.scan_circles()
+                self._scan_from(x, y, yaw, circles)
                 return x, y, yaw
             except StepError as error:
                 unreachable.append((x, y))
@@ -584,6 +592,13 @@ class PickupDeliveryRoutine:
                     raise
                 self.services.status(f"observation pose unreachable ({error}); another")
                 x, y = spares.pop(0)
+
+    def _scan_from(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
+        """Drive to (x, y, yaw) and add the circles its scans see to ``circles``."""
+        self._check_spot(x, y, circles)
+        self._navigate(x, y, yaw, "observation")
+        circles += self.services.scan_circles()
+        self.scanned.append((x, y, yaw))
 
     def _check_spot(self, x: float, y: float, circles: list[Circle]) -> None:
         """Raises StepError when a circle the scans saw stands within the navigation's lethal
@@ -603,11 +618,11 @@ class PickupDeliveryRoutine:
         looks = [(x, y, math.remainder(yaw + math.pi, math.tau))]
         looks += [(sx, sy, h) for sx, sy in spares for h in headings]
         for lx, ly, lyaw in looks:
+            if any(self._same_pose((lx, ly, lyaw), done) for done in self.scanned):
+                continue  # seen already (turned round to the first heading, say)
             self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
             try:
-                self._check_spot(lx, ly, circles)
-                self._navigate(lx, ly, lyaw, "observation")
-                circles += self.services.scan_circles()
+                self._scan_from(lx, ly, lyaw, circles)
                 return self.services.detect_tables(circles)
             except StepError as again:
                 error = again
