@@ -161,7 +161,9 @@ def test_too_few_candidates_let_in_a_far_tables_looser_fit_and_the_cone_alike():
     assert len(table_candidates(circles, settings)) == 2
     assert len(table_candidates(circles, settings, needed=2)) == 2  # enough: strict
     loose = table_candidates(circles, settings, needed=3)
-    assert [(c.x, c.y) for c in loose] == [(11.58, -1.23), (10.88, 0.72), (12.03, 1.21), (11.83, -3.07)]
+    assert [(c.x, c.y) for c in loose] == [
+        (11.58, -1.23), (10.88, 0.72), (12.03, 1.21), (11.83, -3.07)
+    ]  # fmt: skip
 
 
 def test_projection_of_points_ahead_and_behind():

@@ -54,8 +54,12 @@ class Lab:
     goals near a point in ``blocked`` are aborted; a side sees the objects whose nearest edge
     it is, and those within ``view_depth`` of its own edge."""
 
-    def __init__(self, fail_picks=None, blocked=(), hidden_tables=0, view_depth=0.0, tables=None):
+    def __init__(
+        self, fail_picks=None, blocked=(), hidden_tables=0, view_depth=0.0, tables=None,
+        stop_short=None,
+    ):  # fmt: skip
         self.view_depth = view_depth
+        self.stop_short = stop_short  # m: a blocked goal leaves the robot this short of it
         self.tables = dict(tables or TABLES)
         self.objects = dict(OBJECTS)
         self.fail_picks = dict(fail_picks or {})
@@ -85,6 +89,11 @@ class Lab:
         self.clock += 10.0
         self.tried.append((x, y))
         if any(math.hypot(x - bx, y - by) < 0.05 for bx, by in self.blocked):
+            if self.stop_short is not None:
+                px, py, _ = self.pose
+                heading = math.atan2(y - py, x - px)
+                gap = math.hypot(x - px, y - py) - self.stop_short
+                self.pose = (px + gap * math.cos(heading), py + gap * math.sin(heading), heading)
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
         self.goals.append((x, y))
         self.passing = passed is not None
@@ -206,6 +215,9 @@ class Lab:
 
     def status(self, text):
         self.statuses.append(text)
+
+    def where(self):
+        return self.pose
 
     def sim_time(self):
         return self.clock
@@ -455,6 +467,20 @@ def test_an_unreachable_observation_pose_gives_way_to_an_alternative():
     assert lab.scan_yaws[0] == pytest.approx(ROUTINE.observation[0][2])
 
 
+def test_a_robot_stopped_near_an_observation_spot_it_cannot_reach_scans_from_there():
+    """bench_observation seed 1: a table on the first spot and on both spares."""
+    x, y, yaw = ROUTINE.observation[0]
+    lab = Lab(blocked=[(x, y), *ROUTINE.observation_alternatives], stop_short=0.6)
+    report = run(lab)
+    assert report.delivered == 3, report.error
+    assert math.dist(lab.scan_poses[0], (x, y)) == pytest.approx(0.6)
+    assert lab.scan_yaws[0] == pytest.approx(yaw)  # turned to the spot's heading
+    assert not any(
+        math.dist(p, s) < 0.05 for p in lab.tried for s in ROUTINE.observation_alternatives
+    )
+    assert any("scanning from where the robot stopped" in s for s in lab.statuses)
+
+
 def test_the_other_way_turns_at_the_spare_spot_reached_not_at_a_spot_known_unreachable():
     """bench_routine seed 7: the observation spot blocked (a table beside it), the first spare
     reached, a table south out of view; the other heading went back to the blocked spot, then
@@ -513,7 +539,7 @@ def test_tables_missing_after_both_ways_are_looked_for_from_a_spare_spot_not_aga
     assert lab.scan_yaws[2] == pytest.approx(TWO_WAYS.observation[0][2])
     looks = [
         (round(x, 3), round(y, 3), round(yaw, 3))
-        for (x, y), yaw in zip(lab.scan_poses, lab.scan_yaws)
+        for (x, y), yaw in zip(lab.scan_poses, lab.scan_yaws, strict=True)
     ]
     assert len(set(looks)) == len(looks)
 

@@ -183,11 +183,9 @@ class RosServices:
         """The global planner's costs on the map with ``obstacles`` (x, y, radius) marked, from
         ``origin`` (None: where the robot is) to each point (the way the routine ranks
         delivery poses)."""
+        origin = origin or self.where()
         if origin is None:
-            try:
-                origin = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
-            except TF_ERRORS:
-                return [float("inf")] * len(points)  # no ranking: the poses keep their order
+            return [float("inf")] * len(points)  # no ranking: the poses keep their order
         key = tuple(map(tuple, obstacles))
         if self._route_map is None or self._route_map[0] != key:  # one per delivery, not per call
             costmap = Costmap(self.grid, self.costmap_settings)
@@ -232,6 +230,12 @@ class RosServices:
         """Turn on the spot (the extra part, to face a table behind)."""
         x, y, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
         self.navigate(x, y, yaw, "facing a table")
+
+    def where(self):
+        try:
+            return from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
+        except TF_ERRORS:
+            return None
 
     def scan_circles(self):
         self._arrive()

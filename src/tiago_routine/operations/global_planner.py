@@ -31,6 +31,16 @@ class PlanningError(TiagoRoutineError):
         self.static = static
 
 
+class GoalInCollisionError(PlanningError):
+    """The goal is nearer an obstacle than the robot needs; ``occupied`` when nearer than the
+    robot's radius: the robot cannot stand there at all."""
+
+    def __init__(self, message: str, clearance: float, robot_radius: float) -> None:
+        super().__init__(message)
+        self.clearance = clearance
+        self.occupied = clearance < robot_radius
+
+
 def plan(
     costmap: Costmap,
     start: tuple[float, float],
@@ -54,11 +64,13 @@ def plan(
     if costmap.static[goal_row, goal_col]:
         raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall", static=True)
     goal_clearance = settings.robot_radius + settings.goal_margin
-    if costmap.distance[goal_row, goal_col] < goal_clearance:
-        raise PlanningError(
+    clearance = float(costmap.distance[goal_row, goal_col])
+    if clearance < goal_clearance:
+        raise GoalInCollisionError(
             f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
-            f"{costmap.distance[goal_row, goal_col]:.2f} m away, the robot needs "
-            f"{goal_clearance:.3f} m"
+            f"{clearance:.2f} m away, the robot needs {goal_clearance:.3f} m",
+            clearance,
+            settings.robot_radius,
         )
     passable = ~lethal
     rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]

@@ -61,6 +61,10 @@ REACH_SHIFT = 0.35
 # clearest side of the red table was its north one, 16 s round the divider from the
 # observation spot where the south one was 5 s away
 DOCK_CLEARANCE = 0.45
+# m: a robot stopped this near an observation spot it could not reach (a table on it) scans
+# from where it stands, turned to the spot's heading: the view is much the same, and bench
+# seed 1 had a table on the first spot and on both spare spots
+NEAR_SPOT = 1.5
 
 
 class StepError(TiagoRoutineError):
@@ -93,6 +97,7 @@ class RoutineServices(Protocol):
         self, x: float, y: float, yaw: float, label: str, passed: Passed | None = None
     ) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
+    def where(self) -> tuple[float, float, float] | None: ...  # the robot's map pose, if known
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
     # remembered: tags seen from earlier views, not in this one; they join the planning scene
     def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None: ...
@@ -588,10 +593,39 @@ class PickupDeliveryRoutine:
                 return x, y, yaw
             except StepError as error:
                 unreachable.append((x, y))
+                near = self._scan_near(x, y, yaw, circles)
+                if near is not None:
+                    return near
                 if not spares:
                     raise
                 self.services.status(f"observation pose unreachable ({error}); another")
                 x, y = spares.pop(0)
+
+    def _scan_near(
+        self, x: float, y: float, yaw: float, circles: list[Circle]
+    ) -> tuple[float, float, float] | None:
+        """After the spot (x, y) could not be reached: the pose scanned from where the robot
+        stopped, turned to ``yaw`` (or as it stands, when too near what stopped it to turn),
+        when that is within NEAR_SPOT of the spot; else None."""
+        where = self.services.where()
+        if where is None or math.hypot(where[0] - x, where[1] - y) > NEAR_SPOT:
+            return None
+        self.services.status(
+            f"observation spot ({x:.2f}, {y:.2f}) unreachable; scanning from where the robot "
+            f"stopped ({where[0]:.2f}, {where[1]:.2f})"
+        )
+        sx, sy, syaw = where
+        try:
+            self._navigate(sx, sy, yaw, "observation")
+            syaw = yaw
+        except StepError as error:
+            self.services.status(f"no turn there ({error}); scanning as it stands")
+        try:
+            circles += self.services.scan_circles()
+        except StepError:
+            return None
+        self.scanned.append((sx, sy, syaw))
+        return sx, sy, syaw
 
     def _scan_from(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
         """Drive to (x, y, yaw) and add the circles its scans see to ``circles``."""
