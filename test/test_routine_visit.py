@@ -343,6 +343,15 @@ def test_a_pick_up_pose_looks_for_the_target_and_the_tags_seen_near_it():
     assert ROUTINE.pick_view_radius == 0.5
 
 
+def test_a_pick_up_pose_does_not_look_for_a_neighbour_its_side_never_saw():
+    lab = Lab(fail_picks={2: 1})  # the retry detects afresh from the south
+    lab.objects[3] = (7.77, -2.90)  # 0.44 m north of the triangle: seen from the north only
+    report = run(lab, order=(1, 2, 3))
+    assert report.delivered == 3
+    # the south survey's sweep for it, then the retry's: without the cube (was (2, 3))
+    assert [asked for asked in lab.asked if asked and asked[0] == 2] == [(2,), (2,)]
+
+
 def test_no_leg_of_the_route_crosses_the_pick_up_table():
     lab = Lab()
     run(lab, order=(2, 1, 3))

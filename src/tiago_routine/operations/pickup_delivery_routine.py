@@ -245,6 +245,7 @@ class PickupDeliveryRoutine:
         self.side = ""  # the pick-up table's side the robot is at ("" before the table)
         self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
         self.surveyed: set[str] = set()  # the pick-up table's sides surveyed from
+        self.seen_from: dict[str, set[int]] = {}  # the tags each side's detections saw
         self.untagged: list[tuple[float, float, float]] = []  # bodies with no tag seen: x, y, h
         self.picked_from: list[tuple[float, float]] = []  # where picked objects stood
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
@@ -503,10 +504,17 @@ class PickupDeliveryRoutine:
 
     def _neighbourhood(self, target: int) -> tuple[int, ...]:
         """The target and the tags seen within ``pick_view_radius`` of it: Node B sweeps the
-        head until it has found them (what is further away is remembered, not looked for)."""
+        head until it has found them (what is further away is remembered, not looked for),
+        but for those a detection from this side did not see (hidden from it: bench seed 3's
+        cube pick swept all six views for an obstacle seen only from the other side, ~7 s)."""
         tx, ty = self.seen[target]
         radius = self.config.pick_view_radius
-        near = (i for i, (x, y) in self.seen.items() if math.hypot(x - tx, y - ty) <= radius)
+        visible = self.seen_from.get(self.side)
+        near = (
+            i
+            for i, (x, y) in self.seen.items()
+            if math.hypot(x - tx, y - ty) <= radius and (visible is None or i in visible)
+        )
         return (target, *sorted(i for i in near if i != target))
 
     def _unseen(self) -> tuple[int, ...]:
@@ -515,6 +523,7 @@ class PickupDeliveryRoutine:
 
     def _remember(self, detections: Detections) -> None:
         self.seen.update(detections.positions)
+        self.seen_from.setdefault(self.side, set()).update(detections.positions)
 
     def _go_to_side(self, side: str, pose: Approach, label: str) -> None:
         """Round the table's corners from the current side to ``side`` (the other way round
