@@ -78,3 +78,4 @@ timeouts:  # wall s
   navigation: 400.0
   manipulation: 300.0
   detection: 120.0
+  plan: 5.0  # move_base's make_plan (and for the service, when asked)

@@ -219,6 +219,10 @@ class Lab:
     def where(self):
         return self.pose
 
+    def plan_to(self, x, y):
+        """Straight there (the lab has no divider)."""
+        return [self.pose[:2], (x, y)]
+
     def sim_time(self):
         return self.clock
 
@@ -363,6 +367,25 @@ def test_no_leg_of_the_route_crosses_the_pick_up_table():
             assert distance_to_table_top(x, y) > ROBOT_RADIUS, (
                 f"leg ({ax:.2f}, {ay:.2f}) -> ({bx:.2f}, {by:.2f}) crosses the table"
             )
+
+
+def test_back_from_the_delivery_half_the_crossing_is_left_out_only_when_the_plan_keeps_clear():
+    lab = Lab()
+    report = run(lab, order=(1, 3, 2))  # the hexagon, then the cube: both from the north
+    labels = [leg["label"] for leg in report.legs]
+    assert labels[labels.index("*D1") + 1] == "*P2"  # the straight plan keeps clear
+
+    class CornerLab(Lab):
+        def plan_to(self, x, y):  # by the table's north-east corner
+            table = ROUTINE.table
+            corner = (table.x + table.half + 0.2, table.y + table.half + 0.2)
+            return [self.pose[:2], corner, (x, y)]
+
+    lab = CornerLab()
+    report = run(lab, order=(1, 3, 2))
+    labels = [leg["label"] for leg in report.legs]
+    assert labels[labels.index("*D1") + 1] == "crossing northeast"
+    assert report.delivered == 3
 
 
 def test_the_crossing_poses_are_passed_and_every_other_goal_is_reached():

@@ -17,6 +17,7 @@ from cases import skip_unless_selected
 from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import Odometry
+from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
 from std_srvs.srv import Empty
 
@@ -350,6 +351,26 @@ class NavigationTest(unittest.TestCase):
             self.assertLess(speed, 0.01, f"{reason}: the base drove on")
             self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
             self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
+
+    def test_7_make_plan_plans_without_driving(self):
+        """move_base's ``~make_plan`` (nav_msgs/GetPlan): from the robot to a pick-up pose a
+        plan ending there, none for a goal inside a wall; the base stays where it is."""
+        rospy.wait_for_service("/move_base/make_plan", timeout=TIMEOUT)
+        make_plan = rospy.ServiceProxy("/move_base/make_plan", GetPlan)
+        before = self.robot()
+        x, y, _ = pick_approach(self.scenario, self.room, 3)
+        request = GetPlan._request_class()
+        request.goal.header.frame_id = "map"
+        request.goal.pose.position.x, request.goal.pose.position.y = x, y
+        poses = make_plan(request).plan.poses
+        self.assertGreater(len(poses), 1)
+        first, last = poses[0].pose.position, poses[-1].pose.position
+        self.assertLess(math.hypot(first.x - before[0], first.y - before[1]), 0.1)
+        self.assertLess(math.hypot(last.x - x, last.y - y), 0.05)
+        request.goal.pose.position.x, request.goal.pose.position.y = 9.69, -1.0  # the divider
+        self.assertEqual(make_plan(request).plan.poses, [])
+        after = self.robot()
+        self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.005)
 
 
 def _is_zero(twist) -> bool:

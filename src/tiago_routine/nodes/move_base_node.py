@@ -28,6 +28,7 @@ import tf2_ros
 from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import MoveBaseAction, MoveBaseFeedback, MoveBaseResult
 from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.srv import GetPlan, GetPlanResponse
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
@@ -85,6 +86,17 @@ MAX_CONTROL_PERIOD = 0.25
 MAX_POSE_AGE = 0.3
 
 
+def _path_message(path: np.ndarray) -> Path:
+    message = Path()
+    message.header.frame_id, message.header.stamp = MAP_FRAME, rospy.Time.now()
+    for x, y in path:
+        pose = PoseStamped()
+        pose.header = message.header
+        set_pose(pose.pose, (x, y, 0.0))
+        message.poses.append(pose)
+    return message
+
+
 def _times(state_time: dict[str, float]) -> str:
     return ", ".join(f"{state or 'start'} {s:.1f}" for state, s in state_time.items())
 
@@ -121,6 +133,7 @@ class MoveBase:
         self.server.register_preempt_callback(self._on_preempt)
         self.server.start()
         keep_status_through_clock_jumps(self.server)
+        rospy.Service("~make_plan", GetPlan, self.on_make_plan)
 
     # --- sensors -----------------------------------------------------------------------------
     def on_map(self, message: OccupancyGrid) -> None:
@@ -220,15 +233,47 @@ class MoveBase:
                 self.costmap, current, path, self.cost_scale, self.replan_hysteresis
             ):
                 return None
-        message = Path()
-        message.header.frame_id, message.header.stamp = MAP_FRAME, rospy.Time.now()
-        for x, y in path:
-            pose = PoseStamped()
-            pose.header = message.header
-            set_pose(pose.pose, (x, y, 0.0))
-            message.poses.append(pose)
-        self.plan_pub.publish(message)
+        self.plan_pub.publish(_path_message(path))
         return path
+
+    def on_make_plan(self, request) -> GetPlanResponse:
+        """As move_base's ``~make_plan``: a plan on the current costmap without driving it;
+        from ``start`` (the robot's pose when its frame is empty), empty when there is none
+        (the reason is logged). ``tolerance`` is not used: the goal itself is planned to."""
+        response = GetPlanResponse()
+        response.plan.header.frame_id, response.plan.header.stamp = MAP_FRAME, rospy.Time.now()
+        goal = request.goal
+        if goal.header.frame_id != MAP_FRAME or request.start.header.frame_id not in (
+            "",
+            MAP_FRAME,
+        ):
+            rospy.logwarn("move_base: make_plan: start and goal must be in %s", MAP_FRAME)
+            return response
+        if request.start.header.frame_id:
+            start = (request.start.pose.position.x, request.start.pose.position.y)
+        else:
+            located = self._robot_pose()
+            if located is None:
+                rospy.logwarn("move_base: make_plan: no robot pose")
+                return response
+            start = located[0][:2]
+        if self.costmap is None:
+            rospy.logwarn("move_base: make_plan: no map received on /map")
+            return response
+        try:
+            with self.lock:
+                self.costmap.update()
+                path = plan(
+                    self.costmap,
+                    start,
+                    (goal.pose.position.x, goal.pose.position.y),
+                    self.cost_scale,
+                )
+        except PlanningError as error:
+            rospy.logwarn("move_base: make_plan: %s", error)
+            return response
+        response.plan = _path_message(path)
+        return response
 
     def execute(self, goal) -> None:
         target = goal.target_pose

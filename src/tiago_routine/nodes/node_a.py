@@ -24,8 +24,9 @@ import rospy
 import tf2_ros
 import yaml
 from actionlib_msgs.msg import GoalStatus
-from geometry_msgs.msg import Point, PointStamped, Pose, Quaternion
+from geometry_msgs.msg import Point, PointStamped, Pose, PoseStamped, Quaternion
 from nav_msgs.msg import OccupancyGrid
+from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
 
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
@@ -74,6 +75,7 @@ from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 HUMAN_SERVICE = "/human_objects_srv"
 DETECTION_SERVICE = "/detected_objects"
 NAVIGATION_ACTION = "/navigation"
+PLAN_SERVICE = "/move_base/make_plan"  # move_base's plans, asked without driving them
 MANIPULATION_ACTION = "/object_manipulation"
 MAP_FRAME, BASE_FRAME = "map", "base_footprint"
 
@@ -126,6 +128,7 @@ class RosServices:
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
         wait_for_service(DETECTION_SERVICE, DetectedObjects, start)
+        wait_for_service(PLAN_SERVICE, GetPlan, start)
         self.navigation = self._action(NAVIGATION_ACTION, NavigationAction, start)
         self.manipulation = self._action(MANIPULATION_ACTION, ObjectManipulationAction, start)
         try:
@@ -230,6 +233,22 @@ class RosServices:
         """Turn on the spot (the extra part, to face a table behind)."""
         x, y, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
         self.navigate(x, y, yaw, "facing a table")
+
+    def plan_to(self, x: float, y: float):
+        """move_base's plan from where the robot is to (x, y) on its costmap, as (x, y)
+        points; None when there is none or move_base does not answer in time (the routine
+        then takes the crossing poses)."""
+        goal = PoseStamped()
+        goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
+        set_pose(goal.pose, (x, y, 0.0))
+        timeout = float(self.timeouts["plan"])
+        request = {"start": PoseStamped(), "goal": goal, "tolerance": 0.0}
+        try:
+            plan = call_service(PLAN_SERVICE, GetPlan, request, timeout, timeout).plan
+        except ServiceLostError as error:
+            rospy.logwarn("node_a: %s", error)
+            return None
+        return [(p.pose.position.x, p.pose.position.y) for p in plan.poses] or None
 
     def where(self):
         try:

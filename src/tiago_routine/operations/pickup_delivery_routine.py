@@ -13,6 +13,7 @@ Nothing here talks to ROS: ``RoutineServices`` does (nodes/node_a.py).
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from collections.abc import Callable
@@ -98,6 +99,8 @@ class RoutineServices(Protocol):
     ) -> None: ...
     def scan_circles(self) -> list[Circle]: ...
     def where(self) -> tuple[float, float, float] | None: ...  # the robot's map pose, if known
+    # the navigation's plan from where the robot is to (x, y): points, None when it has none
+    def plan_to(self, x: float, y: float) -> list[tuple[float, float]] | None: ...
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
     # remembered: tags seen from earlier views, not in this one; they join the planning scene
     def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None: ...
@@ -531,13 +534,29 @@ class PickupDeliveryRoutine:
         marks the sensors left), then to ``pose``."""
         start = self.side or self.config.first_side
         with self._phase("navigation"):
-            try:
-                self._cross(side_route(start, side), pose)
-            except CrossingError as error:
-                self.services.status(f"{error}; round the table's other end")
-                self._cross(side_route(start, side, other_way=True), pose)
+            if not (start == AWAY and self._clear_way(pose)):
+                try:
+                    self._cross(side_route(start, side), pose)
+                except CrossingError as error:
+                    self.services.status(f"{error}; round the table's other end")
+                    self._cross(side_route(start, side, other_way=True), pose)
             self._navigate(pose.x, pose.y, pose.yaw, label)
             self.side = side
+
+    def _clear_way(self, pose: Approach) -> bool:
+        """Whether the navigation's plan to ``pose`` keeps the navigation's clearance from
+        the pick-up table (which its map does not have): then the crossing poses are not
+        needed. From the delivery half the plan through the north passage comes down to the
+        north side with the table ahead; the crossing on the way cost a stop and two turns
+        (~4 s a return)."""
+        points = self.services.plan_to(pose.x, pose.y)
+        if not points:
+            return False
+        table = self.config.table
+        return all(
+            table_distance(table, a, b) >= table.wall_clearance
+            for a, b in itertools.pairwise(points)
+        )
 
     def _cross(self, corners: list[str], towards: Approach) -> None:
         points = [corner_pose(self.config.table, c, self.services.wall_clearance) for c in corners]
