@@ -12,7 +12,8 @@ aborting with the reason after
 ``recovery.max_recoveries``. A cancel stops the base at once; a new goal replaces the active
 one without a stop (as move_base's: the base drives on at its speed, ramping from it to the new
 plan's), so a caller can pass through a waypoint. The plan is published on ``~plan``
-(nav_msgs/Path) for inspection.
+(nav_msgs/Path) for inspection; ``~make_plan`` (nav_msgs/GetPlan) answers with a plan on the
+current costmap without driving it, as move_base's.
 """
 
 from __future__ import annotations

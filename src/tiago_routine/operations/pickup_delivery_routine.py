@@ -572,11 +572,11 @@ class PickupDeliveryRoutine:
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
         """Drive to the observation poses in turn, gathering the circles, until the tables'
-        colours are told (the next heading only while a table is missing: the turn costs
-        seconds). A pose that cannot be reached is replaced by a spare spot with the same
-        heading. With tables still missing (out of the laser's field, or hidden behind
-        another table) the robot looks again: turned round on the spot, then from the spare
-        spots both ways."""
+        colours are told (the next pose only while a table is missing). A pose that cannot be
+        reached is scanned from where the robot stopped near it, else replaced by a spare spot
+        with the same heading. With tables still missing (out of the laser's field, or hidden
+        behind another table) the robot looks again: turned round on the spot, then from the
+        spare spots both ways; never twice from the same pose."""
         self.services.status("extra part: looking for the delivery tables")
         circles: list[Circle] = []
         self.scanned = []
