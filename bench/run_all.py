@@ -31,6 +31,7 @@ BENCHES = {
     "node_b": ["--seeds", "10"],
     "navigation": ["--laps", "2"],
     "manipulation": ["--seeds", "10"],
+    "observation": ["--scenes", "100"],
     "routine": ["--seeds", "10"],
 }
 BENCH_TIMEOUT_S = 4 * 3600.0
