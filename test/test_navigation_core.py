@@ -580,12 +580,8 @@ def test_a_goal_in_a_narrow_bay_is_reached_with_the_goal_margin_only():
     assert settings.robot_radius + settings.goal_margin < 0.385 < 0.415 < lethal
     path = plan(costmap, (0.5, 1.46), (2.3, 1.46))
     assert path[-1].tolist() == [2.3, 1.46]
-    with pytest.raises(GoalInCollisionError, match="in collision") as near:
+    with pytest.raises(GoalInCollisionError, match="in collision"):
         plan(costmap, (0.5, 1.46), (2.3, 1.3))  # 0.225 m from the bay's side
-    assert near.value.occupied  # nearer than the robot's radius: it cannot stand there
-    with pytest.raises(GoalInCollisionError) as tight:
-        plan(costmap, (0.5, 1.46), (2.3, 1.38))  # 0.305 m: too tight, yet the robot fits
-    assert not tight.value.occupied
 
 
 def test_a_3d_pose_goes_through_a_planar_frame_and_back():

@@ -388,6 +388,17 @@ def test_back_from_the_delivery_half_the_crossing_is_left_out_only_when_the_plan
     assert report.delivered == 3
 
 
+def test_the_table_is_left_by_the_corner_of_the_cheaper_way_round():
+    """Bench seed 8: from the west side to the observation spot south-east, by the
+    north-west corner (round the table's north and a cone: 25.6 s)."""
+    lab = Lab()
+    lab.objects[3] = (7.45, -3.0)  # the cube at the west edge: picked from the west side
+    report = run(lab, order=(3, 1, 2))
+    assert report.delivered == 3
+    labels = [leg["label"] for leg in report.legs]
+    assert labels[labels.index("observation") - 1] == "crossing southwest"
+
+
 def test_the_crossing_poses_are_passed_and_every_other_goal_is_reached():
     lab = Lab()
     report = run(lab, order=(2, 1, 3))
@@ -458,7 +469,8 @@ def test_a_delivery_pose_is_chosen_by_its_route_there_and_on_among_the_clear_one
     lab = Lab()
     report = run(lab, order=(1, 3, 2))
     assert report.delivered == 3
-    first, second = lab.routes[0], lab.routes[1]
+    ranking = [r for r in lab.routes if len(r[1]) > 1]  # not the leaving corners' (one point)
+    first, second = ranking[0], ranking[1]
     # Blue first, from the observation spot; red's tag was seen in the same survey: the
     # ranking adds the way on to red's pick-up pose.
     origin, points, obstacles = first
@@ -477,7 +489,7 @@ def test_a_delivery_pose_is_chosen_by_its_route_there_and_on_among_the_clear_one
     )  # only the clear ones are ranked
     # Red's way on is unknown (green's tag faces south, not seen yet), green is the last: one
     # route call for each.
-    assert len(lab.routes) == 4
+    assert len(ranking) == 4
 
 
 def test_the_tables_all_in_the_first_view_end_the_observation_without_a_turn():

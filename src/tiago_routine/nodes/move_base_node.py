@@ -72,10 +72,10 @@ FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settli
 ESCAPE_SPEED = 0.1  # m/s, a recovery's drive away from an obstacle
 ESCAPE_ANGULAR = 0.5  # rad/s, its turn first
 STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
-# replans in a row that find an obstacle on the goal's spot (nearer than the robot's radius)
-# abort the goal: the drive on to be blocked there and refused by recovery 1 cost a
-# routine ~5 s (bench seed 9: a delivery table beside the observation spot)
-OCCUPIED_REPLANS = 2
+# replans in a row that find the goal in collision abort it, as it would have been refused at
+# the start: the drive on to be blocked there and refused by recovery 1 cost a routine ~5 s
+# (bench seeds 5 and 9: a delivery table beside the observation spot)
+COLLISION_REPLANS = 2
 HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
 # s (sim): the local planner ramps over the sim time since its last command, at most this
 # (the base's cmd_vel timeout). A loop late by 0.2 s then braked at one nominal period's ramp
@@ -346,7 +346,7 @@ class MoveBase:
         best_distance, best_time = math.inf, started
         recoveries = 0
         blocked_since, command_state = None, ""
-        occupied = 0  # replans in a row that found the goal's spot occupied
+        in_collision = 0  # replans in a row that found the goal in collision
         settled = False
         state_time: dict[str, float] = {}  # sim s in each controller state (for the log)
         feedback = MoveBaseFeedback()
@@ -414,17 +414,18 @@ class MoveBase:
             ).to_sec() > REPLAN_PERIOD and distance > local.settings.fine_approach_distance:
                 try:
                     path = self._plan(pose, goal_pose, local.ahead(pose[0], pose[1]))
-                    occupied = 0
+                    in_collision = 0
                     if path is not None:
                         # Progress counts along the new plan: one round the far side of an
                         # obstacle first seen now is longer, and that is no stall.
                         local.set_plan(path, goal_pose[2])
                         best_distance, best_time = local.remaining(), now
                 except PlanningError as error:
-                    blocked_goal = isinstance(error, GoalInCollisionError) and error.occupied
-                    occupied = occupied + 1 if blocked_goal else 0
-                    if occupied >= OCCUPIED_REPLANS:
-                        return self._refuse(f"{error} (on {occupied} replans in a row)")
+                    in_collision = (
+                        in_collision + 1 if isinstance(error, GoalInCollisionError) else 0
+                    )
+                    if in_collision >= COLLISION_REPLANS:
+                        return self._refuse(f"{error} (on {in_collision} replans in a row)")
                     rospy.logwarn_throttle(2.0, "move_base: replanning failed: %s", error)
                 last_plan = now
             with self.lock:

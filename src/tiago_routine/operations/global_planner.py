@@ -32,13 +32,7 @@ class PlanningError(TiagoRoutineError):
 
 
 class GoalInCollisionError(PlanningError):
-    """The goal is nearer an obstacle than the robot needs; ``occupied`` when nearer than the
-    robot's radius: the robot cannot stand there at all."""
-
-    def __init__(self, message: str, clearance: float, robot_radius: float) -> None:
-        super().__init__(message)
-        self.clearance = clearance
-        self.occupied = clearance < robot_radius
+    """The goal is nearer an obstacle than the robot needs."""
 
 
 def plan(
@@ -68,9 +62,7 @@ def plan(
     if clearance < goal_clearance:
         raise GoalInCollisionError(
             f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
-            f"{clearance:.2f} m away, the robot needs {goal_clearance:.3f} m",
-            clearance,
-            settings.robot_radius,
+            f"{clearance:.2f} m away, the robot needs {goal_clearance:.3f} m"
         )
     passable = ~lethal
     rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]

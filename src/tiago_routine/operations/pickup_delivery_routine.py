@@ -693,12 +693,24 @@ class PickupDeliveryRoutine:
 
     def _leave_table(self, towards: tuple[float, float]) -> None:
         """From a side of the pick-up table towards the delivery half (``towards``): past the
-        first corner on the way east, or the other way round if it cannot be reached
-        (move_base plans the rest; with neither corner it plans it all)."""
+        first corner of the cheaper way round (to it, then the planner's route on with the
+        table marked), or of the other if it cannot be reached (move_base plans the rest;
+        with neither corner it plans it all). Bench seed 8 left the west side by the
+        north-west corner for the observation spot south-east: round the table's north and
+        a cone, blocked there, 25.6 s for the leg."""
         if self.side in SIDES and self.side != AWAY:
-            for other_way in (False, True):
-                corner = side_route(self.side, AWAY, other_way)[0]
-                cx, cy = corner_pose(self.config.table, corner, self.services.wall_clearance)
+            table = self.config.table
+            corners = [side_route(self.side, AWAY, other_way)[0] for other_way in (False, True)]
+            poses = {c: corner_pose(table, c, self.services.wall_clearance) for c in corners}
+            here = self.at[:2] if self.at else (table.x, table.y)
+            disc = [self._pick_table_disc()]
+
+            def cost(corner: str) -> float:
+                onward = self.services.route_costs(poses[corner], [towards], disc)[0]
+                return math.dist(here, poses[corner]) + onward
+
+            for corner in sorted(corners, key=cost):
+                cx, cy = poses[corner]
                 try:
                     passed = self._waypoint(cx, cy, towards)
                     self._navigate(cx, cy, 0.0, f"crossing {corner}", passed)
