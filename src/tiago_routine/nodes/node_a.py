@@ -231,8 +231,10 @@ class RosServices:
 
     def _turn_to(self, yaw: float) -> None:
         """Turn on the spot (the extra part, to face a table behind)."""
-        x, y, _ = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
-        self.navigate(x, y, yaw, "facing a table")
+        where = self.where()
+        if where is None:
+            raise StepError(f"no transform {MAP_FRAME} -> {BASE_FRAME} to turn on the spot")
+        self.navigate(where[0], where[1], yaw, "facing a table")
 
     def plan_to(self, x: float, y: float):
         """move_base's plan from where the robot is to (x, y) on its costmap, as (x, y)
