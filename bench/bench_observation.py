@@ -49,16 +49,22 @@ STOP_MARGIN = 0.05  # m beyond the navigation's clearance: where a blocked robot
 class ScanLab:
     """The routine's services for the observation alone, on one scene's MuJoCo world."""
 
-    def __init__(self, scenario, settings: TablesSettings, config: RoutineConfig) -> None:
+    def __init__(
+        self,
+        scenario,
+        settings: TablesSettings,
+        config: RoutineConfig,
+        walls: ScanMatcher,
+        obstacles: ObstaclesSettings,
+    ) -> None:
         self.world = build_world(scenario)
         self.data = self.world.make_data()
         self.scanner = LaserScanner(self.world.model)
         self.scenario = scenario
         self.settings = settings
         self.config = config
-        navigation = load_navigation_config()
-        self.obstacles = ObstaclesSettings.from_config(navigation)
-        self.walls = ScanMatcher(load_map())
+        self.obstacles = obstacles
+        self.walls = walls
         self.rng = np.random.default_rng(0)
         self.pose = (*ENTRY, 0.0)
         self.looks = self.blocked = 0
@@ -134,9 +140,11 @@ class ScanLab:
         return 0.0
 
 
-def run_scene(scenario, settings: TablesSettings, config: RoutineConfig) -> dict:
-    lab = ScanLab(scenario, settings, config)
-    routine = PickupDeliveryRoutine(lab, config, load_catalog(), extra_points=True)
+def run_scene(scenario, settings: TablesSettings, config: RoutineConfig, shared: dict) -> dict:
+    """``shared``: what every scene uses alike (the walls, the detector's settings, the
+    catalogue), built once."""
+    lab = ScanLab(scenario, settings, config, shared["walls"], shared["obstacles"])
+    routine = PickupDeliveryRoutine(lab, config, shared["catalog"], extra_points=True)
     routine.report = RoutineReport(order=[], extra_points=True)
     try:
         routine._observe()
@@ -163,9 +171,14 @@ def main() -> None:
     settings = TablesSettings.from_config(
         {**raw["tables_detector"], "radius": room["delivery_table"]["radius"]}
     )
+    shared = {
+        "walls": ScanMatcher(load_map()),
+        "obstacles": ObstaclesSettings.from_config(load_navigation_config()),
+        "catalog": load_catalog(),
+    }
     runs = []
     for k in range(args.scenes):
-        runs.append(run_scene(load_scenario(seed=k or None), settings, config))
+        runs.append(run_scene(load_scenario(seed=k or None), settings, config, shared))
         print(json.dumps(runs[-1]), flush=True)
     found = [r for r in runs if r["found"]]
 

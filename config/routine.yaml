@@ -26,10 +26,10 @@ pick_table:
 # The extra part: two spots in turn until the tables are told (the laser sees +-110 deg). The
 # first faces north-east from beside the south passage round the divider, the way the robot
 # comes, so the whole delivery half but its south-west corner is in view; the second, at the
-# east end, looks back behind the tables the first saw in front. Of 100 scenes (the default and
-# seeds 1-99, the laser ray-cast over the scene's tables and cones, tables by the detector's
-# radius gate), the first look saw all three tables in 64 and two looks in 93 (the single spot
-# (11.0, -2.8) facing north, then south: 20 of 50 and 39). The spots are south of the middle:
+# east end, looks back behind the tables the first saw in front. `bench/bench_observation.py
+# --scenes 100` (the default scene and seeds 1-99 on the bridge's laser): the first look finds
+# all three tables in 64, two looks in 95 (the single spot (11.0, -2.8) facing north, then
+# south: 44 and 64). The spots are south of the middle:
 # from the pick-up table's north side the planner (which knows only the walls) took the north
 # way to (11.3, -1.9), met the row of tables and turned back (routine.test: 32 s sim; 15 s the
 # south way).

@@ -469,7 +469,7 @@ def test_a_delivery_pose_is_chosen_by_its_route_there_and_on_among_the_clear_one
     lab = Lab()
     report = run(lab, order=(1, 3, 2))
     assert report.delivered == 3
-    ranking = [r for r in lab.routes if len(r[1]) > 1]  # not the leaving corners' (one point)
+    ranking = [r for r in lab.routes if len(r[2]) > 1]  # not the leaving corners' (the table)
     first, second = ranking[0], ranking[1]
     # Blue first, from the observation spot; red's tag was seen in the same survey: the
     # ranking adds the way on to red's pick-up pose.

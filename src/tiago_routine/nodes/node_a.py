@@ -185,7 +185,7 @@ class RosServices:
     def route_costs(self, origin, points, obstacles) -> list[float]:
         """The global planner's costs on the map with ``obstacles`` (x, y, radius) marked, from
         ``origin`` (None: where the robot is) to each point (the way the routine ranks
-        delivery poses)."""
+        delivery poses and the corners it leaves the pick-up table by)."""
         origin = origin or self.where()
         if origin is None:
             return [float("inf")] * len(points)  # no ranking: the poses keep their order

@@ -68,6 +68,14 @@ DOCK_CLEARANCE = 0.45
 NEAR_SPOT = 1.5
 
 
+def near_pose(a: tuple[float, float, float], b: tuple[float, float, float], reach: float) -> bool:
+    """Whether the poses (x, y, yaw) stand at most ``reach`` apart, facing the same way."""
+    return (
+        math.hypot(a[0] - b[0], a[1] - b[1]) <= reach
+        and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
+    )
+
+
 class StepError(TiagoRoutineError):
     """A navigation, detection, pick or place step failed; the message says why."""
 
@@ -411,23 +419,10 @@ class PickupDeliveryRoutine:
                     self._status(step, f"pick-up pose unreachable ({error}); another")
         raise StepError("no pick-up pose reached: " + " | ".join(reasons))
 
-    @staticmethod
-    def _same_pose(a: tuple[float, float, float], b: tuple[float, float, float]) -> bool:
-        return (
-            math.hypot(a[0] - b[0], a[1] - b[1]) <= SAME_SPOT
-            and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
-        )
-
     def _within_reach(self, pose: Approach, reach: float) -> bool:
         """Whether the robot stands where ``pose`` is, or at most ``reach`` from it, facing
         the same way."""
-        if self.at is None:
-            return False
-        x, y, yaw = self.at
-        return (
-            math.hypot(pose.x - x, pose.y - y) <= reach
-            and abs(math.remainder(pose.yaw - yaw, math.tau)) <= SAME_HEADING
-        )
+        return self.at is not None and near_pose(self.at, (pose.x, pose.y, pose.yaw), reach)
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
         """Survey the table's sides, each once, the next chosen by ``_survey_order`` after
@@ -649,16 +644,19 @@ class PickupDeliveryRoutine:
         except StepError as error:
             self.services.status(f"no turn there ({error}); scanning as it stands")
         try:
-            circles += self.services.scan_circles()
+            self._scan(sx, sy, syaw, circles)
         except StepError:
             return None
-        self.scanned.append((sx, sy, syaw))
         return sx, sy, syaw
 
     def _scan_from(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
         """Drive to (x, y, yaw) and add the circles its scans see to ``circles``."""
         self._check_spot(x, y, circles)
         self._navigate(x, y, yaw, "observation")
+        self._scan(x, y, yaw, circles)
+
+    def _scan(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
+        """Add what the scans from the pose (x, y, yaw) the robot stands at see to ``circles``."""
         circles += self.services.scan_circles()
         self.scanned.append((x, y, yaw))
 
@@ -680,7 +678,7 @@ class PickupDeliveryRoutine:
         looks = [(x, y, math.remainder(yaw + math.pi, math.tau))]
         looks += [(sx, sy, h) for sx, sy in spares for h in headings]
         for lx, ly, lyaw in looks:
-            if any(self._same_pose((lx, ly, lyaw), done) for done in self.scanned):
+            if any(near_pose((lx, ly, lyaw), done, SAME_SPOT) for done in self.scanned):
                 continue  # seen already (turned round to the first heading, say)
             self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
             try:
@@ -703,13 +701,12 @@ class PickupDeliveryRoutine:
             corners = [side_route(self.side, AWAY, other_way)[0] for other_way in (False, True)]
             poses = {c: corner_pose(table, c, self.services.wall_clearance) for c in corners}
             here = self.at[:2] if self.at else (table.x, table.y)
-            disc = [self._pick_table_disc()]
-
-            def cost(corner: str) -> float:
-                onward = self.services.route_costs(poses[corner], [towards], disc)[0]
-                return math.dist(here, poses[corner]) + onward
-
-            for corner in sorted(corners, key=cost):
+            # from ``towards`` to both corners at once: the planner's costs are symmetric
+            onward = self.services.route_costs(
+                towards, [poses[c] for c in corners], [self._pick_table_disc()]
+            )
+            cost = {c: math.dist(here, poses[c]) + o for c, o in zip(corners, onward, strict=True)}
+            for corner in sorted(corners, key=cost.get):
                 cx, cy = poses[corner]
                 try:
                     passed = self._waypoint(cx, cy, towards)
