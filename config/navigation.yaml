@@ -45,6 +45,9 @@ local_planner:
   xy_tolerance: 0.02  # the estimate's; with localization error the truth stays within 5 cm
   yaw_tolerance: 0.0175  # 1 deg, the estimate's: with localization error the truth within 3
   fine_approach_distance: 0.4  # the last metres are driven slowly and straight
+  # s (sim): an arrival is confirmed after the base has stood still this long (under load the
+  # pose can lag the robot); the scans of that time count for the obstacles seen there
+  arrival_settle: 0.3
   fine_approach_gain: 2.0  # 1/s: at this speed per metre left (1.0 took 2.7 s for the last 0.4 m)
 
 recovery:

@@ -25,6 +25,7 @@ from tiago_routine.operations.local_planner import (
     LocalPlanner,
     LocalPlannerSettings,
     escape_motion,
+    recovery_kind,
 )
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.scan_matcher import ScanMatcher
@@ -112,6 +113,15 @@ def test_a_recovery_moves_away_from_the_obstacle_beside_the_robot_turning_the_le
         > clearance(np.array([2.0]), np.array([1.25]))[0]
     )
     assert escape_motion((2.0, 1.5, 0.0), lambda xs, ys: np.full(np.shape(xs), 2.0), 0.25) is None
+
+
+def test_recoveries_replan_then_look_round_then_move_away_but_blocked_skip_the_look():
+    assert [recovery_kind(a, blocked=False) for a in (1, 2, 3, 4)] == [
+        "replan", "rotate", "move away", "move away",
+    ]  # fmt: skip
+    assert [recovery_kind(a, blocked=True) for a in (1, 2, 3)] == [
+        "replan", "move away", "move away",
+    ]  # fmt: skip
 
 
 def test_a_replan_keeps_the_way_round_unless_blocked_or_clearly_cheaper():

@@ -7,13 +7,13 @@ down: the pick-up table's top, which the laser's plane passes under). A goal is 
 its reason at once when it is malformed, outside the map, inside a wall or in collision, or
 unreachable; during the drive the plan is refreshed every REPLAN_PERIOD, and when the robot is
 blocked for ``recovery.stuck_time`` (or makes no progress for STALL_FACTOR times that) it runs
-recoveries in turn (replan, rotate in place, back up and clear the obstacle layers),
-aborting with the reason after
-``recovery.max_recoveries``. A cancel stops the base at once; a new goal replaces the active
-one without a stop (as move_base's: the base drives on at its speed, ramping from it to the new
-plan's), so a caller can pass through a waypoint. The plan is published on ``~plan``
-(nav_msgs/Path) for inspection; ``~make_plan`` (nav_msgs/GetPlan) answers with a plan on the
-current costmap without driving it, as move_base's.
+recoveries in turn (replan, rotate in place, move away and clear the obstacle layers; blocked,
+no rotation), aborting with the reason after ``recovery.max_recoveries``; blocked near a goal
+the costmap now has in collision, it aborts at once. A cancel stops the base at once; a new
+goal replaces the active one without a stop (as move_base's: the base drives on at its speed,
+ramping from it to the new plan's), so a caller can pass through a waypoint. The plan is
+published on ``~plan`` (nav_msgs/Path) for inspection; ``~make_plan`` (nav_msgs/GetPlan)
+answers with a plan on the current costmap without driving it, as move_base's.
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import (
     GoalInCollisionError,
     PlanningError,
+    goal_collision,
     plan,
     worth_switching,
 )
@@ -43,6 +44,7 @@ from tiago_routine.operations.local_planner import (
     LocalPlanner,
     LocalPlannerSettings,
     escape_motion,
+    recovery_kind,
     wrap,
 )
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
@@ -64,7 +66,6 @@ CMD_VEL = "/mobile_base_controller/cmd_vel"
 REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
-SETTLE_TIME = 0.3  # s (sim) standing still before an arrival is checked once more
 # tolerances an arrival checked after the settling may be off (the pose's lag under load moved
 # it 1-2 deg past the 1 deg tolerance: a turn back and another settling, 0.5-1 s a goal)
 ARRIVAL_SLACK = 1.5  # the truth stays within the navigation tests' 5 cm and 3 deg
@@ -76,6 +77,7 @@ STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not bl
 # the start: the drive on to be blocked there and refused by recovery 1 cost a routine ~5 s
 # (bench seeds 5 and 9: a delivery table beside the observation spot)
 COLLISION_REPLANS = 2
+BLOCKED = "blocked"  # why a recovery runs: an obstacle ahead inside the stop margin
 HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
 # s (sim): the local planner ramps over the sim time since its last command, at most this
 # (the base's cmd_vel timeout). A loop late by 0.2 s then braked at one nominal period's ramp
@@ -115,6 +117,7 @@ class MoveBase:
         self.camera_range = float(config["costmap"]["camera_range"])
         self.camera_stride = int(config["costmap"]["camera_stride"])
         self.rate = float(config["local_planner"]["rate"])
+        self.arrival_settle = float(config["local_planner"]["arrival_settle"])
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.costmap: Costmap | None = None
@@ -385,6 +388,13 @@ class MoveBase:
                 best_distance, best_time = remaining, now
             if blocked_since is None and command_state == "blocked":
                 blocked_since = now
+                # Blocked near a goal now seen in collision: no wait or recovery can reach it
+                # (in the last 0.4 m no replan looks: seeds 1 and 5 waited 8 s to be refused).
+                with self.lock:
+                    self.costmap.update()
+                    collision = goal_collision(self.costmap, goal_pose[:2])
+                if collision:
+                    return self._refuse(f"{collision} (blocked on the way)")
             elif command_state != "blocked":
                 blocked_since = None
             stuck_time = float(self.recovery["stuck_time"])
@@ -399,7 +409,7 @@ class MoveBase:
                         f"no progress after {recoveries - 1} recoveries "
                         f"({distance:.2f} m from the goal)"
                     )
-                why = "blocked" if blocked else f"no progress ({command_state})"
+                why = BLOCKED if blocked else f"no progress ({command_state})"
                 try:
                     path = self._recover(recoveries, pose, goal_pose, why)
                 except PlanningError as error:
@@ -443,7 +453,7 @@ class MoveBase:
                 # Under load the pose (tf) can lag the robot: stand still, look again.
                 self._stop()
                 settled = True
-                self._wait_for_fresh_pose(rospy.Time.now() + rospy.Duration(SETTLE_TIME))
+                self._wait_for_fresh_pose(rospy.Time.now() + rospy.Duration(self.arrival_settle))
                 continue
             settled = arrived
             if arrived:
@@ -498,14 +508,15 @@ class MoveBase:
             time.sleep(0.01)
 
     def _recover(self, attempt: int, pose: tuple, goal_pose: tuple, why: str) -> np.ndarray:
-        """Recovery ``attempt`` (1: replan, 2: rotate in place, 3+: move away from the nearest
-        obstacle, or back up, and clear the obstacle layers) for ``why``, logged with where;
-        returns a fresh plan."""
+        """Recovery ``attempt`` for ``why`` (recovery_kind: replan; rotate in place; move away
+        from the nearest obstacle, or back up, and clear the obstacle layers), logged with
+        where; returns a fresh plan."""
         self._stop()
         where = f"at ({pose[0]:.2f}, {pose[1]:.2f}, {math.degrees(pose[2]):.0f} deg), {why}"
-        if attempt == 1:
+        kind = recovery_kind(attempt, blocked=why == BLOCKED)
+        if kind == "replan":
             rospy.logwarn("move_base: recovery 1 %s: replanning on the current costmap", where)
-        elif attempt == 2:
+        elif kind == "rotate":
             rospy.logwarn("move_base: recovery 2 %s: rotating in place", where)
             self._timed(
                 0.0,

@@ -4,7 +4,7 @@ On ``is_ready`` it runs ObjectsDetector (sweeping while one of the request's
 ``expected_ids`` is missing) and answers with the objects (ids 1-3) and obstacles
 (the rest) in base_footprint; ``message`` says why a list is short or empty (camera down,
 nothing seen, ids not found). It never hangs: every wait inside is bounded.
-Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~timeout``, ``~sweep_pans``,
+Parameters: ``~head_pan``, ``~head_tilt``, ``~frames``, ``~settle``, ``~timeout``, ``~sweep_pans``,
 ``~sweep_tilts``, ``~expected_ids`` (the ids whose absence makes it sweep; default: every
 catalogued id).
 """
@@ -49,7 +49,8 @@ class NodeBServiceServer:
         self.settings = DetectionSettings(
             pan=float(rospy.get_param("~head_pan", 0.0)),
             tilt=float(rospy.get_param("~head_tilt", -0.65)),
-            frames=int(rospy.get_param("~frames", 3)),
+            frames=int(rospy.get_param("~frames", DetectionSettings.frames)),
+            settle=float(rospy.get_param("~settle", DetectionSettings.settle)),
             timeout=float(rospy.get_param("~timeout", 10.0)),
             sweep_pans=tuple(float(p) for p in rospy.get_param("~sweep_pans", [-0.5, 0.5])),
             sweep_tilts=tuple(float(t) for t in rospy.get_param("~sweep_tilts", [-0.4])),

@@ -35,6 +35,21 @@ class GoalInCollisionError(PlanningError):
     """The goal is nearer an obstacle than the robot needs."""
 
 
+def goal_collision(costmap: Costmap, goal: tuple[float, float]) -> str | None:
+    """Why a goal (inside the map) is in collision on the costmap as last updated: an obstacle
+    nearer than the robot's radius plus the goal margin; None when it is not."""
+    settings = costmap.settings
+    row, col = (int(v) for v in costmap.grid.to_cell(*goal))
+    needed = settings.robot_radius + settings.goal_margin
+    clearance = float(costmap.distance[row, col])
+    if clearance >= needed:
+        return None
+    return (
+        f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
+        f"{clearance:.2f} m away, the robot needs {needed:.3f} m"
+    )
+
+
 def plan(
     costmap: Costmap,
     start: tuple[float, float],
@@ -57,13 +72,10 @@ def plan(
     settings = costmap.settings
     if costmap.static[goal_row, goal_col]:
         raise PlanningError(f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is inside a wall", static=True)
+    collision = goal_collision(costmap, goal)
+    if collision:
+        raise GoalInCollisionError(collision)
     goal_clearance = settings.robot_radius + settings.goal_margin
-    clearance = float(costmap.distance[goal_row, goal_col])
-    if clearance < goal_clearance:
-        raise GoalInCollisionError(
-            f"goal ({goal[0]:.2f}, {goal[1]:.2f}) is in collision: an obstacle is "
-            f"{clearance:.2f} m away, the robot needs {goal_clearance:.3f} m"
-        )
     passable = ~lethal
     rows, cols = np.ogrid[0 : grid.height, 0 : grid.width]
     # A goal may stand nearer than the lethal margin (at a table, between a table and a wall):

@@ -265,6 +265,16 @@ class LocalPlanner:
         return Command(v, w, state)
 
 
+def recovery_kind(attempt: int, blocked: bool) -> str:
+    """What move_base's recovery ``attempt`` (from 1) does: "replan", then "rotate" in place
+    (to look round, as move_base's rotate_recovery), then "move away" from the nearest
+    obstacle. Blocked by an obstacle ahead the robot moves away from attempt 2: a turn on the
+    spot beside it saw nothing new (bench seed 9, twice: 7 s, then it moved away)."""
+    if attempt == 1:
+        return "replan"
+    return "rotate" if attempt == 2 and not blocked else "move away"
+
+
 def escape_motion(
     pose: tuple[float, float, float],
     clearance: Callable[[np.ndarray, np.ndarray], np.ndarray],

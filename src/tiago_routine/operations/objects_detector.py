@@ -37,14 +37,18 @@ class DetectionSettings:
 
     pan: float = 0.0
     tilt: float = -0.65
-    frames: int = 3
+    # Frames fused per view, and sim s after a head move before they count (each is placed by
+    # tf at its image's stamp, so a head still converging costs no accuracy): 3 and 0.25 s took
+    # 7.0 s a six-view sweep, 2 and 0.1 s 5.5 s with 1.83 -> 1.89 mm mean centre error (max
+    # 3.18 -> 3.23; bench_node_b --seeds 3 --camera-sync: the same detections per id)
+    frames: int = 2
     timeout: float = 10.0  # sim s to gather the frames of one view
     wall_timeout: float = 30.0  # wall s, in case sim time stops
     sweep_pans: tuple[float, ...] = (-0.5, 0.5)
     # A second row of views (every pan at each of these tilts) for what is still missing: at
     # -0.65 the view ends about 0.7 m ahead, short of the table's far half.
     sweep_tilts: tuple[float, ...] = (-0.4,)
-    settle: float = 0.25  # sim s after a head move before frames count (the servo converges)
+    settle: float = 0.1
     expected_ids: tuple[int, ...] = ()
 
 

@@ -51,12 +51,17 @@ class ScanStream:
 
 
 def scan_circles(
-    tf_buffer, wall_distance, settings: ObstaclesSettings, stream: ScanStream
+    tf_buffer,
+    wall_distance,
+    settings: ObstaclesSettings,
+    stream: ScanStream,
+    since: rospy.Time | None = None,
 ) -> list[Circle]:
-    """The movable obstacles in the next ``settings.scans`` scans (map frame), merged; the
-    robot stands still. Raises RuntimeError naming the missing scan or transform."""
+    """The movable obstacles in the first ``settings.scans`` scans stamped ``since`` or later
+    (default: now), in the map frame, merged; the robot stands still since then. Raises
+    RuntimeError naming the missing scan or transform."""
     per_scan = []
-    for scan in stream.next_scans(settings.scans, rospy.Time.now()):
+    for scan in stream.next_scans(settings.scans, since or rospy.Time.now()):
         try:
             # The robot stands still: the latest transform is the scan's.
             laser = from_transform(
