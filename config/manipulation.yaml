@@ -101,9 +101,11 @@ timing:
   # 0.07 m/s: at 0.6 it bounded every motion that lifts or lowers it (home <-> safe 5.5 s).
   velocity_scale: {revolute: 0.6, prismatic: 1.0}
   acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
-  # The moves to the safe poses and home (above the table, away from anything, nothing precise
-  # after them): 0.8 and 2.5 for every motion had 30/30 picks with no contact but 29/30 places
-  # (bench_manipulation --seeds 10: a hexagon toppled; the arm lags a faster path more).
+  # The planned moves (to the safe poses, home, and above the object or the delivery table: the
+  # Cartesian lines after them are the slow, precise part): 0.8 and 2.5 for every motion had
+  # 30/30 picks with no contact but 29/30 places (bench_manipulation --seeds 10: a hexagon
+  # toppled; the arm lags a faster path more). The moves above at these too: 30/30 both, no
+  # contact, arm 15.6 -> 15.0 s a pick, 10.5 -> 10.1 a place (session 18).
   transit:
     velocity_scale: {revolute: 0.8, prismatic: 1.0}
     acceleration: {revolute: 2.5, prismatic: 0.1}

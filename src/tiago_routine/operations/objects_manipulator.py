@@ -122,7 +122,7 @@ class ManipulationConfig:
     planner: PlannerSettings
     velocity_scale: dict  # of the joints' velocity limits: revolute, prismatic
     acceleration: dict
-    transit: dict  # velocity_scale and acceleration of the moves to the safe poses and home
+    transit: dict  # velocity_scale and acceleration of the planned (not Cartesian) moves
     sample_period: float
     delivery_radius: float
     delivery_height: float
@@ -210,7 +210,7 @@ class Motion:
     status: str
     waypoints: np.ndarray
     dense: bool = False  # a Cartesian line (timed through its points)
-    transit: bool = False  # to the safe pose or home: timed within the transit limits
+    transit: bool = False  # planned between poses clear of everything: the transit limits
 
     def as_dict(self) -> dict:
         """Plain numbers (a ROS parameter)."""
@@ -591,7 +591,9 @@ class ObjectsManipulator:
         free_scene.remove(name)
         free = self._planner(free_scene, opening)
         motions = [
-            self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
+            self._plan(
+                open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})", transit=True
+            ),
         ]
         approach = self._line(free, pre, grasp.tool, "approaching", frozenset())
         motions.append(approach)
@@ -795,7 +797,9 @@ class ObjectsManipulator:
             self._check_preempt()
             try:
                 above_q = self._ik(planner, above, [safe, start])
-                to_above = self._plan(planner, safe, above_q, "moving above the delivery table")
+                to_above = self._plan(
+                    planner, safe, above_q, "moving above the delivery table", transit=True
+                )
                 # Touching down is the point of the descent.
                 lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
                 placed = PlanningScene(dict(tables))
