@@ -77,7 +77,6 @@ STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not bl
 # the start: the drive on to be blocked there and refused by recovery 1 cost a routine ~5 s
 # (bench seeds 5 and 9: a delivery table beside the observation spot)
 COLLISION_REPLANS = 2
-BLOCKED = "blocked"  # why a recovery runs: an obstacle ahead inside the stop margin
 HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
 # s (sim): the local planner ramps over the sim time since its last command, at most this
 # (the base's cmd_vel timeout). A loop late by 0.2 s then braked at one nominal period's ramp
@@ -409,9 +408,9 @@ class MoveBase:
                         f"no progress after {recoveries - 1} recoveries "
                         f"({distance:.2f} m from the goal)"
                     )
-                why = BLOCKED if blocked else f"no progress ({command_state})"
+                why = "blocked" if blocked else f"no progress ({command_state})"
                 try:
-                    path = self._recover(recoveries, pose, goal_pose, why)
+                    path = self._recover(recoveries, pose, goal_pose, why, blocked)
                 except PlanningError as error:
                     return self._refuse(f"recovery {recoveries} could not replan: {error}")
                 local.set_plan(path, goal_pose[2])
@@ -507,13 +506,15 @@ class MoveBase:
                 return
             time.sleep(0.01)
 
-    def _recover(self, attempt: int, pose: tuple, goal_pose: tuple, why: str) -> np.ndarray:
-        """Recovery ``attempt`` for ``why`` (recovery_kind: replan; rotate in place; move away
-        from the nearest obstacle, or back up, and clear the obstacle layers), logged with
-        where; returns a fresh plan."""
+    def _recover(
+        self, attempt: int, pose: tuple, goal_pose: tuple, why: str, blocked: bool
+    ) -> np.ndarray:
+        """Recovery ``attempt`` for ``why`` (``blocked``: by an obstacle ahead), logged with
+        where (recovery_kind: replan; rotate in place; move away from the nearest obstacle, or
+        back up, and clear the obstacle layers); returns a fresh plan."""
         self._stop()
         where = f"at ({pose[0]:.2f}, {pose[1]:.2f}, {math.degrees(pose[2]):.0f} deg), {why}"
-        kind = recovery_kind(attempt, blocked=why == BLOCKED)
+        kind = recovery_kind(attempt, blocked)
         if kind == "replan":
             rospy.logwarn("move_base: recovery 1 %s: replanning on the current costmap", where)
         elif kind == "rotate":

@@ -45,8 +45,6 @@ class NavigationActionServer:
         self.settings = ObstaclesSettings.from_config(config)
         self.goal_timeout = float(config["recovery"]["goal_timeout"]) + 10.0
         self.drive_tilt = float(config["navigation_server"]["head_tilt_while_driving"])
-        # move_base confirms an arrival after the base stood still this long: those scans count
-        self.settle = rospy.Duration(float(config["local_planner"]["arrival_settle"]))
         self.head: TiagoHeadController | None = None
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
@@ -156,8 +154,9 @@ class NavigationActionServer:
         """ObstaclesDetector: circles over ``scans`` scans since the base stopped, merged."""
         if self.walls is None:
             raise RuntimeError("no map received on /map")
-        since = rospy.Time.now() - self.settle
-        return scan_circles(self.tf_buffer, self.walls.distance, self.settings, self.scans, since)
+        return scan_circles(
+            self.tf_buffer, self.walls.distance, self.settings, self.scans, rospy.Time.now()
+        )
 
 
 def main() -> None:

@@ -143,9 +143,7 @@ class RosServices:
         self.cost_scale = float(navigation["costmap"]["cost_scale"])
         self._route_map: tuple[tuple, Costmap] | None = None  # route_costs' last (obstacles, map)
         self.scans = ScanStream(self.obstacle_settings.scans)
-        # A navigation that succeeded left the base standing since this long before its end.
-        self.settle = rospy.Duration(float(navigation["local_planner"]["arrival_settle"]))
-        self.stopped_since: rospy.Time | None = None  # since when the robot stands there
+        self.arrived: rospy.Time | None = None  # when the last goal succeeded (none since)
         try:
             head = TiagoHeadController(self.tf, server_timeout=start)
         except TiagoRoutineError as error:
@@ -208,7 +206,7 @@ class RosServices:
                       "past" if passed else "to", label, x, y,
                       yaw * 57.2958)  # fmt: skip
         self.passing = None  # the goal sent now replaces one left running
-        self.stopped_since = None
+        self.arrived = None
         until = (lambda: self._robot_passed(passed)) if passed else None
         state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]), until)
         if state == GoalStatus.ACTIVE and text == PASSING:
@@ -216,7 +214,7 @@ class RosServices:
         elif state != GoalStatus.SUCCEEDED:
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
         else:
-            self.stopped_since = rospy.Time.now() - self.settle
+            self.arrived = rospy.Time.now()
 
     def _robot_passed(self, passed) -> bool:
         try:
@@ -234,7 +232,7 @@ class RosServices:
         state, text = wait_goal(self.navigation, float(self.timeouts["navigation"]))
         if state != GoalStatus.SUCCEEDED:
             raise StepError(f"navigation to {label}: {text}")
-        self.stopped_since = rospy.Time.now() - self.settle
+        self.arrived = rospy.Time.now()
 
     def _turn_to(self, yaw: float) -> None:
         """Turn on the spot (the extra part, to face a table behind)."""
@@ -269,9 +267,8 @@ class RosServices:
         self._arrive()
         try:
             return scan_circles(
-                self.tf, self.walls.distance, self.obstacle_settings, self.scans,
-                self.stopped_since,
-            )  # fmt: skip
+                self.tf, self.walls.distance, self.obstacle_settings, self.scans, self.arrived
+            )
         except RuntimeError as error:
             raise StepError(f"obstacles detector: {error}") from error
 

@@ -379,7 +379,9 @@ class ObjectsManipulator:
                 self._run(self._line(planner, start, up, "tucking: up", frozenset()))
             except TiagoRoutineError as error:  # beneath the table top, say: plan from here
                 self.feedback(f"tucking: not straight up ({error})")
-        self._run(self._plan(planner, self._current(), c.home, "tucking: moving home"))
+        self._run(
+            self._plan(planner, self._current(), c.home, "tucking: moving home", transit=False)
+        )
         return f"{moved}: tucked"
 
     # --- planning helpers --------------------------------------------------------------------
@@ -405,7 +407,7 @@ class ObjectsManipulator:
             frozenset(), planner.lower, planner.upper,
         )  # fmt: skip
 
-    def _plan(self, planner: JointPlanner, start, goal, status, transit=False) -> Motion:
+    def _plan(self, planner: JointPlanner, start, goal, status, transit=True) -> Motion:
         result = planner.plan(start, goal)
         self.figures.planning_times.append(result.planning_time)
         return Motion(status, result.waypoints, transit=transit)
@@ -577,7 +579,7 @@ class ObjectsManipulator:
         """The pick's first motion, with the fingers at ``grasp``'s opening."""
         planner = self._planner(scene, self._opening(grasp))
         safe = self._safe(planner, self.config.safe_pick, [start, self.config.home])
-        return self._plan(planner, start, safe, "moving to the safe pose", transit=True)
+        return self._plan(planner, start, safe, "moving to the safe pose")
 
     def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, safe, start):
         """The motions after the safe pose ``safe``: above the object, the approach, the
@@ -591,9 +593,7 @@ class ObjectsManipulator:
         free_scene.remove(name)
         free = self._planner(free_scene, opening)
         motions = [
-            self._plan(
-                open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})", transit=True
-            ),
+            self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
         ]
         approach = self._line(free, pre, grasp.tool, "approaching", frozenset())
         motions.append(approach)
@@ -613,8 +613,8 @@ class ObjectsManipulator:
         safe_back = self._safe(held, c.safe_pick, [lifted, safe])
         motions += [
             lift,
-            self._plan(held, lifted, safe_back, "moving to the safe pose", transit=True),
-            self._plan(held, safe_back, c.home, "moving home", transit=True),
+            self._plan(held, lifted, safe_back, "moving to the safe pose"),
+            self._plan(held, safe_back, c.home, "moving home"),
         ]
         return motions
 
@@ -774,7 +774,7 @@ class ObjectsManipulator:
         planner = self._planner(scene, finger)
         try:
             safe = self._safe(planner, c.safe_place, [start, c.home])
-            to_safe = self._plan(planner, start, safe, "moving to the safe place pose", True)
+            to_safe = self._plan(planner, start, safe, "moving to the safe place pose")
         except (IkError, MotionPlanningError) as error:
             raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
         self._run(to_safe, wait=False)  # while the rest is planned
@@ -797,9 +797,7 @@ class ObjectsManipulator:
             self._check_preempt()
             try:
                 above_q = self._ik(planner, above, [safe, start])
-                to_above = self._plan(
-                    planner, safe, above_q, "moving above the delivery table", transit=True
-                )
+                to_above = self._plan(planner, safe, above_q, "moving above the delivery table")
                 # Touching down is the point of the descent.
                 lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
                 placed = PlanningScene(dict(tables))
@@ -809,9 +807,7 @@ class ObjectsManipulator:
                 retreat = self._line(
                     open_planner, lower.waypoints[-1], back, "retreating", frozenset({name})
                 )
-                home = self._plan(
-                    open_planner, retreat.waypoints[-1], c.home, "moving home", transit=True
-                )
+                home = self._plan(open_planner, retreat.waypoints[-1], c.home, "moving home")
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue

@@ -24,11 +24,15 @@ class ObstaclesSettings:
     radius_range: tuple[float, float] = (0.1, 0.35)
     scans: int = 5
     max_range: float = 6.0
+    # s the base has stood still when a navigation goal succeeds (move_base's arrival
+    # settle): the scans of that time count
+    standing: float = 0.0
 
     @classmethod
     def from_config(cls, config: dict) -> ObstaclesSettings:
         local = dict(config["obstacles_detector"])
         local["radius_range"] = tuple(local["radius_range"])
+        local["standing"] = float(config["local_planner"]["arrival_settle"])
         return cls(**{k: v for k, v in local.items() if k in cls.__dataclass_fields__})
 
 

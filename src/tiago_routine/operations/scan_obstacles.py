@@ -55,13 +55,15 @@ def scan_circles(
     wall_distance,
     settings: ObstaclesSettings,
     stream: ScanStream,
-    since: rospy.Time | None = None,
+    arrived: rospy.Time | None = None,
 ) -> list[Circle]:
-    """The movable obstacles in the first ``settings.scans`` scans stamped ``since`` or later
-    (default: now), in the map frame, merged; the robot stands still since then. Raises
-    RuntimeError naming the missing scan or transform."""
+    """The movable obstacles in the next ``settings.scans`` scans (map frame), merged; the
+    robot stands still. With ``arrived`` (when a navigation goal succeeded, the robot not
+    moved since) the scans from ``settings.standing`` before it count. Raises RuntimeError
+    naming the missing scan or transform."""
+    since = rospy.Time.now() if arrived is None else arrived - rospy.Duration(settings.standing)
     per_scan = []
-    for scan in stream.next_scans(settings.scans, since or rospy.Time.now()):
+    for scan in stream.next_scans(settings.scans, since):
         try:
             # The robot stands still: the latest transform is the scan's.
             laser = from_transform(
