@@ -2,6 +2,8 @@
 SHELL := /bin/bash
 .DEFAULT_GOAL := help
 ENV := source tools/env.sh &&
+# The stack's commands run in a private network namespace (only loopback): tools/private_net.sh
+NET := tools/private_net.sh
 PYTEST_ARGS ?=
 
 .PHONY: help setup test test-routines unit rostest lint run bench clean
@@ -13,25 +15,25 @@ setup:  ## install apt + pip packages and build the catkin workspace (idempotent
 	@tools/setup.sh
 
 test: setup  ## run every test: pytest unit tests and every rostest (test/*.test)
-	@$(ENV) python -m pytest -m "not routine" $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m "not routine" $(PYTEST_ARGS)
 
 test-routines: setup  ## the full routine on more scenes (test/routine/*.test, ~7-15 min each)
-	@$(ENV) python -m pytest -m routine $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m routine $(PYTEST_ARGS)
 
 unit: setup  ## run only the tests that need no ROS master
-	@$(ENV) python -m pytest -m "not ros" $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m "not ros" $(PYTEST_ARGS)
 
 rostest: setup  ## run only the rostest integration tests
-	@$(ENV) python -m pytest -m "ros and not routine" $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m "ros and not routine" $(PYTEST_ARGS)
 
 lint: setup  ## ruff
 	@$(ENV) ruff check . && ruff format --check .
 
 run: setup  ## the whole routine headless, then its report (SEED= EXTRA= ORDER= RTF=)
-	@$(ENV) tools/run.sh
+	@$(NET) tools/run.sh
 
 bench: setup  ## every benchmark on fixed seeds -> bench/results/latest.{json,md} (ONLY= ROUTINE_SEEDS=)
-	@$(ENV) python bench/run_all.py $(if $(ONLY),--only $(ONLY)) $(if $(ROUTINE_SEEDS),--routine-seeds $(ROUTINE_SEEDS))
+	@$(NET) python bench/run_all.py $(if $(ONLY),--only $(ONLY)) $(if $(ROUTINE_SEEDS),--routine-seeds $(ROUTINE_SEEDS))
 
 clean:  ## remove the catkin workspace (the venv stays)
 	@source tools/paths.sh && echo "removing $$TR_WS" && rm -rf "$$TR_WS"

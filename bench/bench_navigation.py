@@ -69,6 +69,7 @@ def main() -> None:
         from tiago_routine.msg import NavigationAction, NavigationGoal
         from tiago_routine.srv import GetContacts, GetModelState
         from tiago_routine.util.planar import from_transform
+        from tiago_routine.util.ros_clients import wait_for_result
         from tiago_routine.util.tf_lookup import lookup
 
         rospy.init_node("bench_navigation", anonymous=True, disable_signals=True)
@@ -95,7 +96,7 @@ def main() -> None:
             goal.target_pose.orientation.w = math.cos(math.radians(yaw) / 2)
             sim_start, wall_start = rospy.get_time(), time.monotonic()
             client.send_goal(goal)
-            client.wait_for_result(rospy.Duration(600.0))
+            wait_for_result(client, 600.0)
             sim_time, wall_time = rospy.get_time() - sim_start, time.monotonic() - wall_start
             after = robot()
             estimate = from_transform(

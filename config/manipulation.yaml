@@ -56,12 +56,14 @@ scene:
   # not seen) joins a pick's scene as boxes standing on the top, one round the points of each
   # cell (m) that holds this many: points between these heights above the top (m), farther
   # from the base than the robot's own reach at home (m), grouped into bodies on a grid this
-  # fine (m); a body with a point this near a detection's shape (m) is that detection. Every
+  # fine (m); a body with a point this near a detection's shape (m) is that detection; points
+  # this near (m) the robot's own links (an arm stopped over the table) are the robot. Every
   # depth_stride-th pixel, up to depth_range (m).
   depth_band: [0.015, 0.4]
   depth_cell: 0.03
   depth_min_points: 3
   depth_self_radius: 0.4
+  depth_self_padding: 0.03
   depth_body_cell: 0.01
   depth_clearance: 0.01
   depth_stride: 2

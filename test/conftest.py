@@ -70,3 +70,19 @@ def ros_env(tmp_path: Path) -> Iterator[dict[str, str]]:
             core.wait(timeout=10)
         except subprocess.TimeoutExpired:
             core.kill()
+
+
+def pytest_terminal_summary(terminalreporter) -> None:
+    """One line a rostest (test_rostests' ``rostest`` property): cases, outcome, time."""
+    lines = [
+        value
+        for reports in terminalreporter.stats.values()
+        for report in reports
+        if getattr(report, "when", None) == "call"
+        for key, value in getattr(report, "user_properties", ())
+        if key == "rostest"
+    ]
+    if lines:
+        terminalreporter.section("rostests")
+        for line in lines:
+            terminalreporter.write_line(line)

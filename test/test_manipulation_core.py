@@ -415,6 +415,43 @@ def _surface(low, high, spacing=0.005) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
+def test_the_self_filter_keeps_an_arm_left_over_the_table_out_of_the_depth_cells(arm, catalog):
+    """After a preempted pick the arm may stand over the table, in the depth camera's view:
+    its own links must not become obstacles of the next pick's scene."""
+    settings = SceneSettings()
+    cube = Detection(3, Pose(np.array([0.70, 0.0, 0.80]), np.eye(3)))
+    table = table_disc(np.array([0.95, 0.0]), 0.775, 0.913, settings)
+    detected = [collision_object(catalog[cube.id], cube.pose, settings.padding)]
+    q = solve_ik(arm, np.array([0.55, 0.25, 0.95]), down(0.0), [HOME], IkSettings(),
+                 np.random.default_rng(0))  # fmt: skip
+    arm.forward(q)
+    # the gripper's geoms as a camera sees them: a few points on each box's faces
+    grip = [
+        g
+        for g in arm.own_geoms
+        if np.linalg.norm(arm.data.geom_xpos[g] - [0.55, 0.25, 0.95]) < 0.12
+    ]
+    assert grip
+    seen = []
+    for geom in grip:
+        centre, half = arm.model.geom_aabb[geom, :3], arm.model.geom_aabb[geom, 3:]
+        corners = centre + half * np.array(list(itertools.product((-1, 1), repeat=3)))
+        rotation = arm.data.geom_xmat[geom].reshape(3, 3)
+        seen.append(arm.data.geom_xpos[geom] + corners @ rotation.T)
+    seen = np.vstack(seen)
+    seen = np.repeat(seen, 4, axis=0)  # each cell gets depth_min_points
+    missed = _surface((0.64, -0.2, 0.775), (0.70, -0.14, 0.895))  # a body no detection explains
+    assert arm.own_points(q, seen, settings.depth_self_padding).all()
+    assert not arm.own_points(q, missed, settings.depth_self_padding).any()
+    cloud = np.vstack([seen, missed])
+    unfiltered = depth_occupancy(cloud, table, detected, settings)
+    own = lambda points: arm.own_points(q, points, settings.depth_self_padding)  # noqa: E731
+    filtered = depth_occupancy(cloud, table, detected, settings, own=own)
+    assert len(unfiltered) > len(filtered) > 0
+    centres = np.array([c.position for c in filtered])
+    assert np.abs(centres[:, :2] - [0.67, -0.17]).max() <= 0.03 + settings.depth_cell
+
+
 def test_depth_cells_mark_what_no_detection_explains(catalog):
     """A tag Node B missed: the camera still sees the body, and the pick's scene gets it."""
     settings = SceneSettings()

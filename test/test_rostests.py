@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import os
 import subprocess
+import time
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
@@ -26,30 +28,55 @@ ROUTINE_TESTS = sorted((TEST_DIR / "routine").glob("*.test"))
 ROSTEST_TIMEOUT_S = 3000  # wall s: a hang guard; the routine took 1100 s on a slow day
 
 
-def _junit_totals(results_dir: Path) -> tuple[int, list[str]]:
-    """Number of test cases and the failure messages in every JUnit file under results_dir."""
-    cases, failures = 0, []
-    for path in results_dir.rglob("*.xml"):
-        root = ET.parse(path).getroot()
-        for case in root.iter("testcase"):
-            cases += 1
-            for bad in list(case.iter("failure")) + list(case.iter("error")):
-                text = (bad.get("message") or "") + "\n" + (bad.text or "")
-                failures.append(f"{path.name}::{case.get('name')}: {text.strip()}")
-    return cases, failures
+@dataclass(frozen=True)
+class Case:
+    """One test case of a rostest's JUnit results."""
+
+    name: str
+    seconds: float
+    outcome: str  # passed, failed, skipped
+    message: str = ""
+
+
+def junit_cases(results_dir: Path) -> list[Case]:
+    """Every test case in the JUnit files under results_dir: the test nodes' own (rosunit-*)
+    where there are any, else rostest's one case a test node (which also records a node that
+    never reported)."""
+    paths = sorted(results_dir.rglob("rosunit-*.xml")) or sorted(results_dir.rglob("*.xml"))
+    cases = []
+    for path in paths:
+        for case in ET.parse(path).getroot().iter("testcase"):
+            bad = list(case.iter("failure")) + list(case.iter("error"))
+            message = "\n".join(
+                ((b.get("message") or "") + "\n" + (b.text or "")).strip() for b in bad
+            )
+            outcome = "failed" if bad else "skipped" if list(case.iter("skipped")) else "passed"
+            name = f"{path.name}::{case.get('name')}"
+            cases.append(Case(name, float(case.get("time") or 0.0), outcome, message))
+    return cases
+
+
+def summary_line(launch_file: Path, cases: list[Case], seconds: float) -> str:
+    """One line a rostest: its cases by outcome, its time, and the cases that failed."""
+    counts = {o: sum(c.outcome == o for c in cases) for o in ("passed", "failed", "skipped")}
+    shown = ", ".join(f"{n} {o}" for o, n in counts.items() if n) or "no cases"
+    failed = [c.name.split("::", 1)[1] for c in cases if c.outcome == "failed"]
+    return f"{launch_file.name}: {shown} in {seconds:.0f} s" + (
+        f" — failed: {', '.join(failed)}" if failed else ""
+    )
 
 
 @pytest.mark.ros
 @pytest.mark.parametrize("launch_file", ROSTESTS, ids=lambda p: p.name)
-def test_rostest(launch_file: Path, tmp_path: Path) -> None:
-    run_rostest(launch_file, tmp_path)
+def test_rostest(launch_file: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
+    run_rostest(launch_file, tmp_path, request)
 
 
 @pytest.mark.ros
 @pytest.mark.routine
 @pytest.mark.parametrize("launch_file", ROUTINE_TESTS, ids=lambda p: p.name)
-def test_routine_rostest(launch_file: Path, tmp_path: Path) -> None:
-    run_rostest(launch_file, tmp_path)
+def test_routine_rostest(launch_file: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
+    run_rostest(launch_file, tmp_path, request)
 
 
 def _args(launch_file: Path) -> dict[str, str]:
@@ -67,8 +94,11 @@ def test_a_seeded_routine_starts_where_its_scene_puts_the_robot(launch_file: Pat
     assert start == pytest.approx([robot.x, robot.y, robot.yaw], abs=1e-3)
 
 
-def run_rostest(launch_file: Path, tmp_path: Path) -> None:
+def run_rostest(launch_file: Path, tmp_path: Path, request: pytest.FixtureRequest) -> None:
+    """rostest ``launch_file``; fails with the failed cases' messages and rostest's output.
+    Its one-line summary goes to the session's (conftest's ``pytest_terminal_summary``)."""
     results = tmp_path / "results"
+    began = time.monotonic()
     env = dict(os.environ, ROS_HOME=str(tmp_path / "ros_home"), ROS_LOG_DIR=str(tmp_path / "log"))
     proc = subprocess.run(
         [
@@ -85,8 +115,12 @@ def run_rostest(launch_file: Path, tmp_path: Path) -> None:
         timeout=ROSTEST_TIMEOUT_S,
         check=False,
     )
-    cases, failures = _junit_totals(results)
+    cases = junit_cases(results)
+    request.node.user_properties.append(
+        ("rostest", summary_line(launch_file, cases, time.monotonic() - began))
+    )
     output = (proc.stdout + proc.stderr)[-6000:]
+    failures = [f"{c.name}: {c.message}" for c in cases if c.outcome == "failed"]
     assert not failures, "\n".join(failures) + "\n--- rostest output ---\n" + output
-    assert cases > 0, "rostest ran no test case\n" + output
+    assert cases, "rostest ran no test case\n" + output
     assert proc.returncode == 0, f"rostest exited {proc.returncode}\n{output}"

@@ -2,12 +2,12 @@
 # `make run`: the whole routine headless, as fast as the machine allows, then the report.
 # Called with tools/env.sh sourced. Pass-through (make run VAR=value): SEED (randomized scene),
 # EXTRA (extra_points_flag, default true), ORDER (a fixed order, e.g. 3,1,2), RTF (real-time
-# factor, default 0), SCENARIO, GUI, RECORD. Writes results/report.json and results/routine.png;
-# exits 0 only if all three objects stand on the table of their colour.
+# factor, default 0), SCENARIO, GUI, RECORD, RESULTS (default results/). Writes report.json and
+# routine.png there; exits 0 only if all three objects stand on the table of their colour.
 set -euo pipefail
 PORT=${ROS_PORT:-11411}
 export ROS_MASTER_URI="http://localhost:$PORT"
-RESULTS="$TIAGO_ROUTINE_ROOT/results"
+RESULTS=${RESULTS:-$TIAGO_ROUTINE_ROOT/results}
 mkdir -p "$RESULTS"
 LOG_DIR=$(mktemp -d /tmp/tiago_routine_run.XXXXXX)
 export ROS_HOME="$LOG_DIR"

@@ -9,6 +9,7 @@ Private params: ``~seed`` (the scenario's; "" = default), ``~objects`` (ids, in 
 """
 
 import math
+import threading
 import time
 import unittest
 
@@ -16,6 +17,7 @@ import actionlib
 import numpy as np
 import rospy
 import rostest
+from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
 from cases import skip_unless_selected
 from sensor_msgs.msg import JointState
@@ -29,12 +31,15 @@ from tiago_routine.msg import (
     PickUpObject,
 )
 from tiago_routine.srv import DetectedObjects, GetContacts, GetModelState, SetModelState
+from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 300.0  # wall s per pick or place
 MOVED_TOLERANCE = 0.005
 PLACE_TOLERANCE = 0.05
 TILT_TOLERANCE = math.radians(5.0)
+PREEMPT_ROUNDS = 20  # goal, cancel mid-motion, a new goal at once
+PREEMPT_DELAYS = (0.0, 0.2, 0.5, 1.0)  # sim s from the first motion's feedback to the cancel
 NAMES = {1: "blue_hexagon", 2: "green_triangle", 3: "red_cube"}
 COLOURS = {1: "blue", 2: "green", 3: "red"}
 BODIES = (*NAMES.values(), "gold_obstacle_4", "gold_obstacle_5", "gold_obstacle_6",
@@ -91,7 +96,7 @@ class ManipulationTest(unittest.TestCase):
 
     def run_goal(self, goal):
         self.client.send_goal(goal)
-        finished = self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT))
+        finished = wait_for_result(self.client, GOAL_TIMEOUT)
         if not finished:
             self.client.cancel_goal()
         self.assertTrue(finished, "no result in time")
@@ -220,7 +225,7 @@ class ManipulationTest(unittest.TestCase):
             rospy.sleep(0.05)
         rospy.sleep(0.5)
         self.client.cancel_goal()
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(10.0)))
+        self.assertTrue(wait_for_result(self.client, 10.0))
         self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
         stopped = rospy.Time.now()
         rospy.sleep(0.5)
@@ -232,6 +237,53 @@ class ManipulationTest(unittest.TestCase):
         # Nothing was attached: a new place has nothing to put down.
         _, text = self.run_goal(ObjectManipulationGoal(modality=False))
         self.assertIn("nothing is held", text)
+
+    def test_4_a_goal_sent_right_after_a_cancel_gets_its_result(self):
+        """The sequence a client makes when it gives up on a pick and asks for something else:
+        both goals end, each with its own terminal state, every time (goal handles of one
+        ActionClient, so neither result can hide the other)."""
+        rospy.ServiceProxy("/sim/reset", Trigger)()
+        tag_id = self.order[0]
+        self.teleport(*self.pick_pose(tag_id))
+        response = self.detect(is_ready=True)
+        target = [o for o in response.objects if o.object_id == tag_id]
+        self.assertTrue(target, response.message)
+        pick = ObjectManipulationGoal(modality=True, objects=response.objects)
+        pick.obstacles, pick.target_object = response.obstacles, target[0]
+        client = actionlib.ActionClient("/object_manipulation", ObjectManipulationAction)
+        self.assertTrue(client.wait_for_server(rospy.Duration(TIMEOUT)))
+        for round_ in range(PREEMPT_ROUNDS):
+            moving = threading.Event()
+
+            def on_feedback(_handle, feedback, moving=moving):
+                if feedback.status.startswith("moving"):
+                    moving.set()
+
+            first = client.send_goal(pick, feedback_cb=on_feedback)
+            deadline = time.monotonic() + TIMEOUT
+            while not moving.is_set():
+                self.assertLess(time.monotonic(), deadline, f"round {round_}: never moved")
+                self.assertNotEqual(first.get_comm_state(), CommState.DONE,
+                                    f"round {round_}: {first.get_goal_status_text()}")  # fmt: skip
+                time.sleep(0.01)
+            rospy.sleep(PREEMPT_DELAYS[round_ % len(PREEMPT_DELAYS)])
+            first.cancel()
+            second = client.send_goal(ObjectManipulationGoal(modality=False))
+            deadline = time.monotonic() + TIMEOUT
+            while not first.get_comm_state() == second.get_comm_state() == CommState.DONE:
+                self.assertLess(
+                    time.monotonic(),
+                    deadline,
+                    f"round {round_}: no result: pick {CommState.to_string(first.get_comm_state())}"
+                    f", place {CommState.to_string(second.get_comm_state())}",
+                )
+                time.sleep(0.01)
+            self.assertEqual(first.get_goal_status(), GoalStatus.PREEMPTED,
+                             f"round {round_}: pick: {first.get_goal_status_text()}")  # fmt: skip
+            self.assertEqual(second.get_goal_status(), GoalStatus.ABORTED, f"round {round_}")
+            self.assertIn("nothing is held", second.get_goal_status_text())
+        rospy.loginfo("manipulation test: %d preempted picks, each followed by a place goal",
+                      PREEMPT_ROUNDS)  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -25,6 +25,7 @@ from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pic
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.srv import GetContacts, GetModelState
 from tiago_routine.util.paths import config_file
+from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 400.0  # wall s per goal
@@ -121,7 +122,7 @@ class NavigationTest(unittest.TestCase):
 
     def navigate(self, goal):
         self.client.send_goal(goal)
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)), "no result")
+        self.assertTrue(wait_for_result(self.client, GOAL_TIMEOUT), "no result")
         return self.client.get_state(), self.client.get_goal_status_text(), self.client.get_result()
 
     def test_1_route_through_the_corridor_to_every_pick_and_delivery_pose(self):
@@ -267,7 +268,7 @@ class NavigationTest(unittest.TestCase):
         self.assertLess(
             taken, braking + REACTION_TIME, f"from {speed:.2f} m/s, {turning:.2f} rad/s"
         )
-        self.assertTrue(move_base.wait_for_result(rospy.Duration(10.0)))
+        self.assertTrue(wait_for_result(move_base, 10.0))
         self.assertEqual(move_base.get_state(), GoalStatus.PREEMPTED)
 
     def _odometry(self):
@@ -310,10 +311,10 @@ class NavigationTest(unittest.TestCase):
         first.send_goal(goal_of(*waypoint))
         self._when_near(waypoint, HANDOVER_DISTANCE)
         self.client.send_goal(goal_of(*beyond))
-        self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
+        self.assertTrue(wait_for_result(first, TIMEOUT))
         self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
         self.assertIn("replaced", first.get_goal_status_text())
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(GOAL_TIMEOUT)))
+        self.assertTrue(wait_for_result(self.client, GOAL_TIMEOUT))
         self.assertEqual(self.client.get_state(), GoalStatus.SUCCEEDED)
         subscriber.unregister()
         speeds = []
@@ -349,7 +350,7 @@ class NavigationTest(unittest.TestCase):
             self.assertTrue(odometry)
             speed = abs(odometry[-1].twist.twist.linear.x)
             self.assertLess(speed, 0.01, f"{reason}: the base drove on")
-            self.assertTrue(first.wait_for_result(rospy.Duration(TIMEOUT)))
+            self.assertTrue(wait_for_result(first, TIMEOUT))
             self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)
 
     def test_7_make_plan_plans_without_driving(self):

@@ -34,6 +34,7 @@ from tiago_routine.msg import (
 from tiago_routine.msg import FollowJointTrajectoryResult as Result
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import Attach, GetModelState, SetModelState
+from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 30.0
 ARM = [f"arm_{i}_joint" for i in range(1, 8)]
@@ -115,9 +116,7 @@ class SimBridgeTest(unittest.TestCase):
             setattr(goal, key, value)
         client = self.clients[controller]
         client.send_goal(goal)
-        self.assertTrue(
-            client.wait_for_result(rospy.Duration(duration + TIMEOUT)), f"{controller}: no result"
-        )
+        self.assertTrue(wait_for_result(client, duration + TIMEOUT), f"{controller}: no result")
         return client.get_result()
 
     def drive(self, linear, angular, seconds):
@@ -261,7 +260,7 @@ class SimBridgeTest(unittest.TestCase):
             ]
             client = self.clients["arm"]
             client.send_goal(goal)
-            self.assertTrue(client.wait_for_result(rospy.Duration(TIMEOUT)))
+            self.assertTrue(wait_for_result(client, TIMEOUT))
             result = client.get_result()
             self.assertEqual(result.error_code, code, f"{names} {points}: {result.error_string}")
             self.assertTrue(result.error_string)

@@ -22,6 +22,7 @@ from tiago_routine.msg import (
     ModelState,
 )
 from tiago_routine.srv import GetModelState, SetModelState
+from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 30.0
 TAG_TOLERANCE = 0.006  # m; PnP alone is up to ~10 mm off in range, depth-corrected < 5 mm
@@ -52,7 +53,7 @@ class TagDetectorTest(unittest.TestCase):
             JointTrajectoryPoint(positions=[0.0, -0.65], time_from_start=rospy.Duration(1.0))
         ]
         head.send_goal(goal)
-        assert head.wait_for_result(rospy.Duration(TIMEOUT))
+        assert wait_for_result(head, TIMEOUT)
         rospy.sleep(1.0)
 
     def pose_of(self, name):

@@ -60,6 +60,11 @@ class ArmModel:
             [model.jnt_type[model.joint(j).id] == mujoco.mjtJoint.mjJNT_SLIDE for j in self.joints]
         )
         self.tool = model.body(tool_frame).id
+        self.own_geoms = [  # the robot's, visual ones too: the depth camera sees those
+            g
+            for g in range(model.ngeom)
+            if model.geom_bodyid[g] != 0 and not model.geom(g).name.startswith(SCENE_PREFIX)
+        ]
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
         self.set_fixed(fixed or {})
@@ -87,6 +92,20 @@ class ArmModel:
         self._set(q)
         index = self.model.body(body).id
         return self.data.xpos[index].copy(), self.data.xmat[index].reshape(3, 3).copy()
+
+    def own_points(self, q: np.ndarray, points: np.ndarray, padding: float) -> np.ndarray:
+        """Which of ``points`` ((N, 3), base_footprint) lie on the robot itself at ``q``:
+        within ``padding`` of a geom's bounding box. A depth camera sees the arm when it is out
+        over the table; a self filter (as MoveIt's octomap has) keeps it out of the scene."""
+        self._set(q)
+        points = np.asarray(points, float).reshape(-1, 3)
+        own = np.zeros(len(points), bool)
+        for geom in self.own_geoms:
+            # (p - x) R is R^T (p - x) row by row: the points in the geom's frame
+            local = (points - self.data.geom_xpos[geom]) @ self.data.geom_xmat[geom].reshape(3, 3)
+            centre, half = self.model.geom_aabb[geom, :3], self.model.geom_aabb[geom, 3:]
+            own |= np.all(np.abs(local - centre) <= half + padding, axis=1)
+        return own
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """(6, n): the tool's linear then angular velocity per joint velocity."""

@@ -8,6 +8,7 @@ No ROS."""
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -46,6 +47,7 @@ class SceneSettings:
     depth_clearance: float = 0.01
     depth_body_cell: float = 0.01
     depth_self_radius: float = 0.4
+    depth_self_padding: float = 0.03
     depth_stride: int = 2
     depth_range: float = 2.0
 
@@ -240,6 +242,7 @@ def depth_occupancy(
     table: CollisionObject,
     detected: list[CollisionObject],
     settings: SceneSettings,
+    own: Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> list[CollisionObject]:
     """What the depth camera sees on the pick-up table that no detection explains (an object
     whose tag was not seen) as boxes standing on the table's top, one per ``depth_cell``
@@ -247,7 +250,8 @@ def depth_occupancy(
     larger, as the detections' shapes): MoveIt's octomap, seen from above.
 
     ``points``: (N, 3) in base_footprint; those within ``depth_band`` above the top, over it,
-    farther from the base than ``depth_self_radius`` (the robot itself) count. They are
+    farther from the base than ``depth_self_radius`` and not on the robot (``own``: the mask
+    of an arm left out over the table, ArmModel.own_points) count. They are
     grouped into bodies (connected on a ``depth_body_cell`` grid: the objects stand apart); a
     body with a point within ``depth_clearance`` of a detection's shape is that detection —
     so detection errors leave no slivers by the target, where the fingers go."""
@@ -259,6 +263,8 @@ def depth_occupancy(
     above = (*table.position[:2], top + high / 2)
     keep &= replace(table, size=(*table.size[:-1], high / 2), position=above).contains(points)
     points = points[keep]
+    if own is not None and len(points):
+        points = points[~own(points)]
     if not len(points):
         return []
     body = label_bodies(points[:, :2], settings.depth_body_cell)

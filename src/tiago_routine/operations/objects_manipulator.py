@@ -306,6 +306,7 @@ class ObjectsManipulator:
         self._opened = config.gripper_open  # the opening a pick's first motion opened to
         self.figures = Figures()
         bare = self._arm_model(PlanningScene(), config.gripper_open)
+        self._robot = bare  # the robot alone: what the depth camera sees of itself
         self.fingers = _finger_geometry(bare, config.home)
         self.max_velocity, self.max_acceleration = config.timing_limits(bare)
         self.transit_limits = config.timing_limits(bare, transit=True)
@@ -562,14 +563,25 @@ class ObjectsManipulator:
     ) -> list[CollisionObject]:
         """What the depth camera sees on the table that no detection explains (a tag Node B
         missed), as boxes; none, with a warning, when there is no depth frame."""
-        settings = self.config.scene
+        c = self.config
+        settings = c.scene
         try:
             points = self.arm.depth_points(settings.depth_stride, settings.depth_range)
         except TiagoRoutineError as error:
             self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
             return []
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
-        boxes = depth_occupancy(points, scene.objects[PICK_TABLE], detected, settings)
+        robot, q = self._robot, self._current()
+        robot.set_fixed(
+            dict(zip(c.finger_joints, self.arm.joint_positions(c.finger_joints), strict=True))
+        )
+        boxes = depth_occupancy(
+            points,
+            scene.objects[PICK_TABLE],
+            detected,
+            settings,
+            own=lambda cloud: robot.own_points(q, cloud, settings.depth_self_padding),
+        )
         self.figures.depth_cells = len(boxes)
         if boxes:
             self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
