@@ -5,6 +5,9 @@ ENV := source tools/env.sh &&
 # The stack's commands run in a private network namespace (only loopback): tools/private_net.sh
 NET := tools/private_net.sh
 PYTEST_ARGS ?=
+# make test runs on JOBS workers (pytest-xdist), each taking the next test as it finishes one
+JOBS ?= 2
+PARALLEL := -n $(JOBS) --dist load --maxschedchunk 1
 
 .PHONY: help setup test test-routines unit rostest lint run bench clean
 
@@ -15,7 +18,7 @@ setup:  ## install apt + pip packages and build the catkin workspace (idempotent
 	@tools/setup.sh
 
 test: setup  ## run every test: pytest unit tests and every rostest (test/*.test)
-	@$(NET) python -m pytest -m "not routine" $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m "not routine" $(PARALLEL) $(PYTEST_ARGS)
 
 test-routines: setup  ## the full routine on more scenes (test/routine/*.test, ~7-15 min each)
 	@$(NET) python -m pytest -m routine $(PYTEST_ARGS)
@@ -24,7 +27,7 @@ unit: setup  ## run only the tests that need no ROS master
 	@$(NET) python -m pytest -m "not ros" $(PYTEST_ARGS)
 
 rostest: setup  ## run only the rostest integration tests
-	@$(NET) python -m pytest -m "ros and not routine" $(PYTEST_ARGS)
+	@$(NET) python -m pytest -m "ros and not routine" $(PARALLEL) $(PYTEST_ARGS)
 
 lint: setup  ## ruff
 	@$(ENV) ruff check . && ruff format --check .

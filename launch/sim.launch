@@ -8,7 +8,7 @@
        doc="physics waits for each due camera frame (full camera rate in sim time, slower)"/>
   <arg name="base_sync" default="true"
        doc="physics waits for the next cmd_vel while the base drives (a loaded machine's late controller)"/>
-  <arg name="base_sync_timeout" default="0.2" doc="wall s physics waits for that cmd_vel"/>
+  <arg name="base_sync_timeout" default="1.0" doc="wall s physics waits for that cmd_vel"/>
   <arg name="noise" default="true" doc="laser noise as the scenario says (false: none)"/>
   <arg name="gui" default="false" doc="MuJoCo's passive viewer (needs a display)"/>
   <arg name="enable_sim_control" default="false"

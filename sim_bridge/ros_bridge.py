@@ -13,7 +13,7 @@ Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as poss
 physics waits for the next cmd_vel while the base drives, as a lockstep simulator waits for
 its controllers; a loaded machine otherwise runs the base for 0.25 s sim on one stale command
 at real_time_factor 0, and it overshot a goal into a table), base_sync_timeout (wall s it
-waits for that command, 0.2), camera_rate,
+waits for that command, 1.0: a busy machine may run a controller cycle late), camera_rate,
 laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps per /clock
 message), noise (bool: laser noise as the scenario says, or none), enable_sim_control (bool).
 """
@@ -73,7 +73,7 @@ CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera
 # last cmd_vel while the base drives, then waits ~base_sync_timeout (wall s) for the next one;
 # a controller later than that is not waited for again until it commands again.
 BASE_SYNC_S = 0.1
-BASE_SYNC_TIMEOUT_S = 0.2
+BASE_SYNC_TIMEOUT_S = 1.0
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
 FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
 MAX_STEP_REQUEST = 100000

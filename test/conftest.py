@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import socket
 import subprocess
 import time
+import xml.etree.ElementTree as ET
 from collections.abc import Iterator
+from functools import cache
 from pathlib import Path
 
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-MASTER_START_TIMEOUT_S = 20.0
+MASTER_START_TIMEOUT_S = 60.0  # wall s: a hang guard (a loaded machine starts slowly)
 
 
 def pytest_sessionstart(session: pytest.Session) -> None:
@@ -86,3 +89,30 @@ def pytest_terminal_summary(terminalreporter) -> None:
         terminalreporter.section("rostests")
         for line in lines:
             terminalreporter.write_line(line)
+
+
+@cache
+def launch_time_limit(launch_file: Path) -> float:
+    """The largest ``time-limit`` of a .test file's test nodes, through its includes: how long
+    its author expects it may take."""
+    root = ET.parse(launch_file).getroot()
+    limits = [float(t.get("time-limit", 60)) for t in root.iter("test")]
+    for include in root.iter("include"):
+        found = re.fullmatch(r"\$\(find tiago_routine\)/(.+)", include.get("file", ""))
+        if found:
+            limits.append(launch_time_limit(ROOT / found.group(1)))
+    return max(limits, default=0.0)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The rostests first, the longest first, then everything else in its order: with
+    ``-n 2`` (make test) each worker takes the next test as it finishes one, so the long ones
+    do not end up together at the end."""
+
+    def cost(item: pytest.Item) -> float:
+        if item.get_closest_marker("ros") is None or not hasattr(item, "callspec"):
+            return 0.0
+        launch_file = item.callspec.params.get("launch_file")
+        return launch_time_limit(launch_file) if isinstance(launch_file, Path) else 0.0
+
+    items.sort(key=cost, reverse=True)

@@ -73,11 +73,11 @@ def test_sigint_shuts_everything_down_cleanly(tmp_path):
         check=False,
     ).stdout.split()
     assert bridge, "the bridge process was not found"
-    start = time.monotonic()
     launch.send_signal(signal.SIGINT)
     output, _ = launch.communicate(timeout=30)
-    assert launch.returncode == 0
-    assert time.monotonic() - start < 15.0
+    assert launch.returncode == 0, output[-3000:]
+    # roslaunch escalates to SIGTERM after 15 s: a node that needed it did not exit on SIGINT
+    assert "escalating to SIGTERM" not in output, output[-3000:]
     assert "Traceback" not in output, output[-3000:]
     for pid in bridge:
         assert not os.path.exists(f"/proc/{pid}"), "the bridge outlived roslaunch"

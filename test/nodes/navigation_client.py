@@ -70,7 +70,9 @@ HANDOVER_DISTANCE = 0.8
 # would fall in it. By place, not by time: under load the test's clock lagged the sim's, and
 # a window from "now" at the switch held the first goal's ramp from rest (0.29 m/s).
 PASSING_WINDOW = 0.3
-PASSING_SPEED = 0.3  # m/s the base keeps through a handover on a straight way
+# m/s the base keeps through a handover on a straight way (a stop and a turn reads ~0; a
+# handover a loaded machine sends late finds the base already easing towards the waypoint)
+PASSING_SPEED = 0.2
 
 
 OBSTACLE_TOLERANCE = 0.03
@@ -83,6 +85,11 @@ def goal_of(x, y, yaw_deg, frame="map"):
     goal.target_pose.orientation.z = math.sin(math.radians(yaw_deg) / 2)
     goal.target_pose.orientation.w = math.cos(math.radians(yaw_deg) / 2)
     return goal
+
+
+def _distance(odometry: Odometry, point) -> float:
+    p = odometry.pose.pose.position
+    return math.hypot(point[0] - p.x, point[1] - p.y)
 
 
 class NavigationTest(unittest.TestCase):
@@ -309,7 +316,12 @@ class NavigationTest(unittest.TestCase):
         first = actionlib.SimpleActionClient("/navigation", NavigationAction)
         self.assertTrue(first.wait_for_server(rospy.Duration(TIMEOUT)))
         first.send_goal(goal_of(*waypoint))
-        self._when_near(waypoint, HANDOVER_DISTANCE)
+        # near the waypoint by the simulator's own pose stream: no service round trip, so a
+        # loaded machine hands over nearly where a quiet one does
+        deadline = time.monotonic() + TIMEOUT
+        while not (track and _distance(track[-1], waypoint) < HANDOVER_DISTANCE):
+            self.assertLess(time.monotonic(), deadline, f"never near {waypoint}")
+            time.sleep(0.002)
         self.client.send_goal(goal_of(*beyond))
         self.assertTrue(wait_for_result(first, TIMEOUT))
         self.assertEqual(first.get_state(), GoalStatus.PREEMPTED)

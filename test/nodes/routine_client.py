@@ -52,6 +52,7 @@ class RoutineTest(unittest.TestCase):
 
         obstacles_before = obstacle_positions(truth, catalog)
         arrivals = []
+        began_sim, began_wall = rospy.get_time(), time.monotonic()
         deadline = time.monotonic() + timeout
         while not (statuses and statuses[-1].startswith(("finished", "failed"))):
             self.assertLess(time.monotonic(), deadline, f"no end of the routine: {statuses[-3:]}")
@@ -66,6 +67,8 @@ class RoutineTest(unittest.TestCase):
                 arrivals.append(verdict["id"])
             rospy.loginfo("routine test: %s", verdict)
         rospy.loginfo("routine test: last status %r; arrivals %s", statuses[-1], arrivals)
+        rospy.loginfo("routine test: %.1f s sim, %.1f s wall", rospy.get_time() - began_sim,
+                      time.monotonic() - began_wall)  # fmt: skip
         log = rospy.ServiceProxy("/sim/get_contacts", GetContacts)(clear=False)
         touched = list(zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True))
         rospy.loginfo("routine test: robot contacts (body, other, first s) %s", touched)

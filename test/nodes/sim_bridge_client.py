@@ -327,9 +327,10 @@ class SimBridgeTest(unittest.TestCase):
                 "/xtion/rgb/camera_info", CameraInfo, lambda m: infos.setdefault(m.header.stamp, m)
             ),
         ]
-        deadline = rospy.Time.now() + rospy.Duration(5.0)
-        while not (set(images) & set(infos)) and rospy.Time.now() < deadline:
-            rospy.sleep(0.1)
+        # wall s: subscribing is a handshake in wall time, and the bridge renders only then
+        deadline = time.monotonic() + TIMEOUT
+        while not (set(images) & set(infos)) and time.monotonic() < deadline:
+            time.sleep(0.05)
         for subscriber in subscribers:
             subscriber.unregister()
         common = sorted(set(images) & set(infos))

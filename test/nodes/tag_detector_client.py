@@ -25,6 +25,7 @@ from tiago_routine.srv import GetModelState, SetModelState
 from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 30.0
+TF_CACHE_S = 120.0  # sim s of transforms the test keeps
 TAG_TOLERANCE = 0.006  # m; PnP alone is up to ~10 mm off in range, depth-corrected < 5 mm
 
 
@@ -34,7 +35,8 @@ class TagDetectorTest(unittest.TestCase):
         rospy.init_node("tag_detector_client_test")
         rospy.wait_for_service("/sim/set_model_state", timeout=TIMEOUT)
         cls.truth = rospy.ServiceProxy("/sim/get_model_state", GetModelState)
-        cls.tf_buffer = tf2_ros.Buffer()
+        # a loaded detector's latest detection may be many sim seconds old at a high RTF
+        cls.tf_buffer = tf2_ros.Buffer(cache_time=rospy.Duration(TF_CACHE_S))
         cls.listener = tf2_ros.TransformListener(cls.tf_buffer)
         cls.catalog = load_catalog()
         rospy.ServiceProxy("/sim/reset", Trigger)()
@@ -55,6 +57,7 @@ class TagDetectorTest(unittest.TestCase):
         head.send_goal(goal)
         assert wait_for_result(head, TIMEOUT)
         rospy.sleep(1.0)
+        cls.settled = rospy.Time.now()  # detections before this saw the head moving
 
     def pose_of(self, name):
         response = self.truth(model_name=name, relative_entity_name="world")
@@ -67,7 +70,7 @@ class TagDetectorTest(unittest.TestCase):
             array = rospy.wait_for_message(
                 "/tag_detections", AprilTagDetectionArray, timeout=TIMEOUT
             )
-            if len(array.detections) >= 2:
+            if array.header.stamp >= self.settled and len(array.detections) >= 2:
                 break
         self.assertEqual(array.header.frame_id, "xtion_rgb_optical_frame")
         ids = {d.id[0] for d in array.detections}

@@ -90,3 +90,11 @@ def rasterize_walls(
 def load_map(resolution: float = 0.05, padding: float = 0.5) -> OccupancyGrid:
     walls, thickness = load_walls()
     return rasterize_walls(walls, thickness, resolution, padding)
+
+
+def grid_from_message(message) -> OccupancyGrid:
+    """An OccupancyGrid (ours) from a nav_msgs/OccupancyGrid (unknown cells count as walls)."""
+    data = np.array(message.data, np.int8).reshape(message.info.height, message.info.width)
+    data = np.where(data < 0, OCCUPIED, data).astype(np.int8)
+    origin = message.info.origin.position
+    return OccupancyGrid(data, message.info.resolution, (origin.x, origin.y))

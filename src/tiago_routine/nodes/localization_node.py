@@ -21,8 +21,9 @@ from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 
+from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings
-from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
     compose,
     from_transform,

@@ -32,6 +32,7 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan, GetPlanResponse
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
+from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import (
     GoalInCollisionError,
@@ -49,7 +50,7 @@ from tiago_routine.operations.local_planner import (
 )
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.depth_image import depth_points
-from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
     compose,
     from_transform,

@@ -31,6 +31,7 @@ from std_msgs.msg import String
 
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, load_catalog
+from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.msg import (
     NavigationAction,
     NavigationGoal,
@@ -59,7 +60,7 @@ from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
 from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import DetectedObjects, Objs
-from tiago_routine.util.navigation_config import grid_from_message, load_navigation_config
+from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.planar import from_transform, inverse, set_pose, transform_pose3d
 from tiago_routine.util.ros_clients import (

@@ -1,0 +1,119 @@
+"""The package's layers, checked on every module's imports (module level and inside functions).
+
+- nothing under ``src/tiago_routine`` imports ``sim_bridge`` (the routine would run against
+  another simulator or the real robot);
+- ``sim_bridge`` imports neither ``tiago_routine.operations`` nor ``tiago_routine.nodes`` (the
+  simulator does not depend on the robot's software);
+- ``operations``, ``models`` and ``util`` import no node module and no ROS client library
+  (their logic is testable without a master; ROS adapters live with the nodes);
+- ``models`` and ``util`` import nothing from ``operations``; ``util`` nothing from ``models``.
+
+``KNOWN_BREAKS`` lists the imports that break a rule today; it may only shrink: a new break
+fails, and so does a listed one that is gone (remove it from the list).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+ROS_CLIENT_LIBRARIES = {"rospy", "actionlib", "tf2_ros", "rosgraph", "roslaunch", "rostest"}
+PURE_LAYERS = ("operations", "models", "util")
+KNOWN_BREAKS = {
+    # test oracles and doubles of the simulator's package (to a test-support package)
+    ("sim_bridge.direct_arm", "tiago_routine.operations.trajectory_timing"),
+    ("sim_bridge.scenario", "tiago_routine.operations"),
+    ("sim_bridge.scenario", "tiago_routine.operations.approach_poses"),
+    # ROS adapters among the operations and utilities (to an adapters package)
+    ("tiago_routine.operations.arm_controller", "actionlib"),
+    ("tiago_routine.operations.arm_controller", "rospy"),
+    ("tiago_routine.operations.arm_controller", "tf2_ros"),
+    ("tiago_routine.operations.delivery_tables_detector", "rospy"),
+    ("tiago_routine.operations.depth_camera", "rospy"),
+    ("tiago_routine.operations.objects_detector", "rospy"),
+    ("tiago_routine.operations.objects_detector", "tf2_ros"),
+    ("tiago_routine.operations.scan_obstacles", "rospy"),
+    ("tiago_routine.operations.tiago_head_controller", "actionlib"),
+    ("tiago_routine.operations.tiago_head_controller", "rospy"),
+    ("tiago_routine.operations.tiago_head_controller", "tf2_ros"),
+    ("tiago_routine.util.action_servers", "rospy"),
+    ("tiago_routine.util.ros_clients", "actionlib.action_client"),
+    ("tiago_routine.util.ros_clients", "rospy"),
+    ("tiago_routine.util.tf_lookup", "rospy"),
+    ("tiago_routine.util.tf_lookup", "tf2_ros"),
+}
+
+
+def modules() -> dict[str, Path]:
+    """Every module of the two packages, by its dotted name."""
+    found = {}
+    for package, base in (("tiago_routine", ROOT / "src"), ("sim_bridge", ROOT)):
+        for path in (base / package).rglob("*.py"):
+            found[".".join(path.relative_to(base).with_suffix("").parts)] = path
+    return found
+
+
+def imports(path: Path) -> set[str]:
+    """The absolute imports anywhere in ``path``."""
+    names = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        if isinstance(node, ast.Import):
+            names.update(alias.name for alias in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module)
+    return names
+
+
+def broken_rule(module: str, imported: str) -> str | None:
+    """The rule ``module`` importing ``imported`` breaks, or None."""
+    parts = module.split(".")
+    layer = parts[1] if parts[0] == "tiago_routine" and len(parts) > 2 else None
+    top = imported.split(".")[0]
+    if parts[0] == "tiago_routine" and top == "sim_bridge":
+        return "the routine imports the simulator"
+    if parts[0] == "sim_bridge" and imported.startswith(
+        ("tiago_routine.operations", "tiago_routine.nodes")
+    ):
+        return "the simulator imports the robot's software"
+    if layer in PURE_LAYERS:
+        if top in ROS_CLIENT_LIBRARIES:
+            return f"{layer} imports a ROS client library"
+        if imported.startswith("tiago_routine.nodes"):
+            return f"{layer} imports a node"
+    if layer in ("models", "util") and imported.startswith("tiago_routine.operations"):
+        return f"{layer} imports operations"
+    if layer == "util" and imported.startswith("tiago_routine.models"):
+        return "util imports models"
+    return None
+
+
+def test_the_layers_hold() -> None:
+    breaks = {
+        (module, imported): rule
+        for module, path in modules().items()
+        for imported in imports(path)
+        if (rule := broken_rule(module, imported))
+    }
+    new = {k: v for k, v in breaks.items() if k not in KNOWN_BREAKS}
+    assert not new, "imports that break a layer rule:\n" + "\n".join(
+        f"{m} imports {i}: {rule}" for (m, i), rule in sorted(new.items())
+    )
+    gone = KNOWN_BREAKS - breaks.keys()
+    assert not gone, f"fixed, so take them off KNOWN_BREAKS: {sorted(gone)}"
+
+
+def test_the_rules_catch_each_kind_of_break() -> None:
+    assert broken_rule("tiago_routine.operations.grasps", "sim_bridge.world")
+    assert broken_rule("sim_bridge.world", "tiago_routine.operations.grasps")
+    assert broken_rule("sim_bridge.world", "tiago_routine.nodes.node_a")
+    assert broken_rule("tiago_routine.models.object_catalog", "rospy")
+    assert broken_rule("tiago_routine.util.circle", "tiago_routine.models.planning_scene")
+    assert broken_rule("tiago_routine.models.planning_scene", "tiago_routine.operations.grasps")
+    assert broken_rule("tiago_routine.operations.grasps", "tiago_routine.nodes.node_c")
+    assert broken_rule("tiago_routine.nodes.node_a", "rospy") is None
+    assert broken_rule("sim_bridge.world", "tiago_routine.models.object_catalog") is None
+    assert (
+        broken_rule("tiago_routine.operations.grasps", "tiago_routine.models.planning_scene")
+        is None
+    )
