@@ -208,7 +208,9 @@ class ManipulationTest(unittest.TestCase):
             touched = [(r, o) for r, o in self.touches() if o != name]
             self.assertEqual(touched, [], f"placing {name} the robot touched {touched}")
 
-    def test_3_preemption_stops_the_arm_and_releases(self):
+    def first_pick_goal(self) -> ObjectManipulationGoal:
+        """The scene reset, the robot at the first object's pick pose: a pick goal from what
+        Node B detects there."""
         rospy.ServiceProxy("/sim/reset", Trigger)()
         tag_id = self.order[0]
         self.teleport(*self.pick_pose(tag_id))
@@ -217,6 +219,10 @@ class ManipulationTest(unittest.TestCase):
         self.assertTrue(target, response.message)
         goal = ObjectManipulationGoal(modality=True, objects=response.objects)
         goal.obstacles, goal.target_object = response.obstacles, target[0]
+        return goal
+
+    def test_3_preemption_stops_the_arm_and_releases(self):
+        goal = self.first_pick_goal()
         moving = []
         self.client.send_goal(goal, feedback_cb=lambda f: moving.append(f.status))
         deadline = time.monotonic() + GOAL_TIMEOUT
@@ -242,14 +248,7 @@ class ManipulationTest(unittest.TestCase):
         """The sequence a client makes when it gives up on a pick and asks for something else:
         both goals end, each with its own terminal state, every time (goal handles of one
         ActionClient, so neither result can hide the other)."""
-        rospy.ServiceProxy("/sim/reset", Trigger)()
-        tag_id = self.order[0]
-        self.teleport(*self.pick_pose(tag_id))
-        response = self.detect(is_ready=True)
-        target = [o for o in response.objects if o.object_id == tag_id]
-        self.assertTrue(target, response.message)
-        pick = ObjectManipulationGoal(modality=True, objects=response.objects)
-        pick.obstacles, pick.target_object = response.obstacles, target[0]
+        pick = self.first_pick_goal()
         client = actionlib.ActionClient("/object_manipulation", ObjectManipulationAction)
         self.assertTrue(client.wait_for_server(rospy.Duration(TIMEOUT)))
         for round_ in range(PREEMPT_ROUNDS):
