@@ -33,27 +33,32 @@ class Case:
     """One test case of a rostest's JUnit results."""
 
     name: str
-    seconds: float
     outcome: str  # passed, failed, skipped
     message: str = ""
 
 
-def junit_cases(results_dir: Path) -> list[Case]:
-    """Every test case in the JUnit files under results_dir: the test nodes' own (rosunit-*)
-    where there are any, else rostest's one case a test node (which also records a node that
-    never reported)."""
-    paths = sorted(results_dir.rglob("rosunit-*.xml")) or sorted(results_dir.rglob("*.xml"))
+def _cases(path: Path) -> list[Case]:
     cases = []
-    for path in paths:
-        for case in ET.parse(path).getroot().iter("testcase"):
-            bad = list(case.iter("failure")) + list(case.iter("error"))
-            message = "\n".join(
-                ((b.get("message") or "") + "\n" + (b.text or "")).strip() for b in bad
-            )
-            outcome = "failed" if bad else "skipped" if list(case.iter("skipped")) else "passed"
-            name = f"{path.name}::{case.get('name')}"
-            cases.append(Case(name, float(case.get("time") or 0.0), outcome, message))
+    for case in ET.parse(path).getroot().iter("testcase"):
+        bad = list(case.iter("failure")) + list(case.iter("error"))
+        message = "\n".join(((b.get("message") or "") + "\n" + (b.text or "")).strip() for b in bad)
+        outcome = "failed" if bad else "skipped" if list(case.iter("skipped")) else "passed"
+        cases.append(Case(f"{path.name}::{case.get('name')}", outcome, message))
     return cases
+
+
+def junit_cases(results_dir: Path) -> list[Case]:
+    """The test cases under results_dir: the test nodes' own (rosunit-*.xml), and of rostest's
+    one case a test node (its own file) those that failed — a node that crashed or never
+    reported — or all of them where no node wrote its own."""
+    own = [c for p in sorted(results_dir.rglob("rosunit-*.xml")) for c in _cases(p)]
+    outer = [
+        c
+        for p in sorted(results_dir.rglob("*.xml"))
+        if not p.name.startswith("rosunit-")
+        for c in _cases(p)
+    ]
+    return own + [c for c in outer if c.outcome == "failed"] if own else outer
 
 
 def summary_line(launch_file: Path, cases: list[Case], seconds: float) -> str:
@@ -124,3 +129,22 @@ def run_rostest(launch_file: Path, tmp_path: Path, request: pytest.FixtureReques
     assert not failures, "\n".join(failures) + "\n--- rostest output ---\n" + output
     assert cases, "rostest ran no test case\n" + output
     assert proc.returncode == 0, f"rostest exited {proc.returncode}\n{output}"
+
+
+def test_the_summary_counts_the_nodes_cases_and_a_node_that_never_reported(tmp_path: Path) -> None:
+    (tmp_path / "pkg").mkdir()
+    (tmp_path / "pkg" / "rosunit-check.xml").write_text(
+        '<testsuite><testcase name="test_a"/><testcase name="test_b"><failure message="boom">'
+        'trace</failure></testcase><testcase name="test_c"><skipped/></testcase></testsuite>'
+    )
+    (tmp_path / "pkg" / "x.xml").write_text(  # rostest's own: one case a test node
+        '<testsuite><testcase name="testcheck"/><testcase name="testother"><failure '
+        'message="test [other] did not generate test results"/></testcase></testsuite>'
+    )
+    cases = junit_cases(tmp_path)
+    assert [(c.name.split("::")[1], c.outcome) for c in cases] == [
+        ("test_a", "passed"), ("test_b", "failed"), ("test_c", "skipped"), ("testother", "failed")
+    ]  # fmt: skip
+    assert "boom" in cases[1].message
+    line = summary_line(Path("x.test"), cases, 12.3)
+    assert line == "x.test: 1 passed, 2 failed, 1 skipped in 12 s — failed: test_b, testother"
