@@ -191,6 +191,10 @@ class ManipulationTest(unittest.TestCase):
             centre, stand = self.delivery_pose(COLOURS[tag_id])
             self.teleport(*stand)
             self.touches()
+            carried = float(np.hypot(*(self.position(name)[:2] - self.position("tiago")[:2])))
+            self.assertLess(
+                carried, 0.45, f"{name} {carried:.2f} m from the robot after the teleport"
+            )
             goal = ObjectManipulationGoal(modality=False)
             goal.target_object.object_id = tag_id
             result, text = self.run_goal(goal)
@@ -202,7 +206,14 @@ class ManipulationTest(unittest.TestCase):
             offset = math.hypot(pose.position.x - centre[0], pose.position.y - centre[1])
             rospy.loginfo("manipulation test: %s placed %.1f mm from the centre, tilt %.1f deg",
                           name, offset * 1000, math.degrees(tilt))  # fmt: skip
-            self.assertLess(offset, PLACE_TOLERANCE, f"{name} placed {offset:.3f} m off")
+            log = self.contacts(clear=False)
+            touched = list(zip(log.robot_bodies, log.other_bodies, log.first_times, strict=True))
+            self.assertLess(
+                offset,
+                PLACE_TOLERANCE,
+                f"{name} placed {offset:.3f} m off, at {np.round(self.position(name), 3)}; "
+                f"contacts (robot body, other, first sim s) {touched}",
+            )
             self.assertLess(tilt, TILT_TOLERANCE, f"{name} tilted {math.degrees(tilt):.1f} deg")
             self.assertGreater(pose.position.z, self.room.delivery_table["height"], f"{name} fell")
             touched = [(r, o) for r, o in self.touches() if o != name]

@@ -294,13 +294,15 @@ class SimBridgeTest(unittest.TestCase):
         self.teleport("red_cube", x, y, z, settle=False, quaternion=(r.w, r.x, r.y, r.z))
         self.assertFalse(self.attach("tiago", "gripper_link", "purple_ball", "link").ok)
         self.assertTrue(self.attach("tiago", "gripper_link", "red_cube", "red_cube").ok)
-        self.unpause()
         cube_before, _, _ = self.truth("red_cube")
         robot_before, _, _ = self.truth("tiago")
+        self.unpause()
         self.drive(-0.2, 0.0, 2.5)  # backwards, west: the unfolded arm reaches east
         rospy.sleep(1.0)
+        self.pause()  # both poses at one sim instant, however slow the calls
         robot_after, _, _ = self.truth("tiago")
         cube_after, _, _ = self.truth("red_cube")
+        self.unpause()
         moved = robot_after - robot_before
         self.assertLess(moved[0], -0.35)
         self.assertLess(

@@ -93,7 +93,8 @@ class TiagoHeadController:
         """Move the head to (pan, tilt) and, with ``wait``, until the controller reports
         success. The move is timed by its distance from ``current`` (default: the next
         /joint_states); none is sent when the head is already there."""
-        current = current or self.current()
+        if current is None:  # the first state waits for the subscription to connect
+            current = self.current(1.0 if self._latest is not None else timeout)
         distance = max(abs(pan - current[0]), abs(tilt - current[1])) if current else 1.0
         if distance <= AT_TARGET:
             return
