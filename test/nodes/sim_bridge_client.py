@@ -131,10 +131,14 @@ class SimBridgeTest(unittest.TestCase):
             rate.sleep()
 
     def base_in_odom(self):
-        """odom -> base_footprint now (waiting for tf to catch up with the sim)."""
-        transform = self.tf_buffer.lookup_transform(
-            "odom", "base_footprint", rospy.Time.now(), rospy.Duration(5.0)
-        )
+        """odom -> base_footprint now: at the sim's present stamp, waited for in wall s (tf's
+        own timeout is sim time, which at a high real-time factor runs out before a loaded
+        listener has caught up)."""
+        stamp, deadline = rospy.Time.now(), time.monotonic() + TIMEOUT
+        while not self.tf_buffer.can_transform("odom", "base_footprint", stamp):
+            self.assertLess(time.monotonic(), deadline, f"no odom -> base_footprint at {stamp}")
+            time.sleep(0.01)
+        transform = self.tf_buffer.lookup_transform("odom", "base_footprint", stamp)
         t, r = transform.transform.translation, transform.transform.rotation
         return np.array([t.x, t.y]), 2 * math.atan2(r.z, r.w)
 
