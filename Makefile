@@ -5,8 +5,10 @@ ENV := source tools/env.sh &&
 # The stack's commands run in a private network namespace (only loopback): tools/private_net.sh
 NET := tools/private_net.sh
 PYTEST_ARGS ?=
-# make test runs on JOBS workers (pytest-xdist), each taking the next test as it finishes one
-JOBS ?= 2
+# make test runs on JOBS workers (pytest-xdist), each taking the next test as it finishes one.
+# One by default: on two cores, two workers (JOBS=2, ~12.5 min instead of ~16) still make a
+# physical outcome fail now and then (docs/testing.md)
+JOBS ?= 1
 PARALLEL := -n $(JOBS) --dist load --maxschedchunk 1
 
 .PHONY: help setup test test-routines unit rostest lint run bench clean
