@@ -16,6 +16,7 @@ from sim_bridge.tiago import robot_description_xml
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
 from tiago_routine.operations.arm_model import ArmModel
+from tiago_routine.operations.arm_route import Held, Motion, distance_to_path, way_back
 from tiago_routine.operations.grasps import (
     FingerGeometry,
     GraspSettings,
@@ -47,13 +48,9 @@ from tiago_routine.operations.motion_planning import (
 )
 from tiago_routine.operations.objects_manipulator import (
     Figures,
-    Held,
     ManipulationConfig,
     ManipulationError,
-    Motion,
     ObjectsManipulator,
-    distance_to_path,
-    way_back,
 )
 from tiago_routine.operations.trajectory_timing import time_parameterize
 from tiago_routine.util.circle import Circle

@@ -29,12 +29,11 @@ from tiago_routine.msg import (
     ObjectManipulationResult,
 )
 from tiago_routine.operations.arm_controller import ArmController
+from tiago_routine.operations.arm_route import Held, Motion
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.objects_manipulator import (
-    Held,
     ManipulationConfig,
-    Motion,
     ObjectsManipulator,
 )
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
