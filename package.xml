@@ -26,6 +26,7 @@
   <depend>actionlib</depend>
   <depend>actionlib_msgs</depend>
   <depend>tf2_ros</depend>
+  <exec_depend>robot_state_publisher</exec_depend>
   <depend>tf2_geometry_msgs</depend>
   <depend>std_srvs</depend>
   <depend>rosgraph_msgs</depend>

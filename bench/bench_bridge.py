@@ -1,6 +1,9 @@
 """Benchmark of the sim_bridge node on a real roscore: achieved real-time factor at
-real_time_factor 0 with and without the camera subscribed, camera frames per wall second, the
-bridge's peak memory, and the cmd_vel-to-motion latency in sim time. Prints the figures.
+real_time_factor 0 with and without the camera subscribed, camera frames per wall second, CPU
+seconds per sim second of the bridge and of robot_state_publisher, the bridge's peak memory,
+and the cmd_vel-to-motion latency in sim time. A /tf subscriber stands in for the stack's tf
+listeners (every node has one), so the frame tree's publishing costs what it costs in a run.
+Prints the figures.
 
     python bench/bench_bridge.py [--seconds 15] [--json FILE]
 """
@@ -9,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import subprocess
 import sys
 import time
@@ -16,14 +20,28 @@ import time
 from ros_launch import launched
 
 
-def bridge_pid() -> int | None:
+BRIDGE_PATTERN = "tiago_routine/.*sim_bridge|scripts/sim_bridge"
+STATE_PUBLISHER_PATTERN = "robot_state_publisher/robot_state_publisher"
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def pid_of(pattern: str) -> int | None:
     out = subprocess.run(
-        ["pgrep", "-f", "tiago_routine/.*sim_bridge|scripts/sim_bridge"],
-        capture_output=True,
-        text=True,
-        check=False,
+        ["pgrep", "-f", pattern], capture_output=True, text=True, check=False
     ).stdout.split()
     return int(out[0]) if out else None
+
+
+def cpu_seconds(pid: int | None) -> float:
+    """User + system CPU seconds of a process and its waited-for children (0 if none)."""
+    if pid is None:
+        return 0.0
+    try:
+        with open(f"/proc/{pid}/stat") as stat:
+            fields = stat.read().rsplit(")", 1)[1].split()
+    except FileNotFoundError:
+        return 0.0
+    return sum(int(value) for value in fields[11:15]) / CLOCK_TICKS
 
 
 def peak_rss_mb(pid: int) -> float:
@@ -39,6 +57,7 @@ def measure(seconds: float, camera: bool) -> dict:
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import Image, LaserScan
+    from tf2_msgs.msg import TFMessage
 
     counts = {"rgb": 0, "depth": 0, "scan": 0}
     subscribers = [
@@ -47,7 +66,8 @@ def measure(seconds: float, camera: bool) -> dict:
             LaserScan,
             lambda _: counts.__setitem__("scan", counts["scan"] + 1),
             queue_size=1,
-        )
+        ),
+        rospy.Subscriber("/tf", TFMessage, lambda _: None, queue_size=100),
     ]
     if camera:
         subscribers += [
@@ -68,15 +88,20 @@ def measure(seconds: float, camera: bool) -> dict:
         ]
     time.sleep(2.0)
     counts.update(rgb=0, depth=0, scan=0)
+    pids = {"bridge": pid_of(BRIDGE_PATTERN), "state_publisher": pid_of(STATE_PUBLISHER_PATTERN)}
+    cpu_start = {name: cpu_seconds(pid) for name, pid in pids.items()}
     sim_start, wall_start = rospy.get_time(), time.monotonic()
     time.sleep(seconds)
     sim_elapsed, wall_elapsed = rospy.get_time() - sim_start, time.monotonic() - wall_start
+    cpu = {name: cpu_seconds(pid) - cpu_start[name] for name, pid in pids.items()}
     for subscriber in subscribers:
         subscriber.unregister()
     figures = {
         "rtf": sim_elapsed / wall_elapsed,
         "camera_fps_wall": counts["rgb"] / wall_elapsed,
         "scan_hz_sim": counts["scan"] / sim_elapsed,
+        "bridge_cpu_s_per_sim_s": cpu["bridge"] / sim_elapsed,
+        "state_publisher_cpu_s_per_sim_s": cpu["state_publisher"] / sim_elapsed,
     }
     # cmd_vel to motion: stamp a command, wait for odometry that moves.
     publisher = rospy.Publisher("/mobile_base_controller/cmd_vel", Twist, queue_size=1)
@@ -110,7 +135,7 @@ def main() -> None:
         rospy.wait_for_message("/clock", Clock, timeout=60.0)
         results["laser_only"] = measure(args.seconds, camera=False)
         results["camera_depth_laser"] = measure(args.seconds, camera=True)
-        pid = bridge_pid()
+        pid = pid_of(BRIDGE_PATTERN)
         results["bridge_peak_rss_mb"] = peak_rss_mb(pid) if pid else float("nan")
     for key, value in results.items():
         if isinstance(value, dict):

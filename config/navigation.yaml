@@ -22,6 +22,10 @@ costmap:
   camera_height_band: [0.05, 1.5]  # depth points between these heights are obstacles
   camera_range: 2.5
   camera_stride: 4  # use every 4th depth pixel in each direction
+  # /move_base/global_costmap/costmap (the whole map) and /move_base/local_costmap/costmap (a
+  # square of 2 * local_window around the robot), published at this rate while subscribed
+  publish_rate: 1.0  # Hz (sim)
+  local_window: 2.5  # m
 
 global_planner:
   tolerance: 0.2  # a goal inside cost this close to free is moved to the nearest free cell: off

@@ -1,5 +1,5 @@
 <launch>
-  <!-- The whole routine: the simulator bridge, perception (tag detector, Node B), the human
+  <!-- The whole routine: the simulator bridge (and its tag detector), Node B, the human
        node, navigation (map server, localization, move_base, navigation server), Node C and
        Node A. The launch ends when Node A does (required); its exit code says whether every
        object was delivered. -->

@@ -14,10 +14,19 @@
   <arg name="enable_sim_control" default="false"
        doc="offer /sim/set_model_state and /sim/reset (tests and benchmarks)"/>
 
+  <arg name="tag_detector" default="true"
+       doc="/tag_detections from the camera (apriltag_ros' role, with the camera pipeline)"/>
+
   <arg name="respawn" default="false"
        doc="restart the bridge when it dies (fault tests); false: the launch ends with it"/>
 
   <param name="/use_sim_time" value="true"/>
+  <!-- The robot description, the ROS way: the URDF written from the MJCF's kinematic table,
+       and robot_state_publisher turning /joint_states into the links' tf (as on TIAGo). -->
+  <param name="robot_description" command="$(find tiago_routine)/scripts/tiago_urdf"/>
+  <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
+    <param name="publish_frequency" value="50.0"/>
+  </node>
   <node pkg="tiago_routine" type="sim_bridge" name="sim_bridge" output="screen"
         required="$(eval not respawn)" respawn="$(arg respawn)">
     <param name="scenario" value="$(arg scenario)"/>
@@ -31,4 +40,7 @@
     <param name="gui" value="$(arg gui)"/>
     <param name="enable_sim_control" value="$(arg enable_sim_control)"/>
   </node>
+  <!-- Renders nothing until someone subscribes to /tag_detections. -->
+  <node if="$(arg tag_detector)" pkg="tiago_routine" type="tag_detector" name="tag_detector"
+        output="screen" respawn="true"/>
 </launch>

@@ -1,12 +1,14 @@
 """SimBridge: TIAGo's ROS 1 interface on the MuJoCo simulation (the gazebo_ros stand-in).
 
-Offers what a Gazebo TIAGo offers: ``/clock`` from MuJoCo's time, ``/joint_states``, ``/tf``
-and ``/tf_static``, ``/scan``, the Xtion's RGB, depth and camera_info, the base's odometry and
-``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper, the link
-attacher, and (for tests and reports, with ``~enable_sim_control``) pause/step/reset, ground
-truth and camera outages (``/sim/set_camera``). Physics runs in the main loop and never waits
-for the camera, which renders a copy of the state in a child process (MuJoCo's calls hold the
-GIL, so a rendering thread would stall physics for every frame).
+Offers what a Gazebo TIAGo offers: ``/clock`` from MuJoCo's time, ``/joint_states`` (the
+links' tf is robot_state_publisher's, from the URDF, as on the real robot), odom ->
+base_footprint on ``/tf``, ``/scan``, the Xtion's RGB, depth and camera_info, the base's
+odometry and ``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper,
+the link attacher, and (for tests and reports, with ``~enable_sim_control``)
+pause/step/reset, ground truth and camera outages (``/sim/set_camera``). Physics runs in the
+main loop and never waits for the camera, which renders a copy of the state in a child
+process (MuJoCo's calls hold the GIL, so a rendering thread would stall physics for every
+frame).
 
 Parameters (private): scenario, seed, real_time_factor (1.0; 0 = as fast as possible), camera
 (bool), camera_sync (bool: physics waits for the camera's due frames), base_sync (bool, true:
@@ -29,7 +31,6 @@ import time
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import actionlib
-import mujoco
 import numpy as np
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -104,19 +105,6 @@ def _transform(parent: str, child: str, position, quaternion, stamp) -> Transfor
     return message
 
 
-def _relative_poses(data: mujoco.MjData, parents: np.ndarray, children: np.ndarray):
-    """Poses of bodies ``children`` in their ``parents``' frames, vectorized: positions (n, 3)
-    and (w, x, y, z) quaternions (n, 4)."""
-    rotations = data.xmat[parents].reshape(-1, 3, 3)
-    positions = np.einsum("nji,nj->ni", rotations, data.xpos[children] - data.xpos[parents])
-    p, c = data.xquat[parents], data.xquat[children]
-    pw, pv = p[:, :1], -p[:, 1:]  # conjugate of the parent's rotation
-    cw, cv = c[:, :1], c[:, 1:]
-    w = pw * cw - np.sum(pv * cv, axis=1, keepdims=True)
-    v = pw * cv + cw * pv + np.cross(pv, cv)
-    return positions, np.hstack([w, v])
-
-
 def _own_the_clock() -> None:
     """The bridge is the clock: rather than receive its own /clock (rospy subscribes when
     /use_sim_time is set, costing a deserialization per tick), it sets rospy's sim time
@@ -126,37 +114,6 @@ def _own_the_clock() -> None:
     if simtime._clock_sub is not None:
         simtime._clock_sub.unregister()
         simtime._clock_sub = None
-
-
-class FrameTree:
-    """The robot's body tree as tf frames: which transforms are static, which move."""
-
-    def __init__(self, model: mujoco.MjModel, root: str = "base_footprint") -> None:
-        root_id = model.body(root).id
-        self.static: list[tuple[int, int]] = []
-        self.moving: list[tuple[int, int]] = []
-        self.names = {}
-        for body in range(model.nbody):
-            ancestor, inside = body, False
-            while ancestor != 0:
-                if ancestor == root_id:
-                    inside = True
-                    break
-                ancestor = model.body_parentid[ancestor]
-            if not inside or body == root_id:
-                continue
-            parent = int(model.body_parentid[body])
-            self.names[body], self.names[parent] = model.body(body).name, model.body(parent).name
-            (self.moving if model.body_jntnum[body] > 0 else self.static).append((parent, body))
-
-    def transforms(self, data: mujoco.MjData, pairs, stamp) -> list[TransformStamped]:
-        parents = np.array([p for p, _ in pairs], dtype=int)
-        children = np.array([c for _, c in pairs], dtype=int)
-        positions, quaternions = _relative_poses(data, parents, children)
-        return [
-            _transform(self.names[p], self.names[c], positions[i], quaternions[i], stamp)
-            for i, (p, c) in enumerate(pairs)
-        ]
 
 
 def _image(array: np.ndarray, encoding: str, stamp) -> Image:
@@ -292,14 +249,12 @@ class SimBridge:
         self._late_command = None  # the last cmd_vel's time, when waiting after it timed out
         self.paused = False
         self.pending_steps = 0
-        self.frames = FrameTree(self.sim.model)
         rospy.set_param("/robot_description_mjcf", robot_description_xml())
 
         _own_the_clock()
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.joint_pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100)
-        self.tf_static_pub = rospy.Publisher("/tf_static", TFMessage, queue_size=1, latch=True)
         self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=5)
         self.odom_pub = rospy.Publisher("/mobile_base_controller/odom", OdometryMsg, queue_size=10)
         # Ground truth of base_footprint in the map, stamped (gazebo_ros_p3d's role): for tests
@@ -498,12 +453,6 @@ class SimBridge:
         return SetBoolResponse(True, f"camera frames {'stopped' if self.camera_stopped else 'on'}")
 
     # --- publishing ----------------------------------------------------------------------------
-    def publish_static(self) -> None:
-        stamp = _stamp(self.sim.time)
-        with self.sim.lock:
-            transforms = self.frames.transforms(self.sim.data, self.frames.static, stamp)
-        self.tf_static_pub.publish(TFMessage(transforms=transforms))
-
     def _due(self, name: str, now: float) -> bool:
         if now + 1e-9 < self.next_due[name]:
             return False
@@ -594,12 +543,9 @@ class SimBridge:
         odometry = self.sim.odometry
         half = odometry.yaw / 2.0
         quaternion = (math.cos(half), 0.0, 0.0, math.sin(half))
-        with self.sim.lock:
-            transforms = self.frames.transforms(self.sim.data, self.frames.moving, stamp)
-        transforms.append(
-            _transform("odom", "base_footprint", (odometry.x, odometry.y, 0.0), quaternion, stamp)
-        )
-        self.tf_pub.publish(TFMessage(transforms=transforms))
+        position = (odometry.x, odometry.y, 0.0)
+        base = _transform("odom", "base_footprint", position, quaternion, stamp)
+        self.tf_pub.publish(TFMessage(transforms=[base]))
         message = OdometryMsg()
         message.header.stamp = stamp
         message.header.frame_id = "odom"
@@ -665,7 +611,6 @@ class SimBridge:
 
     # --- the physics loop ------------------------------------------------------------------------
     def run(self) -> None:
-        self.publish_static()
         self.publish_due()
         wall_origin, sim_origin = time.perf_counter(), self.sim.time
         window_wall, window_sim = wall_origin, sim_origin

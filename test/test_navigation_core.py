@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid, load_map
-from tiago_routine.operations.costmap import Costmap, CostmapSettings
+from tiago_routine.operations.costmap import INSCRIBED, Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import (
     GoalInCollisionError,
     PlanningError,
@@ -65,6 +65,22 @@ def test_inflation_makes_the_wall_neighbourhood_lethal():
     r, c = costmap.grid.to_cell(2.6, 1.5)
     r2, c2 = costmap.grid.to_cell(3.5, 1.5)
     assert cost[r, c] > cost[r2, c2] >= 0.0
+
+
+def test_the_published_costmap_has_costmap_2d_values_and_a_local_window():
+    costmap = Costmap(small_grid([(1.9, 0.0, 2.1, 3.0)]))
+    grid = costmap.occupancy()
+    at = {x: grid.data[costmap.grid.to_cell(x, 1.5)] for x in (2.0, 2.3, 2.6, 3.9)}
+    assert at[2.0] == OCCUPIED  # the wall
+    assert at[2.3] == INSCRIBED  # the robot's centre may not be there
+    assert 0 < at[2.6] < INSCRIBED  # the decaying cost
+    assert at[3.9] == 0
+    local = costmap.occupancy((3.0, 1.5), 0.5)
+    assert local.data.shape == (21, 21)
+    assert local.origin == pytest.approx((2.5, 1.0))
+    assert local.data[10, 10] == grid.data[costmap.grid.to_cell(3.0, 1.5)]
+    clipped = costmap.occupancy((0.1, 0.1), 0.5)  # at the grid's corner
+    assert clipped.data.shape == (13, 13) and clipped.origin == (0.0, 0.0)
 
 
 def test_laser_marks_hits_and_clears_what_it_sees_through():

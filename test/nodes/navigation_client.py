@@ -12,11 +12,11 @@ import actionlib
 import rospy
 import rostest
 import yaml
-from actionlib_msgs.msg import GoalStatus
+from actionlib_msgs.msg import GoalID, GoalStatus
 from cases import skip_unless_selected
-from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
-from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
-from nav_msgs.msg import Odometry
+from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped, Twist
+from move_base_msgs.msg import MoveBaseAction, MoveBaseActionResult, MoveBaseGoal
+from nav_msgs.msg import OccupancyGrid, Odometry
 from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
 from std_srvs.srv import Empty
@@ -35,6 +35,8 @@ REACTION_TIME = 0.2  # s sim from a stop command to the base braking, and settli
 BRAKE_WALL_TIME = 0.5  # wall s from a cancel to move_base's stop command
 BASE = yaml.safe_load(config_file("controllers.yaml").read_text())["mobile_base_controller"]
 COLOURS = {1: "blue", 2: "green", 3: "red"}
+NAVIGATION = yaml.safe_load(config_file("navigation.yaml").read_text())
+LOCAL_WINDOW = NAVIGATION["costmap"]["local_window"]
 
 
 def route(scenario, room):
@@ -384,6 +386,105 @@ class NavigationTest(unittest.TestCase):
         self.assertEqual(make_plan(request).plan.poses, [])
         after = self.robot()
         self.assertLess(math.hypot(after[0] - before[0], after[1] - before[1]), 0.005)
+
+    def test_8_move_base_simple_goal_drives_and_move_base_cancel_stops(self):
+        """As rviz and scripts drive move_base: a PoseStamped on /move_base_simple/goal is an
+        action goal (its result on /move_base/result); an empty GoalID on /move_base/cancel
+        (``rostopic pub /move_base/cancel actionlib_msgs/GoalID -- {}``) stops the base."""
+        waypoint, beyond = self._east_of_the_table()
+        results = []
+        subscriber = rospy.Subscriber("/move_base/result", MoveBaseActionResult, results.append)
+        simple = rospy.Publisher("/move_base_simple/goal", PoseStamped, queue_size=1, latch=True)
+        cancel = rospy.Publisher("/move_base/cancel", GoalID, queue_size=1)
+        rospy.sleep(1.0)  # both subscriptions connected
+        try:
+            simple.publish(_pose_stamped(*beyond))
+            result = self._next_result(results, 0)
+            self.assertEqual(result.status.status, GoalStatus.SUCCEEDED, result.status.text)
+            x, y, yaw = self.robot()
+            self.assertLess(math.hypot(x - beyond[0], y - beyond[1]), XY_TOLERANCE)
+            self.assertLess(abs(wrap(yaw - math.radians(beyond[2]))), YAW_TOLERANCE)
+
+            simple.publish(_pose_stamped(*waypoint))
+            self._when_moving(0.2)
+            cancel.publish(GoalID())
+            result = self._next_result(results, 1)
+            self.assertEqual(result.status.status, GoalStatus.PREEMPTED, result.status.text)
+            odometry, odometry_subscriber = self._odometry()
+            rospy.sleep(1.0)
+            odometry_subscriber.unregister()
+            self.assertLess(abs(odometry[-1].twist.twist.linear.x), 0.01, "the base drove on")
+            x, y, _ = self.robot()
+            self.assertGreater(math.hypot(x - waypoint[0], y - waypoint[1]), 0.3, "not stopped")
+        finally:
+            subscriber.unregister()
+
+    def test_9_the_costmaps_are_on_their_topics(self):
+        """/move_base/global_costmap/costmap is the whole map in costmap_2d's values (the
+        map's walls 100); /move_base/local_costmap/costmap the square around the robot, whose
+        centre is free for it (below 99)."""
+        known = rospy.wait_for_message("/map", OccupancyGrid, timeout=TIMEOUT)
+        costmap = rospy.wait_for_message(
+            "/move_base/global_costmap/costmap", OccupancyGrid, timeout=TIMEOUT
+        )
+        self.assertEqual(costmap.header.frame_id, "map")
+        self.assertEqual(
+            (costmap.info.width, costmap.info.height), (known.info.width, known.info.height)
+        )
+        walls = [i for i, value in enumerate(known.data) if value == 100]
+        self.assertTrue(walls)
+        self.assertTrue(all(costmap.data[i] == 100 for i in walls), "a wall is not lethal")
+        self.assertTrue(all(0 <= value <= 100 for value in costmap.data))
+        local = rospy.wait_for_message(
+            "/move_base/local_costmap/costmap", OccupancyGrid, timeout=TIMEOUT
+        )
+        x, y, _ = self.robot()
+        info, full = local.info, costmap.info
+        cells = int(2 * LOCAL_WINDOW / info.resolution) + 1
+        col = int((x - info.origin.position.x) / info.resolution)
+        row = int((y - info.origin.position.y) / info.resolution)
+        offset_col = round((info.origin.position.x - full.origin.position.x) / info.resolution)
+        offset_row = round((info.origin.position.y - full.origin.position.y) / info.resolution)
+        # centred on the robot, but for where the map's edge clips it
+        for index, size, offset, full_size in (
+            (col, info.width, offset_col, full.width),
+            (row, info.height, offset_row, full.height),
+        ):
+            self.assertLessEqual(size, cells)
+            self.assertTrue(0 <= index < size, "the robot is outside its local costmap")
+            clipped = offset == 0 or offset + size == full_size
+            self.assertTrue(clipped or abs(index - size // 2) <= 2, "not centred on the robot")
+        self.assertLess(local.data[row * info.width + col], 99, "the robot's own cell is lethal")
+
+    def _next_result(self, results, index):
+        deadline = time.monotonic() + GOAL_TIMEOUT
+        while len(results) <= index:
+            self.assertLess(time.monotonic(), deadline, "no result on /move_base/result")
+            time.sleep(0.05)
+        return results[index]
+
+    def _when_moving(self, speed):
+        odometry, subscriber = self._odometry()
+        deadline = time.monotonic() + TIMEOUT
+        try:
+            while not (odometry and abs(odometry[-1].twist.twist.linear.x) > speed):
+                self.assertLess(time.monotonic(), deadline, "the base never drove")
+                time.sleep(0.005)
+        finally:
+            subscriber.unregister()
+
+
+def _pose_stamped(x, y, yaw_deg):
+    pose = PoseStamped()
+    pose.header.frame_id = "map"
+    pose.pose.position.x, pose.pose.position.y = x, y
+    pose.pose.orientation.z = math.sin(math.radians(yaw_deg) / 2)
+    pose.pose.orientation.w = math.cos(math.radians(yaw_deg) / 2)
+    return pose
+
+
+def wrap(angle):
+    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def _is_zero(twist) -> bool:

@@ -8,10 +8,13 @@ robot where it needs it, so their order does not matter.
 import math
 import time
 import unittest
+import xml.etree.ElementTree as ElementTree
 
 import actionlib
 import cv2
+import mujoco
 import numpy as np
+import rosgraph
 import rospy
 import rostest
 import tf2_ros
@@ -398,6 +401,48 @@ class SimBridgeTest(unittest.TestCase):
         truth, _, _ = self.truth("tiago")
         self.assertLess(abs(truth[0] - 3.0) + abs(truth[1] - 0.1), 0.01)
         self.assertLess(np.linalg.norm((after - before) - (1.0, 0.1)), 0.02)
+
+    def test_robot_state_publisher_gives_every_link_where_mujoco_has_it(self):
+        """The links' tf comes from robot_state_publisher (URDF on /robot_description, joint
+        positions from /joint_states); at one paused instant it matches the MJCF's forward
+        kinematics at the same joint positions, frame by frame, within 1 mm."""
+        publishers = dict(rosgraph.Master(rospy.get_name()).getSystemState()[0])
+        self.assertEqual(publishers.get("/tf_static"), ["/robot_state_publisher"])
+        self.assertIn("/robot_state_publisher", publishers.get("/tf", []))
+        urdf = ElementTree.fromstring(rospy.get_param("/robot_description"))
+        links = [link.get("name") for link in urdf.findall("link")]
+        model = mujoco.MjModel.from_xml_string(rospy.get_param("/robot_description_mjcf"))
+        self.move("torso", ["torso_lift_joint"], [0.25])
+        self.move("arm", ARM, UNFOLD)
+        self.move("head", ["head_1_joint", "head_2_joint"], [0.4, -0.5])
+        latest = []
+        subscriber = rospy.Subscriber("/joint_states", JointState, latest.append, queue_size=1)
+        rospy.sleep(0.3)
+        self.pause()
+        try:
+            time.sleep(0.5)  # wall: the last joint state and its tf arrive
+            state = latest[-1]
+            data = mujoco.MjData(model)
+            for name, position in zip(state.name, state.position, strict=True):
+                data.qpos[model.jnt_qposadr[model.joint(name).id]] = position
+            mujoco.mj_kinematics(model, data)
+            root = model.body("base_footprint").id
+            root_rotation = data.xmat[root].reshape(3, 3)
+            for link in links:
+                deadline = time.monotonic() + TIMEOUT
+                while not self.tf_buffer.can_transform("base_footprint", link, state.header.stamp):
+                    self.assertLess(time.monotonic(), deadline, f"no tf of {link}")
+                    time.sleep(0.01)
+                t = self.tf_buffer.lookup_transform(
+                    "base_footprint", link, state.header.stamp
+                ).transform.translation
+                body = model.body(link).id
+                expected = root_rotation.T @ (data.xpos[body] - data.xpos[root])
+                error = np.linalg.norm(np.array([t.x, t.y, t.z]) - expected)
+                self.assertLess(error, 1e-3, f"{link}: {error * 1000:.2f} mm from MuJoCo's")
+        finally:
+            subscriber.unregister()
+            self.unpause()
 
 
 if __name__ == "__main__":

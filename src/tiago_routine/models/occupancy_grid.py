@@ -1,5 +1,6 @@
 """The map: an occupancy grid rasterized from the room's walls (config/room.yaml), as the
-original's static map held walls only. Pure numpy; the map server publishes it."""
+original's static map held walls only. Pure numpy; ``grid_message`` and ``grid_from_message``
+convert to and from nav_msgs/OccupancyGrid (the map server's and the costmap's topics)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import yaml
+from nav_msgs.msg import OccupancyGrid as OccupancyGridMsg
 
 from tiago_routine.util.paths import config_file
 
@@ -98,3 +100,18 @@ def grid_from_message(message) -> OccupancyGrid:
     data = np.where(data < 0, OCCUPIED, data).astype(np.int8)
     origin = message.info.origin.position
     return OccupancyGrid(data, message.info.resolution, (origin.x, origin.y))
+
+
+def grid_message(grid: OccupancyGrid, stamp, frame_id: str = "map") -> OccupancyGridMsg:
+    """nav_msgs/OccupancyGrid of ``grid``, stamped ``stamp`` (a rospy.Time)."""
+    message = OccupancyGridMsg()
+    message.header.frame_id = frame_id
+    message.header.stamp = stamp
+    info = message.info
+    info.map_load_time = stamp
+    info.resolution = grid.resolution
+    info.width, info.height = grid.width, grid.height
+    info.origin.position.x, info.origin.position.y = float(grid.origin[0]), float(grid.origin[1])
+    info.origin.orientation.w = 1.0
+    message.data = grid.data.ravel().tolist()
+    return message

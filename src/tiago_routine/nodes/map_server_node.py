@@ -7,22 +7,8 @@ from __future__ import annotations
 import rospy
 from nav_msgs.msg import MapMetaData, OccupancyGrid
 
-from tiago_routine.models.occupancy_grid import load_map
+from tiago_routine.models.occupancy_grid import grid_message, load_map
 from tiago_routine.util.navigation_config import load_navigation_config
-
-
-def grid_message(grid, stamp) -> OccupancyGrid:
-    message = OccupancyGrid()
-    message.header.frame_id = "map"
-    message.header.stamp = stamp
-    info = message.info
-    info.map_load_time = stamp
-    info.resolution = grid.resolution
-    info.width, info.height = grid.width, grid.height
-    info.origin.position.x, info.origin.position.y = float(grid.origin[0]), float(grid.origin[1])
-    info.origin.orientation.w = 1.0
-    message.data = grid.data.ravel().tolist()
-    return message
 
 
 def main() -> None:

@@ -16,8 +16,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from tiago_routine.models.occupancy_grid import OccupancyGrid
+from tiago_routine.models.occupancy_grid import OCCUPIED, OccupancyGrid
 
+# costmap_2d's published cell values: the obstacle itself, cells where the robot's centre may not
+# be (inscribed), and the top of the decaying cost below it.
+INSCRIBED = 99
+MAX_INFLATED = 98
 LOCAL_WINDOW = 2.0  # m, half the side of the local controller's fresh clearance window
 MAPPED_MARGIN = 2  # cells: sensor marks this near a wall of the map are that wall
 
@@ -203,6 +207,20 @@ class Costmap:
         n = int(half_size / grid.resolution)
         r0, c0 = max(0, row - n), max(0, col - n)
         return r0, min(grid.height, row + n + 1), c0, min(grid.width, col + n + 1)
+
+    def occupancy(self, around: tuple[float, float] | None = None, half_size: float = 0.0):
+        """The costmap as costmap_2d publishes it (nav_msgs/OccupancyGrid values): 100 on an
+        obstacle, 99 where the robot's centre may not be, 1-98 the decaying cost, 0 free; the
+        whole map, or the window of ``half_size`` around the point ``around``."""
+        values = np.rint(self.cost() * MAX_INFLATED).astype(np.int8)
+        values[self.lethal] = INSCRIBED
+        values[self.obstacles] = OCCUPIED
+        if around is None:
+            return OccupancyGrid(values, self.grid.resolution, self.grid.origin)
+        r0, r1, c0, c1 = self._window(around[0], around[1], half_size)
+        resolution = self.grid.resolution
+        origin = (self.grid.origin[0] + c0 * resolution, self.grid.origin[1] + r0 * resolution)
+        return OccupancyGrid(values[r0:r1, c0:c1].copy(), resolution, origin)
 
     def footprint_free(self, x, y) -> np.ndarray:
         """True where a robot centred at (x, y) overlaps no obstacle cell."""
