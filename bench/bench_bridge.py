@@ -19,7 +19,6 @@ import time
 
 from ros_launch import launched
 
-
 BRIDGE_PATTERN = "tiago_routine/.*sim_bridge|scripts/sim_bridge"
 STATE_PUBLISHER_PATTERN = "robot_state_publisher/robot_state_publisher"
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
