@@ -4,7 +4,7 @@ tag -> object-centre geometry on rendered views:
 view), centre position error (mean, max), yaw error, and detector time per 640x480 frame.
 No ROS: the camera pose is the simulator's, as tf would give it.
 
-    python bench/bench_perception.py [--seeds 10] [--json FILE]
+    python bench/bench_perception.py [--seeds 10] [--backend apriltag3|opencv] [--json FILE]
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from sim_bridge.sensors import CameraRenderer
 from sim_bridge.snapshot import place_robot
 from sim_bridge.world import build_world
 from tiago_routine.operations.object_poses import TagObservation, object_from_tag
-from tiago_routine.operations.tag_detection import TagDetector
+from tiago_routine.operations.tag_detection import BACKENDS, DEFAULT_BACKEND, TagDetector
 
 SIDES = ((-0.27, 0.98, -90), (0.27, 0.98, -90), (0.0, -0.98, 90), (0.98, 0.0, 180), (-0.98, 0.0, 0))
 
@@ -34,6 +34,7 @@ SIDES = ((-0.27, 0.98, -90), (0.27, 0.98, -90), (0.0, -0.98, 90), (0.98, 0.0, 18
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", type=int, default=10)
+    parser.add_argument("--backend", choices=BACKENDS, default=DEFAULT_BACKEND)
     parser.add_argument("--json")
     args = parser.parse_args()
     seen, decoded, errors, yaw_errors, times, views = {}, {}, [], [], [], 0
@@ -41,7 +42,9 @@ def main() -> None:
         world = build_world(load_scenario(seed=seed))
         data = world.make_data()
         camera = CameraRenderer(world.model)
-        detector = TagDetector({s.id: s.tag_size for s in world.catalog.specs})
+        detector = TagDetector(
+            {s.id: s.tag_size for s in world.catalog.specs}, backend=args.backend
+        )
         table_x, table_y = world.scenario.pick_table
         for dx, dy, yaw in SIDES:
             place_robot(world, data, table_x + dx, table_y + dy, math.radians(yaw), (0.0, -0.65))
@@ -84,6 +87,7 @@ def main() -> None:
                     decoded[detection.tag_id] = decoded.get(detection.tag_id, 0) + 1
         camera.close()
     figures = {
+        "backend": args.backend,
         "views": views,
         "detection_rate_per_id": {
             i: round(decoded.get(i, 0) / n, 3) for i, n in sorted(seen.items())

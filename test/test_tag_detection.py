@@ -16,14 +16,14 @@ from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer
 from sim_bridge.snapshot import place_robot
 from sim_bridge.world import build_world
-from tiago_routine.operations.tag_detection import TagDetector, square_object_points
+from tiago_routine.operations.tag_detection import BACKENDS, TagDetector, square_object_points
 
 # Views of the pick-up table from its four sides, head tilted as the original (-0.65).
 SIDES = ((-0.27, 0.98, -90), (0.27, 0.98, -90), (0.0, -0.98, 90), (0.98, 0.0, 180), (-0.98, 0.0, 0))
 
 
 def views(seeds):
-    """(grey image, K, true tag poses in the optical frame, ids truly present) per view."""
+    """(grey image, K, true tag poses in the optical frame, depth image) per view."""
     for seed in seeds:
         world = build_world(load_scenario(seed=seed))
         data = world.make_data()
@@ -41,7 +41,7 @@ def views(seeds):
                     rotation.T @ tag.xmat.reshape(3, 3),
                 )
             gray = cv2.cvtColor(camera.rgb(data), cv2.COLOR_RGB2GRAY)
-            yield gray, camera.intrinsics(), truth
+            yield gray, camera.intrinsics(), truth, camera.depth(data)
         camera.close()
 
 
@@ -50,19 +50,21 @@ def rendered():
     return list(views([None, 1, 2]))
 
 
-@pytest.fixture(scope="module")
-def detector():
+@pytest.fixture(scope="module", params=BACKENDS)
+def detector(request):
     from tiago_routine.models.object_catalog import load_catalog
 
-    return TagDetector({s.id: s.tag_size for s in load_catalog().specs})
+    return TagDetector({s.id: s.tag_size for s in load_catalog().specs}, backend=request.param)
 
 
 def test_poses_match_ground_truth(rendered, detector):
+    """As the node runs it: PnP on the decoded corners, the range from the depth image."""
     errors, angles, seen = [], [], set()
-    for gray, camera_matrix, truth in rendered:
+    for gray, camera_matrix, truth, depth in rendered:
         detections, unknown = detector.detect(gray, camera_matrix)
         assert not unknown
         for detection in detections:
+            detection = TagDetector.refine_with_depth(detection, depth)
             position, rotation = truth[detection.tag_id]
             errors.append(np.linalg.norm(detection.position - position))
             angles.append(
@@ -71,14 +73,14 @@ def test_poses_match_ground_truth(rendered, detector):
             seen.add(detection.tag_id)
     assert seen == set(range(1, 8)), f"ids never decoded: {set(range(1, 8)) - seen}"
     assert len(errors) >= 25
-    assert np.mean(errors) < 0.004, f"mean position error {np.mean(errors) * 1000:.1f} mm"
-    assert np.max(errors) < 0.010, f"max position error {np.max(errors) * 1000:.1f} mm"
+    assert np.mean(errors) < 0.0025, f"mean position error {np.mean(errors) * 1000:.1f} mm"
+    assert np.max(errors) < 0.006, f"max position error {np.max(errors) * 1000:.1f} mm"
     assert np.median(angles) < 3.0, f"median rotation error {np.median(angles):.1f} deg"
 
 
 def test_the_triangle_tag_comes_out_tilted(rendered, detector):
     tilts = []
-    for gray, camera_matrix, truth in rendered:
+    for gray, camera_matrix, truth, _ in rendered:
         for detection in detector.detect(gray, camera_matrix)[0]:
             if detection.tag_id == 2:
                 _, rotation = truth[2]
@@ -93,7 +95,7 @@ def test_the_triangle_tag_comes_out_tilted(rendered, detector):
 def test_unknown_ids_are_reported_not_posed(rendered):
     detector = TagDetector({4: 0.052})  # only obstacle 4 has a size
     found_unknown = False
-    for gray, camera_matrix, _ in rendered:
+    for gray, camera_matrix, _, _ in rendered:
         detections, unknown = detector.detect(gray, camera_matrix)
         assert all(d.tag_id == 4 for d in detections)
         found_unknown |= bool(unknown)

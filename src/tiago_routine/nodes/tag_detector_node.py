@@ -9,7 +9,8 @@ With ``~use_depth`` (default true) each tag's range is corrected with the regist
 image of the same stamp (TagDetector.refine_with_depth); without a depth frame within
 ``DEPTH_WAIT_S`` the PnP range stands.
 Parameters: ``~image_topic``, ``~camera_info_topic``, ``~depth_topic``, ``~use_depth``,
-``~upscale``.
+``~backend`` (apriltag3: the AprilTag 3 library, as apriltag_ros; opencv: OpenCV's ArUco),
+``~upscale`` (empty: the backend's default).
 """
 
 from __future__ import annotations
@@ -25,7 +26,7 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import AprilTagDetection, AprilTagDetectionArray
-from tiago_routine.operations.tag_detection import DEFAULT_UPSCALE, TagDetection, TagDetector
+from tiago_routine.operations.tag_detection import DEFAULT_BACKEND, TagDetection, TagDetector
 
 IMAGE_BUFFER_BYTES = 2**24  # large enough that queue_size=1 really keeps only the latest
 DEPTH_WAIT_S = 0.3  # wall seconds to wait for the depth frame of an image's stamp
@@ -65,9 +66,11 @@ class TagDetectorNode(rospy.SubscribeListener):
     def __init__(self) -> None:
         super().__init__()
         catalog = load_catalog()
+        upscale = rospy.get_param("~upscale", "")
         self.detector = TagDetector(
             {s.id: s.tag_size for s in catalog.specs},
-            upscale=float(rospy.get_param("~upscale", DEFAULT_UPSCALE)),
+            upscale=float(upscale) if upscale != "" else None,
+            backend=str(rospy.get_param("~backend", DEFAULT_BACKEND)),
         )
         self.image_topic = rospy.get_param("~image_topic", "/xtion/rgb/image_raw")
         info_topic = rospy.get_param("~camera_info_topic", "/xtion/rgb/camera_info")
@@ -180,6 +183,13 @@ class TagDetectorNode(rospy.SubscribeListener):
 
 def main() -> None:
     rospy.init_node("tag_detector")
-    TagDetectorNode()
-    rospy.loginfo("tag_detector: ready (tag36h11, sizes from config/objects.yaml)")
+    try:
+        node = TagDetectorNode()
+    except ValueError as error:  # a bad ~backend or ~upscale
+        rospy.logfatal("tag_detector: %s", error)
+        raise SystemExit(1) from error
+    rospy.loginfo(
+        "tag_detector: ready (tag36h11 with %s, sizes from config/objects.yaml)",
+        node.detector.backend,
+    )
     rospy.spin()

@@ -1,24 +1,37 @@
 """TagDetector: AprilTag 36h11 detection and pose on camera pixels (apriltag_ros' role), no ROS.
 
-OpenCV's ArUco module decodes the tags (``DICT_APRILTAG_36h11``) and refines the corners to
-sub-pixel accuracy with the AprilTag method (edge fits: on MuJoCo's renderings it is 3-5x more
-accurate than ``CORNER_REFINE_SUBPIX``, whose corners sit inside the blurred border and make
-tags look 1-2 % farther). Each tag's pose comes from a square-marker PnP
-(``SOLVEPNP_IPPE_SQUARE``, the better of its two solutions) with the tag's size from the
-object catalogue. Poses are those of
-apriltag_ros: in the camera's optical frame, the tag frame with x to the tag's right, y up as
-printed and z out of its face. Small tags (2.6 cm at 0.8 m is ~18 px) decode far more reliably
-on an upscaled image, so the image is upscaled before detection and the corners scaled back.
+The tags are decoded by the AprilTag 3 library that apriltag_ros wraps, through its own Python
+bindings (``apriltag-python``; full resolution, edge refinement on). Each tag's pose comes from a
+square-marker PnP (``SOLVEPNP_IPPE_SQUARE``, the better of its two solutions) with the tag's
+size from the object catalogue, and its range is corrected with the depth image
+(``refine_with_depth``). Poses are those of apriltag_ros: in the camera's optical frame, the
+tag frame with x to the tag's right, y up as printed and z out of its face.
+
+``backend="opencv"`` decodes with OpenCV's ArUco module instead (``DICT_APRILTAG_36h11``,
+``CORNER_REFINE_APRILTAG`` on a 2x upscale of the image): it decodes the same tags on this
+camera at about 6x the cost (docs/perception.md), and is kept to measure the two side by side.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import apriltag
 import cv2
 import numpy as np
 
-DEFAULT_UPSCALE = 2.0
+BACKENDS = ("apriltag3", "opencv")
+DEFAULT_BACKEND = "apriltag3"
+# Upscaling before decoding: small tags (2.6 cm at 0.8 m, ~18 px) decode far more reliably so
+# with OpenCV's decoder; AprilTag 3 decodes them as well without it.
+DEFAULT_UPSCALE = {"apriltag3": 1.0, "opencv": 2.0}
+# AprilTag 3 puts (0, 0) at the top-left corner of the first pixel; OpenCV and camera_info's K
+# at that pixel's centre.
+APRILTAG_PIXEL_OFFSET = 0.5
+# AprilTag's corners (labelled "lb-rb-rt-lt") run counter-clockwise in the image from the
+# printed top-right one; this orders them TL, TR, BR, BL as printed, as OpenCV's (checked on
+# both libraries' detections of the same tags, and by the poses' ground-truth tests).
+PRINTED_ORDER = [1, 0, 3, 2]
 # Tags with a corner this close to the image's edge are dropped: cut by the border, their
 # corners (and so their poses) are unreliable.
 BORDER_MARGIN_PX = 4.0
@@ -50,18 +63,53 @@ class TagDetector:
 
     Args:
         sizes: tag id -> edge of the black square (m); other ids are reported as unknown.
-        upscale: detection runs on the image scaled by this factor (1 = as is).
+        upscale: detection runs on the image scaled by this factor (1 = as is; None: the
+            backend's default).
+        backend: "apriltag3" (the AprilTag 3 library) or "opencv" (OpenCV's ArUco module).
     """
 
-    def __init__(self, sizes: dict[int, float], upscale: float = DEFAULT_UPSCALE) -> None:
+    def __init__(
+        self,
+        sizes: dict[int, float],
+        upscale: float | None = None,
+        backend: str = DEFAULT_BACKEND,
+    ) -> None:
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown tag detector backend {backend!r}; known: {BACKENDS}")
+        upscale = DEFAULT_UPSCALE[backend] if upscale is None else upscale
         if upscale < 1.0:
             raise ValueError(f"upscale must be >= 1, got {upscale}")
         self.sizes = dict(sizes)
         self.upscale = upscale
-        parameters = cv2.aruco.DetectorParameters()
-        parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_APRILTAG
-        dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
-        self._detector = cv2.aruco.ArucoDetector(dictionary, parameters)
+        self.backend = backend
+        if backend == "apriltag3":
+            self._decode = self._apriltag3(apriltag.apriltag("tag36h11", threads=1, decimate=1.0))
+        else:
+            parameters = cv2.aruco.DetectorParameters()
+            parameters.cornerRefinementMethod = cv2.aruco.CORNER_REFINE_APRILTAG
+            dictionary = cv2.aruco.getPredefinedDictionary(cv2.aruco.DICT_APRILTAG_36h11)
+            self._decode = self._opencv(cv2.aruco.ArucoDetector(dictionary, parameters))
+
+    @staticmethod
+    def _apriltag3(detector: apriltag.apriltag):
+        def decode(image: np.ndarray) -> list[tuple[int, np.ndarray]]:
+            return [
+                (int(tag["id"]), corners[PRINTED_ORDER] - APRILTAG_PIXEL_OFFSET)
+                for tag in detector.detect(np.ascontiguousarray(image))
+                for corners in (np.asarray(tag["lb-rb-rt-lt"], float),)
+            ]
+
+        return decode
+
+    @staticmethod
+    def _opencv(detector: cv2.aruco.ArucoDetector):
+        def decode(image: np.ndarray) -> list[tuple[int, np.ndarray]]:
+            corners, ids, _ = detector.detectMarkers(image)
+            if ids is None:
+                return []
+            return [(int(i), c.reshape(4, 2)) for i, c in zip(ids.ravel(), corners, strict=True)]
+
+        return decode
 
     def find_corners(self, gray: np.ndarray) -> list[tuple[int, np.ndarray]]:
         """(id, 4x2 corners in the original image's pixels) of every decoded tag."""
@@ -72,15 +120,9 @@ class TagDetector:
             image = cv2.resize(
                 gray, None, fx=self.upscale, fy=self.upscale, interpolation=cv2.INTER_LINEAR
             )
-        corners, ids, _ = self._detector.detectMarkers(image)
-        if ids is None:
-            return []
         # Pixel centres: x_original = (x_scaled + 0.5) / scale - 0.5.
         scale = self.upscale
-        return [
-            (int(i), (c.reshape(4, 2) + 0.5) / scale - 0.5)
-            for i, c in zip(ids.ravel(), corners, strict=True)
-        ]
+        return [(i, (c + 0.5) / scale - 0.5) for i, c in self._decode(image)]
 
     def detect(
         self, gray: np.ndarray, camera_matrix: np.ndarray, distortion: np.ndarray | None = None
