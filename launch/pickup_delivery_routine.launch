@@ -42,8 +42,5 @@
     <param name="report" value="$(arg report)"/>
   </node>
   <node pkg="tiago_routine" type="routine_status" name="routine_status" output="screen"/>
-  <node if="$(arg record)" pkg="rosbag" type="record" name="record"
-        args="-o routine /node_a/status /tf /tf_static /scan /mobile_base_controller/odom
-              /joint_states /move_base/result /navigation/feedback /object_manipulation/feedback
-              /sim/base_pose_ground_truth"/>
+  <include if="$(arg record)" file="$(find tiago_routine)/launch/record.launch"/>
 </launch>

@@ -5,7 +5,10 @@ Runs against ``sim.launch`` with enable_sim_control true and noise off. Each tes
 robot where it needs it, so their order does not matter.
 """
 
+import glob
 import math
+import os
+import subprocess
 import time
 import unittest
 import xml.etree.ElementTree as ElementTree
@@ -14,6 +17,7 @@ import actionlib
 import cv2
 import mujoco
 import numpy as np
+import rosbag
 import rosgraph
 import rospy
 import rostest
@@ -443,6 +447,38 @@ class SimBridgeTest(unittest.TestCase):
         finally:
             subscriber.unregister()
             self.unpause()
+
+    def test_a_drive_recorded_by_record_launch_reads_back_from_the_bag(self):
+        """record.launch (the routine's record:=true) records the stack's topics: stopped, its
+        bag lists them (`rosbag info`) and holds the drive's odometry (rosbag's Python API)."""
+        self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
+        start, _ = self.base_in_odom()
+        self.drive(0.3, 0.0, 1.5)
+        end, _ = self.base_in_odom()
+        self.assertGreater(end[0] - start[0], 0.2, "the base did not drive")
+        rospy.sleep(0.5)  # the last odometry reaches the recorder
+        subprocess.run(["rosnode", "kill", "/record"], check=True, capture_output=True)
+        prefix = rospy.get_param("~bag_prefix")
+        deadline = time.monotonic() + TIMEOUT
+        while not (bags := glob.glob(f"{prefix}_*.bag")):
+            self.assertLess(time.monotonic(), deadline, f"no closed bag {prefix}_*.bag")
+            time.sleep(0.1)
+        try:
+            with rosbag.Bag(bags[0]) as bag:
+                topics = bag.get_type_and_topic_info().topics
+                for topic in ("/clock", "/tf", "/tf_static", "/scan", "/joint_states"):
+                    self.assertGreater(
+                        topics[topic].message_count if topic in topics else 0, 0, topic
+                    )
+                xs = [
+                    message.pose.pose.position.x
+                    for _, message, _ in bag.read_messages(["/mobile_base_controller/odom"])
+                ]
+        finally:
+            for path in glob.glob(f"{prefix}_*"):
+                os.remove(path)
+        self.assertTrue(any(abs(x - start[0]) < 0.01 for x in xs), "the drive's start is missing")
+        self.assertTrue(any(abs(x - end[0]) < 0.02 for x in xs), "the drive's end is missing")
 
 
 if __name__ == "__main__":
