@@ -76,6 +76,10 @@ CMD_VEL = "/mobile_base_controller/cmd_vel"
 REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
+# A depth frame counts only if the camera turned less than HEAD_STEADY_ANGLE (rad) on the
+# robot in the HEAD_STEADY_WINDOW (s sim) before it (see MoveBase._camera_turning)
+HEAD_STEADY_WINDOW = 0.1
+HEAD_STEADY_ANGLE = 0.005
 # tolerances an arrival checked after the settling may be off (the pose's lag under load moved
 # it 1-2 deg past the 1 deg tolerance: a turn back and another settling, 0.5-1 s a goal)
 ARRIVAL_SLACK = 1.5  # the truth stays within the navigation tests' 5 cm and 3 deg
@@ -224,8 +228,25 @@ class MoveBase:
         with self.lock:
             self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
 
+    def _camera_turning(self, frame: str, stamp: rospy.Time) -> bool:
+        """Whether the camera turned on the robot in the HEAD_STEADY_WINDOW before ``stamp``.
+        The head's tf comes from robot_state_publisher, which keeps only the latest joint
+        state: on a loaded machine it skips some, and a pose between two far-apart ones is
+        interpolated; while the head turns that puts the floor above the obstacle band."""
+        try:
+            before, now = (
+                lookup(self.tf_buffer, BASE_FRAME, frame, at, TF_TIMEOUT).transform.rotation
+                for at in (stamp - rospy.Duration(HEAD_STEADY_WINDOW), stamp)
+            )
+        except TF_ERRORS:
+            return True
+        dot = abs(before.x * now.x + before.y * now.y + before.z * now.z + before.w * now.w)
+        return 2.0 * math.acos(min(1.0, dot)) > HEAD_STEADY_ANGLE
+
     def on_depth(self, depth: Image) -> None:
         if self.costmap is None or self.camera_matrix is None or depth.encoding != "32FC1":
+            return
+        if self._camera_turning(depth.header.frame_id, depth.header.stamp):
             return
         try:
             transform = lookup(
