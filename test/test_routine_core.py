@@ -36,7 +36,8 @@ from tiago_routine.operations.delivery_tables_detector import (
     table_candidates,
     tell_colours,
 )
-from tiago_routine.operations.pickup_delivery_routine import RoutineConfig, build_tree
+from tiago_routine.operations.pickup_delivery_routine import build_tree
+from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.tree import Tree, depth_first

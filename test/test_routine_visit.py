@@ -25,12 +25,9 @@ from tiago_routine.operations.approach_poses import (
     pick_sides,
     table_distance,
 )
-from tiago_routine.operations.pickup_delivery_routine import (
-    Detections,
-    PickupDeliveryRoutine,
-    RoutineConfig,
-    StepError,
-)
+from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRoutine
+from tiago_routine.operations.routine_services import Detections, StepError
+from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
 

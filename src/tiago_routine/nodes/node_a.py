@@ -49,12 +49,9 @@ from tiago_routine.operations.depth_camera import DepthCamera
 from tiago_routine.operations.global_planner import route_costs
 from tiago_routine.operations.human_order import ask_valid_order
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
-from tiago_routine.operations.pickup_delivery_routine import (
-    Detections,
-    PickupDeliveryRoutine,
-    RoutineConfig,
-    StepError,
-)
+from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRoutine
+from tiago_routine.operations.routine_services import Detections, StepError
+from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies

@@ -18,10 +18,7 @@ import math
 import time
 from collections.abc import Callable
 from contextlib import contextmanager
-from dataclasses import asdict, dataclass, field
-from typing import Any, Protocol
 
-from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.models.navigation_models import (
     Heading,
     NavigationStep,
@@ -29,11 +26,11 @@ from tiago_routine.models.navigation_models import (
     heading_towards,
 )
 from tiago_routine.models.object_catalog import ObjectCatalog
+from tiago_routine.models.routine_report import ObjectReport, RoutineReport
 from tiago_routine.operations.approach_poses import (
     PICK_SHIFT,
     SIDES,
     Approach,
-    PickTable,
     corner_pose,
     delivery_approaches,
     nearest_side,
@@ -43,6 +40,14 @@ from tiago_routine.operations.approach_poses import (
     side_route,
     table_distance,
 )
+from tiago_routine.operations.routine_services import (
+    CrossingError,
+    Detections,
+    Passed,
+    RoutineServices,
+    StepError,
+)
+from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.tree import Tree
 
@@ -74,147 +79,6 @@ def near_pose(a: tuple[float, float, float], b: tuple[float, float, float], reac
         math.hypot(a[0] - b[0], a[1] - b[1]) <= reach
         and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
     )
-
-
-class StepError(TiagoRoutineError):
-    """A navigation, detection, pick or place step failed; the message says why."""
-
-
-class CrossingError(StepError):
-    """A crossing pose round the pick-up table could not be reached."""
-
-
-@dataclass
-class Detections:
-    """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id;
-    ``frame_in_map`` is the planar map pose of the frame ``raw`` is in (for the proxy)."""
-
-    raw: Any
-    positions: dict[int, tuple[float, float]]
-    message: str = ""
-    frame_in_map: tuple[float, float, float] | None = None
-
-
-Passed = Callable[[float, float, float], bool]  # of the robot's x, y, yaw
-
-
-class RoutineServices(Protocol):
-    # passed: (x, y) is a waypoint, passed once passed(robot's x, y, yaw) holds: return then,
-    # the robot driving on (the next call is a navigate; the others first wait until the
-    # robot has stopped there)
-    def navigate(
-        self, x: float, y: float, yaw: float, label: str, passed: Passed | None = None
-    ) -> None: ...
-    def scan_circles(self) -> list[Circle]: ...
-    def where(self) -> tuple[float, float, float] | None: ...  # the robot's map pose, if known
-    # the navigation's plan from where the robot is to (x, y): points, None when it has none
-    def plan_to(self, x: float, y: float) -> list[tuple[float, float]] | None: ...
-    def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections: ...
-    # remembered: tags seen from earlier views, not in this one; they join the planning scene
-    def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None: ...
-    def place(self, target: int) -> None: ...
-    def detect_tables(self, circles: list[Circle]) -> dict[str, Circle]: ...
-    # the bodies the depth camera sees on the pick-up table's top with none of these tags
-    # (map x, y) on them; raises StepError
-    def unexplained(self, tags: list[tuple[float, float]]) -> list[tuple[float, float, float]]: ...
-    def wall_clearance(self, x: float, y: float) -> float: ...
-    def route_costs(
-        self,
-        origin: tuple[float, float] | None,
-        points: list[tuple[float, float]],
-        obstacles: list[tuple[float, float, float]],
-    ) -> list[float]: ...
-    def status(self, text: str) -> None: ...
-    def sim_time(self) -> float: ...
-
-
-@dataclass(frozen=True)
-class RoutineConfig:
-    corridor_exit: tuple[float, float, float]  # x, y, yaw (rad)
-    table: PickTable
-    first_side: str
-    observation: list[tuple[float, float, float]]
-    observation_alternatives: list[tuple[float, float]]  # positions: the yaw is kept
-    delivery_stand_off: float
-    delivery_attempts: int
-    default_tables: dict[str, tuple[float, float]]
-    table_radius: float
-    cone_radius: float
-    pick_attempts: int
-    pick_view_radius: float  # m round the target: the tags a pick-up pose's look must find
-    pass_radius: float  # m: a waypoint counts as passed this near (the way on clear)
-
-    @classmethod
-    def from_config(cls, config: dict, room: dict) -> RoutineConfig:
-        def pose(values) -> tuple[float, float, float]:
-            return float(values[0]), float(values[1]), math.radians(float(values[2]))
-
-        table = config["pick_table"]
-        return cls(
-            corridor_exit=pose(config["crossing"]["corridor_exit"]),
-            table=PickTable(
-                float(table["centre"][0]),
-                float(table["centre"][1]),
-                float(room["pick_table"]["top_size"][0]) / 2,
-                float(table["stand_off"]),
-                float(table["stand_off_min"]),
-                float(table["wall_clearance"]),
-                float(table["crossing_offset"]),
-                float(table["reach_depth"]),
-            ),
-            first_side=str(table["first_side"]),
-            observation=[pose(p) for p in config["observation"]["poses"]],
-            observation_alternatives=[
-                (float(x), float(y)) for x, y in config["observation"]["alternatives"]
-            ],
-            delivery_stand_off=float(config["delivery"]["stand_off"]),
-            delivery_attempts=int(config["delivery"]["attempts"]),
-            default_tables={
-                c: (float(x), float(y))
-                for c, (x, y) in config["delivery"]["default_tables"].items()
-            },
-            table_radius=float(room["delivery_table"]["radius"]),
-            cone_radius=float(room["cone"]["radius"]),
-            pick_attempts=int(config["recovery"]["pick_attempts"]),
-            pick_view_radius=float(table["view_radius"]),
-            pass_radius=float(config["crossing"]["pass_radius"]),
-        )
-
-
-@dataclass
-class ObjectReport:
-    id: int
-    name: str
-    colour: str
-    position_in_order: int
-    picked: bool = False
-    delivered: bool = False
-    table: tuple[float, float] | None = None  # where Node A put it (map)
-    pick_attempts: int = 0
-    reason: str = ""
-
-
-@dataclass
-class RoutineReport:
-    order: list[int]
-    extra_points: bool
-    objects: list[ObjectReport] = field(default_factory=list)
-    tables: dict[str, tuple[float, float]] = field(default_factory=dict)
-    tables_source: str = ""
-    phases: dict[str, dict[str, float]] = field(default_factory=dict)  # sim / wall s
-    steps: list[str] = field(default_factory=list)  # the visited tree nodes, in order
-    # every navigation: label, sim s, passed (a waypoint driven past)
-    legs: list[dict[str, Any]] = field(default_factory=list)
-    error: str = ""
-
-    @property
-    def delivered(self) -> int:
-        return sum(o.delivered for o in self.objects)
-
-    def as_dict(self) -> dict:
-        data = asdict(self)
-        data["delivered"] = self.delivered
-        return data
 
 
 def build_tree(
