@@ -37,9 +37,10 @@ from sim_bridge.world import build_world
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
+from tiago_routine.operations.manipulation_settings import ManipulationConfig
 from tiago_routine.operations.object_poses import TagObservation, object_from_tag
 from tiago_routine.operations.objects_detector import DetectionSettings, detection_views
-from tiago_routine.operations.objects_manipulator import ManipulationConfig, ObjectsManipulator
+from tiago_routine.operations.objects_manipulator import ObjectsManipulator
 from tiago_routine.operations.tag_detection import TagDetector
 from tiago_routine.util.paths import config_file
 

@@ -15,6 +15,7 @@ from scipy.spatial.transform import Rotation
 from sim_bridge.tiago import robot_description_xml
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.operations.arm_interface import ManipulationError
 from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.arm_route import Held, Motion, distance_to_path, way_back
 from tiago_routine.operations.grasps import (
@@ -40,18 +41,14 @@ from tiago_routine.operations.manipulation_scene import (
     table_disc,
     table_slab,
 )
+from tiago_routine.operations.manipulation_settings import Figures, ManipulationConfig
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
     MotionPlanningError,
     PlannerSettings,
     cartesian_path,
 )
-from tiago_routine.operations.objects_manipulator import (
-    Figures,
-    ManipulationConfig,
-    ManipulationError,
-    ObjectsManipulator,
-)
+from tiago_routine.operations.objects_manipulator import ObjectsManipulator
 from tiago_routine.operations.trajectory_timing import time_parameterize
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file

@@ -32,10 +32,8 @@ from tiago_routine.operations.arm_controller import ArmController
 from tiago_routine.operations.arm_route import Held, Motion
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
-from tiago_routine.operations.objects_manipulator import (
-    ManipulationConfig,
-    ObjectsManipulator,
-)
+from tiago_routine.operations.manipulation_settings import ManipulationConfig
+from tiago_routine.operations.objects_manipulator import ObjectsManipulator
 from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.pose_checks import pose_problem

@@ -11,8 +11,9 @@ still hold it after the lift.
 Place: safe_place -> above the table's centre -> linear descent until the object is just above
 the top -> open -> detach -> linear retreat -> home.
 
-The robot is reached through an ``ArmInterface`` (the ROS side lives in operations.arm_controller),
-so this sequence is testable against the simulator without a master.
+The robot is reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives
+in operations.arm_controller), so this sequence is testable against the simulator without a
+master. Its settings live in operations.manipulation_settings.
 """
 
 from __future__ import annotations
@@ -20,30 +21,27 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
-from typing import Protocol
 
 import numpy as np
 
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.operations.arm_interface import ArmInterface, ManipulationError
 from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.arm_route import Held, Motion, way_back
 from tiago_routine.operations.grasps import (
     FingerGeometry,
     Grasp,
-    GraspSettings,
     Pose,
     grasp_candidates,
     place_candidates,
 )
-from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, solve_ik
+from tiago_routine.operations.inverse_kinematics import IkError, solve_ik
 from tiago_routine.operations.manipulation_scene import (
     DELIVERY_TABLE,
     PICK_TABLE,
     Detection,
-    SceneSettings,
     collision_object,
     delivery_scene,
     depth_occupancy,
@@ -54,13 +52,13 @@ from tiago_routine.operations.manipulation_scene import (
     pick_scene,
     table_slab,
 )
+from tiago_routine.operations.manipulation_settings import Figures, ManipulationConfig
 from tiago_routine.operations.motion_planning import (
     JointPlanner,
     MotionPlanningError,
-    PlannerSettings,
     cartesian_path,
 )
-from tiago_routine.operations.trajectory_timing import TimedTrajectory, time_parameterize
+from tiago_routine.operations.trajectory_timing import time_parameterize
 from tiago_routine.util.pose_checks import MAP_FRAME
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
@@ -75,118 +73,6 @@ GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, a
 GRIPPER_MIN_TIME = 0.3
 HOME_TOLERANCE = 0.05  # rad or m: a restarted Node C leaves an arm this near home alone
 ON_ROUTE_TOLERANCE = 0.05  # rad or m: an arm this near a recorded motion's path is on it
-
-
-class ManipulationError(TiagoRoutineError):
-    """A pick or place that cannot be done, or did not verifiably happen; says why."""
-
-
-class ArmInterface(Protocol):
-    """What the manipulator needs from the robot (ROS or a bare simulator)."""
-
-    def joint_positions(self, names: tuple[str, ...]) -> np.ndarray: ...
-    # without wait: running until wait_execution (which raises what execute would have)
-    def execute(
-        self, joints: tuple[str, ...], trajectory: TimedTrajectory, wait: bool = True
-    ) -> None: ...
-    def wait_execution(self) -> None: ...
-    # the fingers' positions when waited for, None without wait (until wait_gripper); the
-    # move takes ``duration`` s (a closing gripper stalls on what it holds before)
-    def move_gripper(
-        self, position: float, duration: float, wait: bool = True
-    ) -> np.ndarray | None: ...
-    def wait_gripper(self) -> np.ndarray: ...
-    def attach(self, object_name: str) -> None: ...
-    def detach(self, object_name: str) -> None: ...
-    def scan_points(self) -> np.ndarray: ...
-    def heading_in(self, frame: str) -> float | None: ...
-    def depth_points(self, stride: int, max_range: float) -> np.ndarray: ...
-    def preempted(self) -> bool: ...
-
-
-@dataclass(frozen=True)
-class ManipulationConfig:
-    joints: tuple[str, ...]
-    tool_frame: str
-    finger_joints: tuple[str, ...]
-    gripper_open: float
-    gripper_closed: float
-    width_tolerance: float
-    limit_margin: float
-    home: np.ndarray
-    vias: tuple[np.ndarray, ...]  # named poses tried as a plan's one stop before OMPL
-    safe_pick: np.ndarray
-    safe_place: np.ndarray
-    scene: SceneSettings
-    grasp: GraspSettings
-    ik: IkSettings
-    planner: PlannerSettings
-    velocity_scale: dict  # of the joints' velocity limits: revolute, prismatic
-    acceleration: dict
-    transit: dict  # velocity_scale and acceleration of the planned (not Cartesian) moves
-    sample_period: float
-    delivery_radius: float
-    delivery_height: float
-    table_size: float
-    table_top: float  # the pick-up table's (furniture that never moves, as the walls)
-    column_size: float
-    table_yaw: float  # rad, the pick-up table's sides' in the map
-
-    @classmethod
-    def from_config(cls, config: dict, room: dict) -> ManipulationConfig:
-        timing = config["timing"]
-        return cls(
-            joints=tuple(config["group"]["joints"]),
-            tool_frame=config["group"]["tool_frame"],
-            finger_joints=tuple(config["gripper"]["joints"]),
-            gripper_open=float(config["gripper"]["open"]),
-            gripper_closed=float(config["gripper"]["closed"]),
-            width_tolerance=float(config["gripper"]["width_tolerance"]),
-            limit_margin=float(config["group"]["limit_margin"]),
-            home=np.array(config["named_poses"]["home"], float),
-            vias=tuple(np.array(config["named_poses"][n], float) for n in config["via_poses"]),
-            safe_pick=np.array(config["safe_pick"], float),
-            safe_place=np.array(config["safe_place"], float),
-            scene=SceneSettings.from_config(config["scene"]),
-            grasp=GraspSettings.from_config(config["grasp"]),
-            ik=IkSettings.from_config(config["ik"]),
-            planner=PlannerSettings.from_config(config["planning"]),
-            velocity_scale=dict(timing["velocity_scale"]),
-            acceleration=dict(timing["acceleration"]),
-            transit=dict(timing["transit"]),
-            sample_period=float(timing["sample_period"]),
-            delivery_radius=float(room["delivery_table"]["radius"]),
-            delivery_height=float(room["delivery_table"]["height"]),
-            table_size=float(room["pick_table"]["top_size"][0]),
-            table_top=float(room["pick_table"]["top_surface_z"]),
-            column_size=float(room["pick_table"]["column_size"][0]),
-            table_yaw=math.radians(float(room["pick_table"]["yaw"])),
-        )
-
-    def timing_limits(self, arm: ArmModel, transit: bool = False) -> tuple[np.ndarray, np.ndarray]:
-        """The group's velocity and acceleration limits its motions are timed within (those
-        of the transits, with ``transit``)."""
-
-        def per_kind(values: dict) -> np.ndarray:
-            return np.where(arm.prismatic, values["prismatic"], values["revolute"])
-
-        limits = self.transit if transit else {
-            "velocity_scale": self.velocity_scale, "acceleration": self.acceleration
-        }  # fmt: skip
-        return (
-            arm.velocity * per_kind(limits["velocity_scale"]),
-            per_kind(limits["acceleration"]),
-        )
-
-
-@dataclass
-class Figures:
-    """What the last pick or place cost, for the log and the benchmark."""
-
-    planning_times: list[float] = field(default_factory=list)
-    arm_time: float = 0.0
-    grasp: str = ""
-    depth_cells: int = 0  # the pick's boxes from depth that no detection explains
 
 
 class ObjectsManipulator:

@@ -1,0 +1,38 @@
+"""What the ObjectsManipulator asks of the robot (``ArmInterface``: the ROS side is
+operations.arm_controller, the bare simulator's sim_bridge.direct_arm), and its error. No ROS."""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.operations.trajectory_timing import TimedTrajectory
+
+
+class ManipulationError(TiagoRoutineError):
+    """A pick or place that cannot be done, or did not verifiably happen; says why."""
+
+
+class ArmInterface(Protocol):
+    """What the manipulator needs from the robot (ROS or a bare simulator)."""
+
+    def joint_positions(self, names: tuple[str, ...]) -> np.ndarray: ...
+    # without wait: running until wait_execution (which raises what execute would have)
+    def execute(
+        self, joints: tuple[str, ...], trajectory: TimedTrajectory, wait: bool = True
+    ) -> None: ...
+    def wait_execution(self) -> None: ...
+    # the fingers' positions when waited for, None without wait (until wait_gripper); the
+    # move takes ``duration`` s (a closing gripper stalls on what it holds before)
+    def move_gripper(
+        self, position: float, duration: float, wait: bool = True
+    ) -> np.ndarray | None: ...
+    def wait_gripper(self) -> np.ndarray: ...
+    def attach(self, object_name: str) -> None: ...
+    def detach(self, object_name: str) -> None: ...
+    def scan_points(self) -> np.ndarray: ...
+    def heading_in(self, frame: str) -> float | None: ...
+    def depth_points(self, stride: int, max_range: float) -> np.ndarray: ...
+    def preempted(self) -> bool: ...
