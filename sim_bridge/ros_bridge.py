@@ -30,28 +30,30 @@ import time
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import actionlib
 import numpy as np
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import Pose, TransformStamped, Twist
+from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry as OdometryMsg
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from std_srvs.srv import Empty, EmptyResponse, SetBool, SetBoolResponse, Trigger, TriggerResponse
 from tf2_msgs.msg import TFMessage
-from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
+from sim_bridge.controller_server import ControllerServer
 from sim_bridge.render_process import RenderProcess
+from sim_bridge.ros_messages import (
+    camera_info_msg,
+    image_msg,
+    pose_msg,
+    sim_stamp,
+    transform_msg,
+)
 from sim_bridge.scenario import load_scenario
-from sim_bridge.simulation import PREEMPTED, Simulation, TrajectoryHandle
+from sim_bridge.simulation import Simulation
 from sim_bridge.tiago import robot_description_xml
-from sim_bridge.trajectory import TrajectoryPoint
 from sim_bridge.world import build_world
 from tiago_routine.msg import (
-    FollowJointTrajectoryAction,
-    FollowJointTrajectoryFeedback,
-    FollowJointTrajectoryResult,
     ModelStates,
 )
 from tiago_routine.srv import (
@@ -76,33 +78,8 @@ CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera
 BASE_SYNC_S = 0.1
 BASE_SYNC_TIMEOUT_S = 1.0
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
-FEEDBACK_PERIOD_S = 0.05  # wall seconds between action feedback messages
 MAX_STEP_REQUEST = 100000
 MAX_MODEL_COORDINATE = 100.0  # m: a model placed further out is outside the world (physics breaks)
-
-
-def _stamp(sim_time: float) -> rospy.Time:
-    return rospy.Time.from_sec(sim_time)
-
-
-def _pose_msg(position, quaternion) -> Pose:
-    pose = Pose()
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
-    w, x, y, z = (float(v) for v in quaternion)
-    pose.orientation.w, pose.orientation.x, pose.orientation.y, pose.orientation.z = w, x, y, z
-    return pose
-
-
-def _transform(parent: str, child: str, position, quaternion, stamp) -> TransformStamped:
-    message = TransformStamped()
-    message.header.stamp = stamp
-    message.header.frame_id = parent
-    message.child_frame_id = child
-    t = message.transform
-    t.translation.x, t.translation.y, t.translation.z = (float(v) for v in position)
-    w, x, y, z = (float(v) for v in quaternion)
-    t.rotation.w, t.rotation.x, t.rotation.y, t.rotation.z = w, x, y, z
-    return message
 
 
 def _own_the_clock() -> None:
@@ -114,105 +91,6 @@ def _own_the_clock() -> None:
     if simtime._clock_sub is not None:
         simtime._clock_sub.unregister()
         simtime._clock_sub = None
-
-
-def _image(array: np.ndarray, encoding: str, stamp) -> Image:
-    image = Image()
-    image.header.stamp = stamp
-    image.header.frame_id = CAMERA_FRAME
-    image.height, image.width = array.shape[:2]
-    image.encoding = encoding
-    image.is_bigendian = 0
-    image.step = array.strides[0]
-    image.data = np.ascontiguousarray(array).tobytes()
-    return image
-
-
-def _camera_info(intrinsics: np.ndarray, width: int, height: int) -> CameraInfo:
-    """camera_info whose K and P are exactly the rendering's (no distortion)."""
-    info = CameraInfo()
-    info.header.frame_id = CAMERA_FRAME
-    info.width, info.height = width, height
-    info.distortion_model = "plumb_bob"
-    info.D = [0.0] * 5
-    info.K = intrinsics.reshape(-1).tolist()
-    info.R = [1.0, 0, 0, 0, 1.0, 0, 0, 0, 1.0]
-    info.P = np.hstack([intrinsics, np.zeros((3, 1))]).reshape(-1).tolist()
-    return info
-
-
-class ControllerServer:
-    """One controller's FollowJointTrajectory action server and command topic."""
-
-    def __init__(self, bridge: SimBridge, name: str) -> None:
-        self.bridge = bridge
-        self.name = name
-        self.server = actionlib.SimpleActionServer(
-            f"/{name}/follow_joint_trajectory",
-            FollowJointTrajectoryAction,
-            execute_cb=self.execute,
-            auto_start=False,
-        )
-        self.server.start()
-        rospy.Subscriber(f"/{name}/command", JointTrajectory, self.command, queue_size=1)
-
-    def _start(self, trajectory: JointTrajectory, goal=None) -> TrajectoryHandle | object:
-        points = [
-            TrajectoryPoint(tuple(p.positions), tuple(p.velocities), p.time_from_start.to_sec())
-            for p in trajectory.points
-        ]
-        path = {t.name: t.position for t in (goal.path_tolerance if goal else []) if t.position > 0}
-        final = {
-            t.name: t.position for t in (goal.goal_tolerance if goal else []) if t.position > 0
-        }
-        goal_time = goal.goal_time_tolerance.to_sec() if goal else 0.0
-        return self.bridge.sim.start_trajectory(
-            self.name, list(trajectory.joint_names), points, path, final, goal_time
-        )
-
-    def command(self, trajectory: JointTrajectory) -> None:
-        started = self._start(trajectory)
-        if not isinstance(started, TrajectoryHandle):
-            rospy.logerr("%s/command: %s", self.name, started.message)
-
-    def execute(self, goal) -> None:
-        started = self._start(goal.trajectory, goal)
-        result = FollowJointTrajectoryResult()
-        if not isinstance(started, TrajectoryHandle):
-            result.error_code, result.error_string = started.code, started.message
-            rospy.logwarn("%s: goal refused: %s", self.name, started.message)
-            self.server.set_aborted(result, started.message)
-            return
-        handle = started
-        while not handle.done.wait(FEEDBACK_PERIOD_S):
-            if self.server.is_preempt_requested() or rospy.is_shutdown():
-                self.bridge.sim.cancel(self.name)
-                break
-            self._feedback(handle)
-        outcome = handle.outcome
-        if outcome is PREEMPTED or outcome is None:
-            result.error_string = "preempted"
-            self.server.set_preempted(result, "preempted")
-            return
-        result.error_code, result.error_string = outcome.code, outcome.message
-        if outcome.ok:
-            self.server.set_succeeded(result, outcome.message)
-        else:
-            rospy.logwarn("%s: %s", self.name, outcome.message)
-            self.server.set_aborted(result, outcome.message)
-
-    def _feedback(self, handle: TrajectoryHandle) -> None:
-        if handle.actual is None or handle.desired is None:
-            return
-        feedback = FollowJointTrajectoryFeedback()
-        feedback.header.stamp = _stamp(self.bridge.sim.time)
-        feedback.joint_names = list(handle.trajectory.spec.joints)
-        feedback.desired = JointTrajectoryPoint(positions=handle.desired.tolist())
-        feedback.actual = JointTrajectoryPoint(
-            positions=handle.actual.tolist(), velocities=handle.velocity.tolist()
-        )
-        feedback.error = JointTrajectoryPoint(positions=(handle.desired - handle.actual).tolist())
-        self.server.publish_feedback(feedback)
 
 
 class SimBridge:
@@ -381,7 +259,7 @@ class SimBridge:
 
     def on_get_model_state(self, request) -> GetModelStateResponse:
         response = GetModelStateResponse()
-        response.header.stamp = _stamp(self.sim.time)
+        response.header.stamp = sim_stamp(self.sim.time)
         response.header.frame_id = request.relative_entity_name or "world"
         if request.relative_entity_name not in ("", "world", "map"):
             response.status_message = "only the world frame is supported ('', 'world', 'map')"
@@ -391,7 +269,7 @@ class SimBridge:
         except KeyError as error:
             response.status_message = str(error)
             return response
-        response.pose = _pose_msg(position, quaternion)
+        response.pose = pose_msg(position, quaternion)
         response.twist.linear.x, response.twist.linear.y, response.twist.linear.z = linear
         response.twist.angular.x, response.twist.angular.y, response.twist.angular.z = angular
         response.success = True
@@ -461,7 +339,7 @@ class SimBridge:
 
     def publish_due(self) -> None:
         now = self.sim.time
-        stamp = _stamp(now)
+        stamp = sim_stamp(now)
         rospy.rostime._set_rostime(stamp)  # this node's own clock (see _own_the_clock)
         self.clock_pub.publish(Clock(clock=stamp))
         if self._due("joint_states", now):
@@ -501,8 +379,8 @@ class SimBridge:
             self.gl_renderer,
             " (software rendering: slow)" if software else "",
         )
-        self.camera_info = _camera_info(
-            self.camera.intrinsics, self.camera.width, self.camera.height
+        self.camera_info = camera_info_msg(
+            self.camera.intrinsics, self.camera.width, self.camera.height, CAMERA_FRAME
         )
 
     def _camera_frames(self, now: float) -> None:
@@ -520,19 +398,19 @@ class SimBridge:
         frame = self.camera.collect()
         if frame is not None:
             sim_time, rgb, depth = frame
-            stamp = _stamp(sim_time)
+            stamp = sim_stamp(sim_time)
             if rgb is not None:
-                publishers["rgb"].publish(_image(rgb, "rgb8", stamp))
+                publishers["rgb"].publish(image_msg(rgb, "rgb8", stamp, CAMERA_FRAME))
             if depth is not None:
                 depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
-                publishers["depth"].publish(_image(depth, "32FC1", stamp))
+                publishers["depth"].publish(image_msg(depth, "32FC1", stamp, CAMERA_FRAME))
             self._publish_camera_info(stamp)
         if render:
             with self.sim.lock:
                 if self.camera.submit(self.sim.data, **wanted):
                     self._due("camera", now)
         elif due and self._due("camera", now):
-            self._publish_camera_info(_stamp(now))
+            self._publish_camera_info(sim_stamp(now))
 
     def _publish_camera_info(self, stamp) -> None:
         self.camera_info.header.stamp = stamp
@@ -544,13 +422,13 @@ class SimBridge:
         half = odometry.yaw / 2.0
         quaternion = (math.cos(half), 0.0, 0.0, math.sin(half))
         position = (odometry.x, odometry.y, 0.0)
-        base = _transform("odom", "base_footprint", position, quaternion, stamp)
+        base = transform_msg("odom", "base_footprint", position, quaternion, stamp)
         self.tf_pub.publish(TFMessage(transforms=[base]))
         message = OdometryMsg()
         message.header.stamp = stamp
         message.header.frame_id = "odom"
         message.child_frame_id = "base_footprint"
-        message.pose.pose = _pose_msg((odometry.x, odometry.y, 0.0), quaternion)
+        message.pose.pose = pose_msg((odometry.x, odometry.y, 0.0), quaternion)
         message.twist.twist.linear.x = odometry.linear
         message.twist.twist.angular.z = odometry.angular
         self.odom_pub.publish(message)
@@ -559,7 +437,7 @@ class SimBridge:
             truth = OdometryMsg()
             truth.header.stamp, truth.header.frame_id = stamp, "map"
             truth.child_frame_id = "base_footprint"
-            truth.pose.pose = _pose_msg(
+            truth.pose.pose = pose_msg(
                 (x, y, 0.0), (math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2))
             )
             self.truth_pub.publish(truth)
@@ -584,7 +462,7 @@ class SimBridge:
         for name in self.sim.model_names():
             position, quaternion, linear, angular = self.sim.model_pose(name)
             message.name.append(name)
-            message.pose.append(_pose_msg(position, quaternion))
+            message.pose.append(pose_msg(position, quaternion))
             twist = Twist()
             twist.linear.x, twist.linear.y, twist.linear.z = linear
             twist.angular.x, twist.angular.y, twist.angular.z = angular
@@ -606,7 +484,7 @@ class SimBridge:
         }
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         array = DiagnosticArray(status=[status])
-        array.header.stamp = _stamp(self.sim.time)
+        array.header.stamp = sim_stamp(self.sim.time)
         self.diagnostics_pub.publish(array)
 
     # --- the physics loop ------------------------------------------------------------------------

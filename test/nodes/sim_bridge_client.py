@@ -137,15 +137,19 @@ class SimBridgeTest(unittest.TestCase):
             )
             rate.sleep()
 
-    def base_in_odom(self):
-        """odom -> base_footprint now: at the sim's present stamp, waited for in wall s (tf's
-        own timeout is sim time, which at a high real-time factor runs out before a loaded
-        listener has caught up)."""
+    def transform_now(self, target, source):
+        """target <- source now: at the sim's present stamp, waited for in wall s (tf's own
+        timeout is sim time, which at a high real-time factor runs out before a loaded
+        listener has caught up; the latest transform may predate what just moved)."""
         stamp, deadline = rospy.Time.now(), time.monotonic() + TIMEOUT
-        while not self.tf_buffer.can_transform("odom", "base_footprint", stamp):
-            self.assertLess(time.monotonic(), deadline, f"no odom -> base_footprint at {stamp}")
+        while not self.tf_buffer.can_transform(target, source, stamp):
+            self.assertLess(time.monotonic(), deadline, f"no {target} -> {source} at {stamp}")
             time.sleep(0.01)
-        transform = self.tf_buffer.lookup_transform("odom", "base_footprint", stamp)
+        return self.tf_buffer.lookup_transform(target, source, stamp)
+
+    def base_in_odom(self):
+        """odom -> base_footprint now."""
+        transform = self.transform_now("odom", "base_footprint")
         t, r = transform.transform.translation, transform.transform.rotation
         return np.array([t.x, t.y]), 2 * math.atan2(r.z, r.w)
 
@@ -284,18 +288,13 @@ class SimBridgeTest(unittest.TestCase):
         self.move("torso", ["torso_lift_joint"], [0.15])
         self.move("arm", ARM, HOME)
         rospy.sleep(0.5)
-        transform = self.tf_buffer.lookup_transform(
-            "base_footprint", "gripper_grasping_frame", rospy.Time(0), rospy.Duration(5.0)
-        )
-        t = transform.transform.translation
+        t = self.transform_now("base_footprint", "gripper_grasping_frame").transform.translation
         self.assertLess(np.linalg.norm(np.array([t.x, t.y, t.z]) - (0.142, 0.168, 0.760)), 0.015)
 
     def test_attach_then_drive_carries_the_object_and_detach_releases_it(self):
         self.teleport("tiago", *OPEN_FLOOR[:2], yaw=OPEN_FLOOR[2])
         self.move("arm", ARM, UNFOLD)
-        grasp = self.tf_buffer.lookup_transform(
-            "base_footprint", "gripper_grasping_frame", rospy.Time(0), rospy.Duration(5.0)
-        )
+        grasp = self.transform_now("base_footprint", "gripper_grasping_frame")
         g, r = grasp.transform.translation, grasp.transform.rotation
         frame = matrix_from((g.x, g.y, g.z), (r.w, r.x, r.y, r.z))
         # Between the open pads, 6 cm along the approach (the frame's x), its faces parallel to
