@@ -11,6 +11,7 @@ setup(
             "tiago_routine.operations",
             "tiago_routine.models",
             "tiago_routine.util",
+            "tiago_routine.adapters",
             "sim_bridge",
         ],
         package_dir={"tiago_routine": "src/tiago_routine", "sim_bridge": "sim_bridge"},

@@ -34,12 +34,12 @@ from sim_bridge.simulation import Simulation
 from sim_bridge.snapshot import place_robot
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.world import build_world
+from tiago_routine.adapters.objects_detector import DetectionSettings, detection_views
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.manipulation_settings import ManipulationConfig
 from tiago_routine.operations.object_poses import TagObservation, object_from_tag
-from tiago_routine.operations.objects_detector import DetectionSettings, detection_views
 from tiago_routine.operations.objects_manipulator import ObjectsManipulator
 from tiago_routine.operations.tag_detection import TagDetector
 from tiago_routine.util.paths import config_file

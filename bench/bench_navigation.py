@@ -66,11 +66,11 @@ def main() -> None:
         from actionlib_msgs.msg import GoalStatus
         from std_msgs.msg import String
 
+        from tiago_routine.adapters.ros_clients import wait_for_result
+        from tiago_routine.adapters.tf_lookup import lookup
         from tiago_routine.msg import NavigationAction, NavigationGoal
         from tiago_routine.srv import GetContacts, GetModelState
         from tiago_routine.util.planar import from_transform
-        from tiago_routine.util.ros_clients import wait_for_result
-        from tiago_routine.util.tf_lookup import lookup
 
         rospy.init_node("bench_navigation", anonymous=True, disable_signals=True)
         rospy.wait_for_message("/localization/status", String, timeout=60.0)

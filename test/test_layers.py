@@ -4,8 +4,10 @@
   another simulator or the real robot);
 - ``sim_bridge`` imports neither ``tiago_routine.operations`` nor ``tiago_routine.nodes`` (the
   simulator does not depend on the robot's software);
-- ``operations``, ``models`` and ``util`` import no node module and no ROS client library
-  (their logic is testable without a master; ROS adapters live with the nodes);
+- ``operations``, ``models`` and ``util`` import no node module, no ROS client library and no
+  adapter (their logic is testable without a master; the ROS side is ``adapters``, which the
+  nodes wire to the operations);
+- ``adapters`` import no node module (nodes wire them, not the reverse);
 - ``models`` and ``util`` import nothing from ``operations``; ``util`` nothing from ``models``.
 
 ``KNOWN_BREAKS`` lists the imports that break a rule today; it may only shrink: a new break
@@ -25,23 +27,6 @@ KNOWN_BREAKS = {
     ("sim_bridge.direct_arm", "tiago_routine.operations.trajectory_timing"),
     ("sim_bridge.scenario", "tiago_routine.operations"),
     ("sim_bridge.scenario", "tiago_routine.operations.approach_poses"),
-    # ROS adapters among the operations and utilities (to an adapters package)
-    ("tiago_routine.operations.arm_controller", "actionlib"),
-    ("tiago_routine.operations.arm_controller", "rospy"),
-    ("tiago_routine.operations.arm_controller", "tf2_ros"),
-    ("tiago_routine.operations.delivery_tables_detector", "rospy"),
-    ("tiago_routine.operations.depth_camera", "rospy"),
-    ("tiago_routine.operations.objects_detector", "rospy"),
-    ("tiago_routine.operations.objects_detector", "tf2_ros"),
-    ("tiago_routine.operations.scan_obstacles", "rospy"),
-    ("tiago_routine.operations.tiago_head_controller", "actionlib"),
-    ("tiago_routine.operations.tiago_head_controller", "rospy"),
-    ("tiago_routine.operations.tiago_head_controller", "tf2_ros"),
-    ("tiago_routine.util.action_servers", "rospy"),
-    ("tiago_routine.util.ros_clients", "actionlib.action_client"),
-    ("tiago_routine.util.ros_clients", "rospy"),
-    ("tiago_routine.util.tf_lookup", "rospy"),
-    ("tiago_routine.util.tf_lookup", "tf2_ros"),
 }
 
 
@@ -81,6 +66,10 @@ def broken_rule(module: str, imported: str) -> str | None:
             return f"{layer} imports a ROS client library"
         if imported.startswith("tiago_routine.nodes"):
             return f"{layer} imports a node"
+        if imported.startswith("tiago_routine.adapters"):
+            return f"{layer} imports a ROS adapter"
+    if layer == "adapters" and imported.startswith("tiago_routine.nodes"):
+        return "an adapter imports a node"
     if layer in ("models", "util") and imported.startswith("tiago_routine.operations"):
         return f"{layer} imports operations"
     if layer == "util" and imported.startswith("tiago_routine.models"):
@@ -111,6 +100,9 @@ def test_the_rules_catch_each_kind_of_break() -> None:
     assert broken_rule("tiago_routine.util.circle", "tiago_routine.models.planning_scene")
     assert broken_rule("tiago_routine.models.planning_scene", "tiago_routine.operations.grasps")
     assert broken_rule("tiago_routine.operations.grasps", "tiago_routine.nodes.node_c")
+    assert broken_rule("tiago_routine.operations.grasps", "tiago_routine.adapters.tf_lookup")
+    assert broken_rule("tiago_routine.adapters.tf_lookup", "tiago_routine.nodes.node_a")
+    assert broken_rule("tiago_routine.adapters.tf_lookup", "rospy") is None
     assert broken_rule("tiago_routine.nodes.node_a", "rospy") is None
     assert broken_rule("sim_bridge.world", "tiago_routine.models.object_catalog") is None
     assert (

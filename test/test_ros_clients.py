@@ -10,8 +10,8 @@ from actionlib import SimpleActionClient, SimpleGoalState
 from actionlib.action_client import CommState, GoalManager
 from actionlib_msgs.msg import GoalStatus
 
+from tiago_routine.adapters.ros_clients import PASSING, goal_done, wait_for_result, wait_goal
 from tiago_routine.msg import NavigationAction, NavigationActionResult, NavigationGoal
-from tiago_routine.util.ros_clients import PASSING, goal_done, wait_for_result, wait_goal
 
 
 class InstantServer:

@@ -8,8 +8,8 @@ import pytest
 import rospy
 from sensor_msgs.msg import LaserScan
 
-from tiago_routine.operations import scan_obstacles
-from tiago_routine.operations.scan_obstacles import ScanStream
+from tiago_routine.adapters import scan_obstacles
+from tiago_routine.adapters.scan_obstacles import ScanStream
 
 
 def scan(stamp: float) -> LaserScan:

@@ -19,6 +19,7 @@ from nav_msgs.msg import Odometry
 from node_pids import node_pids
 from rosgraph_msgs.msg import Clock
 
+from tiago_routine.adapters.ros_clients import call_service, run_goal
 from tiago_routine.msg import (
     NavigationAction,
     NavigationActionFeedback,
@@ -28,7 +29,6 @@ from tiago_routine.msg import (
 )
 from tiago_routine.srv import DetectedObjects
 from tiago_routine.util.planar import set_pose
-from tiago_routine.util.ros_clients import call_service, run_goal
 
 BRIDGE = "/sim_bridge"
 START_S = 60.0  # wall s for a (re)started server

@@ -14,7 +14,7 @@ detector and Node C (each respawned by its launch), at the red cube's pick-up po
 5. Node C killed while the arm moves to pick the hexagon: the goal ends at once with the
    reason (not after its time-out); as Node A would, the test detects again and picks with
    the respawned Node C (up to Node A's pick attempts), which lifts it.
-The calls go through ``tiago_routine.util.ros_clients``, as Node A's do.
+The calls go through ``tiago_routine.adapters.ros_clients``, as Node A's do.
 """
 
 import math
@@ -33,6 +33,12 @@ from node_pids import node_pid as pid
 from std_srvs.srv import SetBool
 
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from tiago_routine.adapters.ros_clients import (
+    SERVER_LOST_S,
+    call_service,
+    run_goal,
+    wait_for_action_server,
+)
 from tiago_routine.msg import (
     ModelState,
     ObjectManipulationAction,
@@ -41,12 +47,6 @@ from tiago_routine.msg import (
 )
 from tiago_routine.srv import DetectedObjects, GetModelState, SetModelState
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.ros_clients import (
-    SERVER_LOST_S,
-    call_service,
-    run_goal,
-    wait_for_action_server,
-)
 
 NODE_B, NODE_C = "/node_b_service_server", "/node_c_action_server"
 TARGET, TARGET_NAME, TARGET_COLOUR = 3, "red_cube", "red"

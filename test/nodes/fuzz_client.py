@@ -26,6 +26,7 @@ from node_pids import node_pids
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from tiago_routine.adapters.ros_clients import goal_done
 from tiago_routine.msg import (
     FollowJointTrajectoryAction,
     FollowJointTrajectoryGoal,
@@ -38,7 +39,6 @@ from tiago_routine.msg import (
     PickUpObstacle,
 )
 from tiago_routine.srv import Attach, DetectedObjects, GetModelState, SetModelState
-from tiago_routine.util.ros_clients import goal_done
 
 WEIRD = (math.nan, math.inf, -math.inf, 1e308, -1e308)
 ARM = [f"arm_{i}_joint" for i in range(1, 8)]

@@ -24,6 +24,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import (
     ModelState,
     ObjectManipulationAction,
@@ -31,7 +32,6 @@ from tiago_routine.msg import (
     PickUpObject,
 )
 from tiago_routine.srv import DetectedObjects, GetContacts, GetModelState, SetModelState
-from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 300.0  # wall s per pick or place

@@ -22,10 +22,10 @@ from std_msgs.msg import String
 from std_srvs.srv import Empty
 
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.srv import GetContacts, GetModelState
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 60.0
 GOAL_TIMEOUT = 400.0  # wall s per goal

@@ -31,6 +31,8 @@ from trajectory_msgs.msg import JointTrajectoryPoint
 from transforms import matrix_from
 
 from sim_bridge.tags import tag_dictionary
+from tiago_routine.adapters.ros_clients import wait_for_result
+from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
     FollowJointTrajectoryAction,
@@ -39,9 +41,7 @@ from tiago_routine.msg import (
     ModelState,
 )
 from tiago_routine.msg import FollowJointTrajectoryResult as Result
-from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import Attach, GetModelState, SetModelState
-from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 30.0
 ARM = [f"arm_{i}_joint" for i in range(1, 8)]

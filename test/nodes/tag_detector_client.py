@@ -14,6 +14,7 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import JointTrajectoryPoint
 from transforms import matrix_from
 
+from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
     AprilTagDetectionArray,
@@ -22,7 +23,6 @@ from tiago_routine.msg import (
     ModelState,
 )
 from tiago_routine.srv import GetModelState, SetModelState
-from tiago_routine.util.ros_clients import wait_for_result
 
 TIMEOUT = 30.0
 TF_CACHE_S = 120.0  # sim s of transforms the test keeps

@@ -21,6 +21,7 @@ from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
 
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings
 from tiago_routine.util.navigation_config import load_navigation_config
@@ -32,7 +33,6 @@ from tiago_routine.util.planar import (
     transform_points,
     yaw_of,
 )
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
 TF_RATE = 20.0  # Hz (sim): map -> odom is re-sent between scans

@@ -41,6 +41,8 @@ from nav_msgs.msg import OccupancyGrid, Path
 from nav_msgs.srv import GetPlan, GetPlanResponse
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
+from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
 from tiago_routine.models.occupancy_grid import grid_from_message, grid_message
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import (
@@ -57,7 +59,6 @@ from tiago_routine.operations.local_planner import (
     recovery_kind,
     wrap,
 )
-from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
@@ -69,7 +70,6 @@ from tiago_routine.util.planar import (
     yaw_of,
 )
 from tiago_routine.util.pose_checks import navigation_goal_problem
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup, transform_points3d
 
 MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
 CMD_VEL = "/mobile_base_controller/cmd_vel"

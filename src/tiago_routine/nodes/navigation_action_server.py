@@ -19,22 +19,22 @@ from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
 
-from tiago_routine.errors import SimRestartedError, TiagoRoutineError
-from tiago_routine.models.occupancy_grid import grid_from_message
-from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
-from tiago_routine.operations.obstacles_detector import ObstaclesSettings
-from tiago_routine.operations.scan_matcher import ScanMatcher
-from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
-from tiago_routine.operations.tiago_head_controller import TiagoHeadController
-from tiago_routine.util.action_servers import keep_status_through_clock_jumps
-from tiago_routine.util.navigation_config import load_navigation_config
-from tiago_routine.util.pose_checks import navigation_goal_problem
-from tiago_routine.util.ros_clients import (
+from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.ros_clients import (
     WALL_SLACK,
     goal_done,
     wait_for_action_server,
     wait_for_result,
 )
+from tiago_routine.adapters.scan_obstacles import ScanStream, scan_circles
+from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
+from tiago_routine.errors import SimRestartedError, TiagoRoutineError
+from tiago_routine.models.occupancy_grid import grid_from_message
+from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
+from tiago_routine.operations.obstacles_detector import ObstaclesSettings
+from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.util.navigation_config import load_navigation_config
+from tiago_routine.util.pose_checks import navigation_goal_problem
 
 MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up

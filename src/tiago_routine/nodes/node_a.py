@@ -29,6 +29,22 @@ from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
 
+from tiago_routine.adapters.delivery_tables_detector import (
+    DeliveryTablesDetector,
+    TablesSettings,
+)
+from tiago_routine.adapters.depth_camera import DepthCamera
+from tiago_routine.adapters.ros_clients import (
+    PASSING,
+    ServiceLostError,
+    call_service,
+    run_goal,
+    wait_for_action_server,
+    wait_goal,
+)
+from tiago_routine.adapters.scan_obstacles import ScanStream, scan_circles
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, load_catalog
 from tiago_routine.models.occupancy_grid import grid_from_message
@@ -41,11 +57,6 @@ from tiago_routine.msg import (
     PickUpObstacle,
 )
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
-from tiago_routine.operations.delivery_tables_detector import (
-    DeliveryTablesDetector,
-    TablesSettings,
-)
-from tiago_routine.operations.depth_camera import DepthCamera
 from tiago_routine.operations.global_planner import route_costs
 from tiago_routine.operations.human_order import ask_valid_order
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
@@ -53,22 +64,11 @@ from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRouti
 from tiago_routine.operations.routine_services import Detections, StepError
 from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.scan_matcher import ScanMatcher
-from tiago_routine.operations.scan_obstacles import ScanStream, scan_circles
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
-from tiago_routine.operations.tiago_head_controller import TiagoHeadController
 from tiago_routine.srv import DetectedObjects, Objs
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.planar import from_transform, inverse, set_pose, transform_pose3d
-from tiago_routine.util.ros_clients import (
-    PASSING,
-    ServiceLostError,
-    call_service,
-    run_goal,
-    wait_for_action_server,
-    wait_goal,
-)
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 HUMAN_SERVICE = "/human_objects_srv"
 DETECTION_SERVICE = "/detected_objects"

@@ -17,16 +17,16 @@ import rospy
 import tf2_ros
 from geometry_msgs.msg import Pose
 
-from tiago_routine.errors import TiagoRoutineError
-from tiago_routine.models.object_catalog import load_catalog
-from tiago_routine.msg import PickUpObject, PickUpObstacle
-from tiago_routine.operations.object_poses import ObjectPose
-from tiago_routine.operations.objects_detector import (
+from tiago_routine.adapters.objects_detector import (
     BASE_FRAME,
     DetectionSettings,
     ObjectsDetector,
 )
-from tiago_routine.operations.tiago_head_controller import TiagoHeadController
+from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
+from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.msg import PickUpObject, PickUpObstacle
+from tiago_routine.operations.object_poses import ObjectPose
 from tiago_routine.srv import DetectedObjects, DetectedObjectsRequest, DetectedObjectsResponse
 
 SERVICE = "/detected_objects"

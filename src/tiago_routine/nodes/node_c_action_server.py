@@ -21,6 +21,8 @@ import actionlib
 import rospy
 import yaml
 
+from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.arm_controller import ArmController
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import (
@@ -28,13 +30,11 @@ from tiago_routine.msg import (
     ObjectManipulationFeedback,
     ObjectManipulationResult,
 )
-from tiago_routine.operations.arm_controller import ArmController
 from tiago_routine.operations.arm_route import Held, Motion
 from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.manipulation_settings import ManipulationConfig
 from tiago_routine.operations.objects_manipulator import ObjectsManipulator
-from tiago_routine.util.action_servers import keep_status_through_clock_jumps
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.pose_checks import pose_problem
 

@@ -12,7 +12,7 @@ Place: safe_place -> above the table's centre -> linear descent until the object
 the top -> open -> detach -> linear retreat -> home.
 
 The robot is reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives
-in operations.arm_controller), so this sequence is testable against the simulator without a
+in adapters.arm_controller), so this sequence is testable against the simulator without a
 master. Its settings live in operations.manipulation_settings.
 """
 

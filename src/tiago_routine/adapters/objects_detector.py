@@ -19,12 +19,12 @@ import rospy
 import tf2_ros
 from scipy.spatial.transform import Rotation
 
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
 from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
-from tiago_routine.operations.tiago_head_controller import TiagoHeadController
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 BASE_FRAME = "base_footprint"
 TF_TIMEOUT = 1.0  # wall s for the transform at an image's stamp

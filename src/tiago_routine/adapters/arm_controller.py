@@ -17,15 +17,15 @@ import tf2_ros
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from tiago_routine.adapters.depth_camera import DepthCamera, DepthCameraError
+from tiago_routine.adapters.ros_clients import wait_for_action_server, wait_for_result
+from tiago_routine.adapters.scan_obstacles import ScanStream
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
-from tiago_routine.operations.depth_camera import DepthCamera, DepthCameraError
-from tiago_routine.operations.scan_obstacles import ScanStream
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
-from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s

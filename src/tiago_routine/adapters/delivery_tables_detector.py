@@ -26,11 +26,11 @@ from scipy.optimize import linear_sum_assignment
 from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image
 
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.planar import from_transform
 from tiago_routine.util.settings import from_section
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 IMAGE_TOPIC = "/xtion/rgb/image_raw"
 INFO_TOPIC = "/xtion/rgb/camera_info"

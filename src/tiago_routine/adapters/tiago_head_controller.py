@@ -22,6 +22,8 @@ from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
+from tiago_routine.adapters.ros_clients import wait_for_action_server, wait_for_result
+from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.head_pointing import (
@@ -32,8 +34,6 @@ from tiago_routine.operations.head_pointing import (
     HeadPointing,
 )
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.ros_clients import wait_for_action_server, wait_for_result
-from tiago_routine.util.tf_lookup import TF_ERRORS
 
 ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"

@@ -11,10 +11,10 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import LaserScan
 
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
-from tiago_routine.util.tf_lookup import TF_ERRORS, lookup
 
 MAP_FRAME = "map"
 SCAN_TIMEOUT = 5.0  # s (wall) per scan
