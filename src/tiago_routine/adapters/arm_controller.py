@@ -9,6 +9,7 @@ trajectory the joints are checked against its last point ("the arm got there")."
 from __future__ import annotations
 
 import threading
+import time
 
 import actionlib
 import numpy as np
@@ -31,6 +32,10 @@ ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s
 STATE_TIMEOUT = 2.0  # wall s for a fresh /joint_states or /scan
 HEADING_TIMEOUT = 0.5  # wall s for map -> base (localization's)
+# wall s a controller's result may take to arrive once the trajectory's time (sim) and the
+# goal margin are over: the controller judges the goal's time itself; this wait is only for a
+# result in flight (at a high real-time factor on a loaded machine the sim outruns it)
+RESULT_GRACE = 2.0
 
 
 class ArmControllerError(TiagoRoutineError):
@@ -150,16 +155,24 @@ class ArmController:
 
     def _wait(self, controllers, duration: float) -> None:
         deadline = rospy.Time.now() + rospy.Duration.from_sec(duration + self.goal_time_margin)
+        overdue_since = None  # wall s when the sim deadline passed
         for name in controllers:
             client = self._clients[name]
             while not wait_for_result(client, 0.05):
-                if self.preempted() or rospy.Time.now() > deadline or rospy.is_shutdown():
+                if overdue_since is None and rospy.Time.now() > deadline:
+                    overdue_since = time.monotonic()
+                overdue = (
+                    overdue_since is not None and time.monotonic() - overdue_since > RESULT_GRACE
+                )
+                if self.preempted() or overdue or rospy.is_shutdown():
                     for other in controllers:
                         self._clients[other].cancel_goal()
                     if self.preempted():
                         raise Preempted("preempted: the arm stopped where it was")
                     raise ArmControllerError(
-                        f"{name} did not finish within {duration + self.goal_time_margin:.1f} s"
+                        f"{name} did not finish within "
+                        f"{duration + self.goal_time_margin:.1f} s sim "
+                        f"(and {RESULT_GRACE:.0f} s wall for its result)"
                     )
             result = client.get_result()
             if result is None or result.error_code != 0:
