@@ -77,8 +77,8 @@ def markdown(results: dict, stamp: str) -> str:
         for key, value in result["summary"].items():
             shown = f"{value:.3f}" if isinstance(value, float) else value
             lines.append(f"| {name} | {key} | {shown} |")
-        when = result.get("date", stamp)
-        lines.append(f"| {name} | bench wall time (s), run on | {result['wall_s']}, {when} |")
+        when = f"{result.get('date', stamp)}, {result.get('commit', 'commit unknown')}"
+        lines.append(f"| {name} | bench wall time (s), run on, at | {result['wall_s']}, {when} |")
     return "\n".join(lines) + "\n"
 
 
@@ -92,9 +92,15 @@ def main() -> None:
         benches["routine"] = ["--seeds", str(args.routine_seeds)]
     RESULTS.mkdir(exist_ok=True)
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    commit = (
+        subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
+        ).stdout.strip()
+        or "unknown"
+    )
     results = {name: run(name, arguments) for name, arguments in benches.items()}
     for result in results.values():
-        result["date"] = stamp
+        result["date"], result["commit"] = stamp, commit
     latest = RESULTS / "latest.json"
     if args.only and latest.exists():  # a subset refreshes its rows, the others stay
         results = {**json.loads(latest.read_text())["benches"], **results}
