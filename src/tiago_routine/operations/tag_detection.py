@@ -8,8 +8,9 @@ size from the object catalogue, and its range is corrected with the depth image
 tag frame with x to the tag's right, y up as printed and z out of its face.
 
 ``backend="opencv"`` decodes with OpenCV's ArUco module instead (``DICT_APRILTAG_36h11``,
-``CORNER_REFINE_APRILTAG`` on a 2x upscale of the image): it decodes the same tags on this
-camera at about 6x the cost (docs/perception.md), and is kept to measure the two side by side.
+``CORNER_REFINE_APRILTAG`` on a 2x upscale of the image): it decodes the tags of this camera at
+about 5x the cost, and fewer of the small ones (docs/perception.md); it is kept to
+measure the two side by side.
 """
 
 from __future__ import annotations
@@ -93,10 +94,13 @@ class TagDetector:
     @staticmethod
     def _apriltag3(detector: apriltag.apriltag):
         def decode(image: np.ndarray) -> list[tuple[int, np.ndarray]]:
+            tags = detector.detect(np.ascontiguousarray(image))
             return [
-                (int(tag["id"]), corners[PRINTED_ORDER] - APRILTAG_PIXEL_OFFSET)
-                for tag in detector.detect(np.ascontiguousarray(image))
-                for corners in (np.asarray(tag["lb-rb-rt-lt"], float),)
+                (
+                    int(t["id"]),
+                    np.asarray(t["lb-rb-rt-lt"], float)[PRINTED_ORDER] - APRILTAG_PIXEL_OFFSET,
+                )
+                for t in tags
             ]
 
         return decode
