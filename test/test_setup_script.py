@@ -46,3 +46,20 @@ def test_without_apt_it_stops_with_a_message(tmp_path):
     assert proc.returncode != 0
     assert "apt-get/dpkg not found" in proc.stderr
     assert "Debian 12" in proc.stderr
+
+
+def _workspace(environment: dict) -> str:
+    return subprocess.run(
+        ["bash", "-c", f'source {ROOT / "tools/paths.sh"} && printf %s "$TR_WS"'],
+        capture_output=True,
+        text=True,
+        env={"HOME": os.environ["HOME"], "PATH": os.environ["PATH"], **environment},
+        check=True,
+    ).stdout
+
+
+def test_a_shell_sourced_for_another_checkout_does_not_lend_it_its_workspace():
+    own = _workspace({})
+    assert _workspace({"TIAGO_ROUTINE_ROOT": str(ROOT), "TIAGO_ROUTINE_WS": "/tmp/ws"}) == "/tmp/ws"
+    other = {"TIAGO_ROUTINE_ROOT": "/elsewhere/tiago_routine", "TIAGO_ROUTINE_WS": "/tmp/ws"}
+    assert _workspace(other) == own

@@ -4,4 +4,9 @@
 # space's copies of every script. One workspace per checkout, keyed by the checkout's path.
 TR_ROOT=$(cd "$(dirname "${BASH_SOURCE[0]:-$0}")/.." && pwd)
 TR_VENV="$TR_ROOT/.venv"
+# TIAGO_ROUTINE_WS chooses the workspace, unless it comes from a shell sourced for another
+# checkout (env.sh exports it with TIAGO_ROUTINE_ROOT): that workspace runs the other tree.
+if [ "${TIAGO_ROUTINE_ROOT:-$TR_ROOT}" != "$TR_ROOT" ]; then
+  unset TIAGO_ROUTINE_WS
+fi
 TR_WS="${TIAGO_ROUTINE_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/tiago_routine/ws-$(printf %s "$TR_ROOT" | sha256sum | cut -c1-12)}"
