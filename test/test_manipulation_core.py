@@ -170,10 +170,14 @@ def test_ompl_plans_around_an_obstacle_and_every_step_is_free(xml):
         assert result.planning_time < settings.timeout
 
 
+RRT_PLANS = 5
+
+
 def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
     """At a pick pose (the table's edge 0.53 m ahead) the straight line from home to the safe
     pose goes through the table; with the config's via poses the plan is home -> via -> safe,
-    free at every step, quicker to plan and to drive than RRTConnect's way round."""
+    free at every step, quicker to plan and to drive than RRTConnect's way round (than the
+    median of its randomized plans: one of them may happen to be quicker)."""
     config = ManipulationConfig.from_config(
         CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
     )
@@ -195,8 +199,11 @@ def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
             for s in np.linspace(0, 1, 100):
                 assert exact.collisions(a + (b - a) * s) == []
         by_via = time_parameterize(result.waypoints, velocity, acceleration).duration
-        by_rrt = time_parameterize(bare.plan(start, goal).waypoints, velocity, acceleration)
-        assert by_via <= by_rrt.duration + 0.5, (by_via, by_rrt.duration)
+        by_rrt = [
+            time_parameterize(bare.plan(start, goal).waypoints, velocity, acceleration).duration
+            for _ in range(RRT_PLANS)
+        ]
+        assert by_via <= np.median(by_rrt) + 0.5, (by_via, by_rrt)
 
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 3.0, -30.0])
