@@ -13,11 +13,8 @@ the costmap now has in collision, it aborts at once. A cancel stops the base at 
 goal replaces the active one without a stop (as move_base's: the base drives on at its speed,
 ramping from it to the new plan's), so a caller can pass through a waypoint. The plan is
 published on ``~plan`` (nav_msgs/Path) for inspection; ``~make_plan`` (nav_msgs/GetPlan)
-answers with a plan on the current costmap without driving it, as move_base's. As move_base,
-it takes a goal on ``/move_base_simple/goal`` (geometry_msgs/PoseStamped, rviz's "2D Nav
-Goal") as an action goal, so its result is published on ``/move_base/result``; and publishes
-the costmap on ``/move_base/global_costmap/costmap`` and ``/move_base/local_costmap/costmap``
-(nav_msgs/OccupancyGrid, costmap_2d's values) at ``costmap.publish_rate`` while subscribed.
+answers with a plan on the current costmap without driving it, as move_base's; its users'
+topics (``/move_base_simple/goal``, the costmaps) live in adapters.move_base_topics.
 """
 
 from __future__ import annotations
@@ -33,7 +30,6 @@ import tf2_ros
 from geometry_msgs.msg import PoseStamped, Twist
 from move_base_msgs.msg import (
     MoveBaseAction,
-    MoveBaseActionGoal,
     MoveBaseFeedback,
     MoveBaseResult,
 )
@@ -42,8 +38,9 @@ from nav_msgs.srv import GetPlan, GetPlanResponse
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.move_base_topics import MoveBaseTopics
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
-from tiago_routine.models.occupancy_grid import grid_from_message, grid_message
+from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import (
     GoalInCollisionError,
@@ -131,7 +128,6 @@ class MoveBase:
         self.camera_stride = int(config["costmap"]["camera_stride"])
         self.rate = float(config["local_planner"]["rate"])
         self.arrival_settle = float(config["local_planner"]["arrival_settle"])
-        self.local_window = float(config["costmap"]["local_window"])
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
         self.costmap: Costmap | None = None
@@ -152,14 +148,13 @@ class MoveBase:
         self.server.start()
         keep_status_through_clock_jumps(self.server)
         rospy.Service("~make_plan", GetPlan, self.on_make_plan)
-        self.action_goal_pub = rospy.Publisher("/move_base/goal", MoveBaseActionGoal, queue_size=1)
-        rospy.Subscriber("/move_base_simple/goal", PoseStamped, self.on_simple_goal, queue_size=1)
-        self.costmap_pubs = {
-            name: rospy.Publisher(f"~{name}/costmap", OccupancyGrid, queue_size=1)
-            for name in ("global_costmap", "local_costmap")
-        }
-        rospy.Timer(
-            rospy.Duration(1.0 / float(config["costmap"]["publish_rate"])), self.publish_costmaps
+        self.topics = MoveBaseTopics(
+            lambda: self.costmap,
+            self._robot_xy,
+            self.lock,
+            MAP_FRAME,
+            float(config["costmap"]["publish_rate"]),
+            float(config["costmap"]["local_window"]),
         )
 
     # --- sensors -----------------------------------------------------------------------------
@@ -168,30 +163,9 @@ class MoveBase:
             self.costmap = Costmap(grid_from_message(message), self.costmap_settings)
         rospy.loginfo("move_base: costmap %dx%d", message.info.width, message.info.height)
 
-    def on_simple_goal(self, target: PoseStamped) -> None:
-        """rviz's goal, as move_base takes it: an action goal on its own server, which
-        answers with a result on /move_base/result like any other."""
-        goal = MoveBaseActionGoal()
-        goal.header.stamp = rospy.Time.now()
-        goal.goal.target_pose = target
-        rospy.loginfo("move_base: a goal on /move_base_simple/goal")
-        self.action_goal_pub.publish(goal)
-
-    def publish_costmaps(self, _event=None) -> None:
-        wanted = {name: pub for name, pub in self.costmap_pubs.items() if pub.get_num_connections()}
-        if not wanted or self.costmap is None:
-            return
-        pose = self._pose(BASE_FRAME, rospy.Time(0)) if "local_costmap" in wanted else None
-        stamp = rospy.Time.now()
-        with self.lock:
-            self.costmap.update()
-            grids = (
-                {"global_costmap": self.costmap.occupancy()} if "global_costmap" in wanted else {}
-            )
-            if pose is not None:
-                grids["local_costmap"] = self.costmap.occupancy(pose[:2], self.local_window)
-        for name, grid in grids.items():
-            wanted[name].publish(grid_message(grid, stamp, MAP_FRAME))
+    def _robot_xy(self) -> tuple[float, float] | None:
+        pose = self._pose(BASE_FRAME, rospy.Time(0))
+        return None if pose is None else (pose[0], pose[1])
 
     def on_info(self, info: CameraInfo) -> None:
         self.camera_matrix = np.array(info.K, float).reshape(3, 3)
