@@ -17,7 +17,8 @@ import mujoco
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from sim_bridge.tiago import GEOM, JOINTS, LINK_SHAPES, Shape, robot_description_xml
+from sim_bridge.tiago import robot_description_xml
+from sim_bridge.tiago_description import GEOM, JOINTS, LINK_SHAPES, Shape
 
 ROOT_LINK = "base_footprint"
 
