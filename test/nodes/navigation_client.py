@@ -24,6 +24,7 @@ from std_srvs.srv import Empty
 from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
 from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import NavigationAction, NavigationGoal
+from tiago_routine.operations.local_planner import wrap
 from tiago_routine.srv import GetContacts, GetModelState
 from tiago_routine.util.paths import config_file
 
@@ -481,10 +482,6 @@ def _pose_stamped(x, y, yaw_deg):
     pose.pose.orientation.z = math.sin(math.radians(yaw_deg) / 2)
     pose.pose.orientation.w = math.cos(math.radians(yaw_deg) / 2)
     return pose
-
-
-def wrap(angle):
-    return math.atan2(math.sin(angle), math.cos(angle))
 
 
 def _is_zero(twist) -> bool:
