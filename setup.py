@@ -1,4 +1,5 @@
-"""Python packages of tiago_routine for catkin_python_setup(): the routine and the MuJoCo bridge."""
+"""Python packages of tiago_routine for catkin_python_setup(): the routine, the MuJoCo bridge and
+the tests' oracles and doubles."""
 
 from catkin_pkg.python_setup import generate_distutils_setup
 from setuptools import setup
@@ -13,7 +14,12 @@ setup(
             "tiago_routine.util",
             "tiago_routine.adapters",
             "sim_bridge",
+            "test_support",
         ],
-        package_dir={"tiago_routine": "src/tiago_routine", "sim_bridge": "sim_bridge"},
+        package_dir={
+            "tiago_routine": "src/tiago_routine",
+            "sim_bridge": "sim_bridge",
+            "test_support": "test_support",
+        },
     )
 )

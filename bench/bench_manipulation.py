@@ -27,13 +27,14 @@ import cv2
 import numpy as np
 import yaml
 
-from sim_bridge.direct_arm import DirectArm, optical_in_base
-from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from sim_bridge.scenario import load_room, load_scenario
 from sim_bridge.sensors import CameraRenderer
 from sim_bridge.simulation import Simulation
 from sim_bridge.snapshot import place_robot
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.world import build_world
+from test_support.direct_arm import DirectArm, optical_in_base
+from test_support.oracles import delivery_approach, pick_approach
 from tiago_routine.adapters.objects_detector import DetectionSettings, detection_views
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.grasps import Pose

@@ -21,7 +21,9 @@ costmap:
   laser_clear_range: 5.0  # rays clear the obstacle layer up to their hit (or this)
   camera_height_band: [0.05, 1.5]  # depth points between these heights are obstacles
   camera_range: 2.5
-  camera_stride: 4  # use every 4th depth pixel in each direction
+  # every camera_stride-th pixel in each direction of the decimated depth stream (the Xtion's
+  # at a quarter of its resolution each way: the bridge's ~depth_decimation)
+  camera_stride: 1
   # /move_base/global_costmap/costmap (the whole map) and /move_base/local_costmap/costmap (a
   # square of 2 * local_window around the robot), published at this rate while subscribed
   publish_rate: 1.0  # Hz (sim)

@@ -5,7 +5,9 @@ the physics loop for 60 ms. Here a spawned process owns the EGL context and rend
 of ``qpos`` placed in shared memory; the bridge hands over a state when the renderer is idle
 and collects the pixels when they are ready, never blocking. Each request names the images it
 wants (a driver renders only the streams someone subscribes to, as openni2_camera does): a
-software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need.
+software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need. The
+decimated depth stream is rendered at its own low resolution (as image_proc's crop_decimate
+would publish it, but a tenth of the full frame's cost), for the costmap, which needs no more.
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ import signal
 import sys
 import tempfile
 import time
+from collections.abc import Iterable
 from multiprocessing import shared_memory
 
 import mujoco
@@ -26,7 +29,8 @@ from sim_bridge.tiago import CAMERA_HEIGHT, CAMERA_NAME, CAMERA_WIDTH
 
 START_TIMEOUT_S = 60.0
 GL_STRING_SIZE = 256
-HEADER = 3  # the state's leading slots: sim time, want RGB, want depth
+STREAMS = ("rgb", "depth", "depth_decimated")
+HEADER = 1 + len(STREAMS)  # the state's leading slots: sim time, then a flag a stream
 
 
 def _worker(
@@ -35,6 +39,7 @@ def _worker(
     nq: int,
     width: int,
     height: int,
+    decimation: int,
     events: dict,
     gl_renderer,
     render_seconds,
@@ -48,9 +53,14 @@ def _worker(
     data = mujoco.MjData(model)
     memory = {key: shared_memory.SharedMemory(name=name) for key, name in names.items()}
     state = np.ndarray((nq + HEADER,), np.float64, memory["state"].buf)
-    rgb = np.ndarray((height, width, 3), np.uint8, memory["rgb"].buf)
-    depth = np.ndarray((height, width), np.float32, memory["depth"].buf)
-    renderer = CameraRenderer(model, width, height)
+    images = _images(memory, width, height, decimation)
+    full = CameraRenderer(model, width, height)
+    decimated = CameraRenderer(model, width // decimation, height // decimation)
+    render = {
+        "rgb": full.rgb,
+        "depth": full.depth,
+        "depth_decimated": decimated.depth,
+    }
     try:
         from OpenGL import GL
 
@@ -67,39 +77,65 @@ def _worker(
         data.qpos[:] = state[HEADER:]
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)  # camera poses are not part of kinematics
-        if state[1]:
-            rgb[:] = renderer.rgb(data)
-        if state[2]:
-            depth[:] = renderer.depth(data)
+        for key, wanted in zip(STREAMS, state[1:HEADER], strict=True):
+            if wanted:
+                images[key][:] = render[key](data)
         render_seconds.value = time.perf_counter() - start
         events["done"].set()
-    renderer.close()
+    full.close()
+    decimated.close()
     for block in memory.values():
         block.close()
 
 
+def _shapes(width: int, height: int, decimation: int) -> dict[str, tuple[tuple, type]]:
+    low = (height // decimation, width // decimation)
+    return {
+        "rgb": ((height, width, 3), np.uint8),
+        "depth": ((height, width), np.float32),
+        "depth_decimated": (low, np.float32),
+    }
+
+
+def _images(memory: dict, width: int, height: int, decimation: int) -> dict[str, np.ndarray]:
+    """The streams' images as arrays over their shared memory blocks."""
+    return {
+        key: np.ndarray(shape, dtype, memory[key].buf)
+        for key, (shape, dtype) in _shapes(width, height, decimation).items()
+    }
+
+
 class RenderProcess:
-    """Parent-side handle: ``submit`` a state, ``collect`` the frame when it is ready."""
+    """Parent-side handle: ``submit`` a state, ``collect`` the frame when it is ready.
+
+    ``decimation``: the decimated depth stream's width and height are the full frame's
+    divided by it."""
 
     def __init__(
-        self, model: mujoco.MjModel, width: int = CAMERA_WIDTH, height: int = CAMERA_HEIGHT
+        self,
+        model: mujoco.MjModel,
+        width: int = CAMERA_WIDTH,
+        height: int = CAMERA_HEIGHT,
+        decimation: int = 4,
     ) -> None:
-        self.width, self.height = width, height
-        self.intrinsics = camera_matrix(width, height, float(model.cam(CAMERA_NAME).fovy[0]))
+        self.width, self.height, self.decimation = width, height, decimation
+        fovy = float(model.cam(CAMERA_NAME).fovy[0])
+        self.intrinsics = camera_matrix(width, height, fovy)
+        self.decimated_size = (width // decimation, height // decimation)
+        self.decimated_intrinsics = camera_matrix(*self.decimated_size, fovy)
         handle, self._model_path = tempfile.mkstemp(suffix=".mjb", prefix="tiago_world_")
         os.close(handle)
         mujoco.mj_saveModel(model, self._model_path, None)
         sizes = {
-            "state": (model.nq + HEADER) * 8,
-            "rgb": height * width * 3,
-            "depth": height * width * 4,
+            key: int(np.prod(shape)) * np.dtype(dtype).itemsize
+            for key, (shape, dtype) in _shapes(width, height, decimation).items()
         }
+        sizes["state"] = (model.nq + HEADER) * 8
         self._memory = {
             key: shared_memory.SharedMemory(create=True, size=size) for key, size in sizes.items()
         }
         self._state = np.ndarray((model.nq + HEADER,), np.float64, self._memory["state"].buf)
-        self._rgb = np.ndarray((height, width, 3), np.uint8, self._memory["rgb"].buf)
-        self._depth = np.ndarray((height, width), np.float32, self._memory["depth"].buf)
+        self._images = _images(self._memory, width, height, decimation)
         context = mp.get_context("spawn")
         self._gl_renderer = context.Array("c", GL_STRING_SIZE)
         self._render_seconds = context.Value("d", 0.0)
@@ -107,7 +143,7 @@ class RenderProcess:
         self._busy = False
         self._closed = False
         self._stamp = 0.0
-        self._wanted = (True, True)
+        self._wanted: tuple[str, ...] = ()
         self.frames = 0
         self._process = context.Process(
             target=_worker,
@@ -119,6 +155,7 @@ class RenderProcess:
                 model.nq,
                 width,
                 height,
+                decimation,
                 self._events,
                 self._gl_renderer,
                 self._render_seconds,
@@ -152,14 +189,17 @@ class RenderProcess:
     def render_seconds(self) -> float:
         return float(self._render_seconds.value)
 
-    def submit(self, data: mujoco.MjData, rgb: bool = True, depth: bool = True) -> bool:
-        """Hand over the current state, to render the images asked for, if the renderer is
-        idle; never blocks."""
+    def submit(self, data: mujoco.MjData, streams: Iterable[str] = STREAMS) -> bool:
+        """Hand over the current state, to render the ``streams`` asked for, if the renderer
+        is idle; never blocks."""
+        wanted = tuple(streams)
+        if unknown := set(wanted) - set(STREAMS):
+            raise ValueError(f"unknown camera streams {sorted(unknown)}; known: {STREAMS}")
         if self._busy or not self._process.is_alive():
             return False
-        self._state[:HEADER] = (data.time, rgb, depth)
+        self._state[:HEADER] = (data.time, *(key in wanted for key in STREAMS))
         self._state[HEADER:] = data.qpos
-        self._stamp, self._wanted = float(data.time), (rgb, depth)
+        self._stamp, self._wanted = float(data.time), wanted
         self._events["done"].clear()
         self._busy = True
         self._events["request"].set()
@@ -169,19 +209,14 @@ class RenderProcess:
         """Block until the submitted frame is rendered (True), or ``timeout`` wall s passed."""
         return not self._busy or self._events["done"].wait(timeout)
 
-    def collect(self) -> tuple[float, np.ndarray | None, np.ndarray | None] | None:
-        """(sim time of the state, RGB, depth) once a submitted frame is done, else None; an
-        image not asked for is None."""
+    def collect(self) -> tuple[float, dict[str, np.ndarray]] | None:
+        """(sim time of the state, the images asked for by stream) once a submitted frame is
+        done, else None."""
         if not self._busy or not self._events["done"].is_set():
             return None
         self._busy = False
         self.frames += 1
-        rgb, depth = self._wanted
-        return (
-            self._stamp,
-            self._rgb.copy() if rgb else None,
-            self._depth.copy() if depth else None,
-        )
+        return self._stamp, {key: self._images[key].copy() for key in self._wanted}
 
     def close(self) -> None:
         """Stop the child and free the shared memory (safe to call twice)."""

@@ -2,7 +2,8 @@
 
 Offers what a Gazebo TIAGo offers: ``/clock`` from MuJoCo's time, ``/joint_states`` (the
 links' tf is robot_state_publisher's, from the URDF, as on the real robot), odom ->
-base_footprint on ``/tf``, ``/scan``, the Xtion's RGB, depth and camera_info, the base's
+base_footprint on ``/tf``, ``/scan``, the Xtion's RGB, depth, a decimated depth (for the
+costmap) and their camera_info, the base's
 odometry and ``cmd_vel``, FollowJointTrajectory controllers for arm, torso, head and gripper,
 the link attacher, and (for tests and reports, with ``~enable_sim_control``)
 pause/step/reset, ground truth and camera outages (``/sim/set_camera``). Physics runs in the
@@ -16,7 +17,8 @@ physics waits for the next cmd_vel while the base drives, as a lockstep simulato
 its controllers; a loaded machine otherwise runs the base for 0.25 s sim on one stale command
 at real_time_factor 0, and it overshot a goal into a table), base_sync_timeout (wall s it
 waits for that command, 1.0: a busy machine may run a controller cycle late), camera_rate,
-laser_rate, joint_state_rate, tf_rate (sim Hz), clock_steps (physics steps per /clock
+laser_rate, joint_state_rate, tf_rate (sim Hz), depth_decimation (4: the decimated depth's
+width and height are the full frame's divided by it), clock_steps (physics steps per /clock
 message), noise (bool: laser noise as the scenario says, or none), enable_sim_control (bool).
 """
 
@@ -68,9 +70,20 @@ from tiago_routine.srv import (
     StepSimulation,
     StepSimulationResponse,
 )
+from tiago_routine.util.names import (
+    CAMERA_FRAME,
+    CMD_VEL_TOPIC,
+    DECIMATED_DEPTH_INFO_TOPIC,
+    DECIMATED_DEPTH_TOPIC,
+    DEPTH_INFO_TOPIC,
+    DEPTH_TOPIC,
+    LASER_FRAME,
+    ODOM_TOPIC,
+    RGB_INFO_TOPIC,
+    RGB_TOPIC,
+    SCAN_TOPIC,
+)
 
-CAMERA_FRAME = "xtion_rgb_optical_frame"
-LASER_FRAME = "base_laser_link"
 CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera_sync
 # With ~base_sync, physics runs at most this (sim s: two of move_base's 20 Hz periods) past the
 # last cmd_vel while the base drives, then waits ~base_sync_timeout (wall s) for the next one;
@@ -133,26 +146,31 @@ class SimBridge:
         self.clock_pub = rospy.Publisher("/clock", Clock, queue_size=10)
         self.joint_pub = rospy.Publisher("/joint_states", JointState, queue_size=10)
         self.tf_pub = rospy.Publisher("/tf", TFMessage, queue_size=100)
-        self.scan_pub = rospy.Publisher("/scan", LaserScan, queue_size=5)
-        self.odom_pub = rospy.Publisher("/mobile_base_controller/odom", OdometryMsg, queue_size=10)
+        self.scan_pub = rospy.Publisher(SCAN_TOPIC, LaserScan, queue_size=5)
+        self.odom_pub = rospy.Publisher(ODOM_TOPIC, OdometryMsg, queue_size=10)
         # Ground truth of base_footprint in the map, stamped (gazebo_ros_p3d's role): for tests
         # and benchmarks that compare an estimate with the truth at the same instant.
         self.truth_pub = rospy.Publisher("/sim/base_pose_ground_truth", OdometryMsg, queue_size=5)
         self.model_states_pub = rospy.Publisher("/sim/model_states", ModelStates, queue_size=2)
         self.diagnostics_pub = rospy.Publisher("/diagnostics", DiagnosticArray, queue_size=2)
+        self.depth_decimation = int(rospy.get_param("~depth_decimation", 4))
+        # Each image stream beside its camera_info.
         self.camera_publishers = {
-            "rgb": rospy.Publisher("/xtion/rgb/image_raw", Image, queue_size=2),
-            "info": rospy.Publisher("/xtion/rgb/camera_info", CameraInfo, queue_size=2),
-            "depth": rospy.Publisher("/xtion/depth_registered/image_raw", Image, queue_size=2),
-            "depth_info": rospy.Publisher(
-                "/xtion/depth_registered/camera_info", CameraInfo, queue_size=2
-            ),
+            stream: (
+                rospy.Publisher(image, Image, queue_size=2),
+                rospy.Publisher(info, CameraInfo, queue_size=2),
+            )
+            for stream, image, info in (
+                ("rgb", RGB_TOPIC, RGB_INFO_TOPIC),
+                ("depth", DEPTH_TOPIC, DEPTH_INFO_TOPIC),
+                ("depth_decimated", DECIMATED_DEPTH_TOPIC, DECIMATED_DEPTH_INFO_TOPIC),
+            )
         }
         self.camera = None
         self.gl_renderer = "camera off"
         if self.camera_on:
             self._start_camera()
-        rospy.Subscriber("/mobile_base_controller/cmd_vel", Twist, self.on_cmd_vel, queue_size=5)
+        rospy.Subscriber(CMD_VEL_TOPIC, Twist, self.on_cmd_vel, queue_size=5)
         self.controllers = [ControllerServer(self, n) for n in self.sim.controllers]
         rospy.Service("/link_attacher_node/attach", Attach, self.on_attach)
         rospy.Service("/link_attacher_node/detach", Attach, self.on_detach)
@@ -362,7 +380,7 @@ class SimBridge:
             self._camera_frames(now)
 
     def _start_camera(self) -> None:
-        self.camera = RenderProcess(self.sim.model)
+        self.camera = RenderProcess(self.sim.model, decimation=self.depth_decimation)
         rospy.on_shutdown(self.camera.close)
         if not self.camera.wait_ready():
             rospy.logerr(
@@ -379,9 +397,13 @@ class SimBridge:
             self.gl_renderer,
             " (software rendering: slow)" if software else "",
         )
-        self.camera_info = camera_info_msg(
+        full = camera_info_msg(
             self.camera.intrinsics, self.camera.width, self.camera.height, CAMERA_FRAME
         )
+        decimated = camera_info_msg(
+            self.camera.decimated_intrinsics, *self.camera.decimated_size, CAMERA_FRAME
+        )
+        self.camera_info = {"rgb": full, "depth": full, "depth_decimated": decimated}
 
     def _camera_frames(self, now: float) -> None:
         """Publish a finished frame; hand the renderer a new state when one is due, to render
@@ -389,33 +411,40 @@ class SimBridge:
         With ``~camera_sync`` physics waits for a frame that is due (the camera keeps its rate
         in sim time, the real-time factor drops to what the renderer allows while subscribed);
         without it a busy renderer delays the next frame instead."""
-        publishers = self.camera_publishers
-        wanted = {key: publishers[key].get_num_connections() > 0 for key in ("rgb", "depth")}
+        wanted = [
+            stream
+            for stream, (image, _) in self.camera_publishers.items()
+            if image.get_num_connections()
+        ]
         due = now + 1e-9 >= self.next_due["camera"]
-        render = due and any(wanted.values())
+        render = due and bool(wanted)
         if render and self.camera_sync and not self.camera.wait_done(CAMERA_SYNC_TIMEOUT_S):
             rospy.logwarn_throttle(10.0, "sim_bridge: camera frame late; not waiting longer")
         frame = self.camera.collect()
         if frame is not None:
-            sim_time, rgb, depth = frame
+            sim_time, images = frame
             stamp = sim_stamp(sim_time)
-            if rgb is not None:
-                publishers["rgb"].publish(image_msg(rgb, "rgb8", stamp, CAMERA_FRAME))
-            if depth is not None:
-                depth[(depth < DEPTH_RANGE[0]) | (depth > DEPTH_RANGE[1])] = np.nan
-                publishers["depth"].publish(image_msg(depth, "32FC1", stamp, CAMERA_FRAME))
+            for stream, array in images.items():
+                if stream == "rgb":
+                    message = image_msg(array, "rgb8", stamp, CAMERA_FRAME)
+                else:
+                    array[(array < DEPTH_RANGE[0]) | (array > DEPTH_RANGE[1])] = np.nan
+                    message = image_msg(array, "32FC1", stamp, CAMERA_FRAME)
+                self.camera_publishers[stream][0].publish(message)
             self._publish_camera_info(stamp)
         if render:
             with self.sim.lock:
-                if self.camera.submit(self.sim.data, **wanted):
+                if self.camera.submit(self.sim.data, wanted):
                     self._due("camera", now)
         elif due and self._due("camera", now):
             self._publish_camera_info(sim_stamp(now))
 
     def _publish_camera_info(self, stamp) -> None:
-        self.camera_info.header.stamp = stamp
-        self.camera_publishers["info"].publish(self.camera_info)
-        self.camera_publishers["depth_info"].publish(self.camera_info)
+        """Every stream's camera_info, rendered or not (as a driver does)."""
+        for stream, (_, info) in self.camera_publishers.items():
+            message = self.camera_info[stream]
+            message.header.stamp = stamp
+            info.publish(message)
 
     def _publish_tf_and_odom(self, stamp) -> None:
         odometry = self.sim.odometry

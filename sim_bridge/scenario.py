@@ -20,8 +20,6 @@ import yaml
 
 from tiago_routine.errors import ConfigError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec, load_catalog
-from tiago_routine.operations import approach_poses
-from tiago_routine.operations.approach_poses import PickTable
 from tiago_routine.util.paths import config_file
 
 SCENARIO_DIR = config_file("room.yaml").parent / "scenarios"
@@ -393,42 +391,3 @@ def _draw_delivery_tables(
             if len(tables) == len(base.delivery_tables):
                 return tables
     raise ScenarioError("could not place the delivery tables in the delivery area")
-
-
-# --- approach poses from the ground truth (tests and benchmarks; the routine finds its own) --
-PICK_STAND_OFF = 0.53  # m from the pick-up table's edge to the robot's centre
-PICK_STAND_OFF_MIN = 0.45  # ... nearer when a wall behind leaves no room (the arm still reaches)
-APPROACH_WALL_CLEARANCE = 0.45  # m from the robot's centre to a wall (navigation's lethal 0.425)
-DELIVERY_STAND_OFF = 0.75  # m from a delivery table's centre to the robot's centre
-
-
-def pick_approach(
-    scenario: Scenario, room: Room, tag_id: int, stand_off: float = PICK_STAND_OFF
-) -> tuple[float, float, float]:
-    """(x, y, yaw) outside the table edge nearest object ``tag_id``, facing it: randomized
-    scenes keep every pickable object within reach of that edge, with a free lane to it. With
-    a wall close behind, the robot stands nearer the table (down to PICK_STAND_OFF_MIN). The
-    routine's own rule (approach_poses) on the ground truth."""
-    table = PickTable(
-        *scenario.pick_table, room.table_half, stand_off, PICK_STAND_OFF_MIN,
-        APPROACH_WALL_CLEARANCE,
-    )  # fmt: skip
-    placed = next(o for o in scenario.objects if o.id == tag_id)
-    pose = approach_poses.pick_approach(table, placed.x, placed.y, room.wall_clearance)
-    return pose.x, pose.y, pose.yaw
-
-
-def delivery_approach(
-    scenario: Scenario, room: Room, colour: str, stand_off: float = DELIVERY_STAND_OFF
-) -> tuple[float, float, float]:
-    """(x, y, yaw) ``stand_off`` from the delivery table of ``colour``, facing it, on the side
-    (of eight) farthest from walls, the other tables and the cones (approach_poses' rule on the
-    ground truth)."""
-    table = next(t for t in scenario.delivery_tables if t.colour == colour)
-    table_radius, cone_radius = room.delivery_table["radius"], room.cone["radius"]
-    others = [(t.x, t.y, table_radius) for t in scenario.delivery_tables if t is not table]
-    others += [(x, y, cone_radius) for x, y in scenario.cones]
-    best = approach_poses.delivery_approaches(
-        (table.x, table.y), stand_off, others, room.wall_clearance
-    )[0]
-    return best.x, best.y, best.yaw

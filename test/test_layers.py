@@ -8,10 +8,9 @@
   adapter (their logic is testable without a master; the ROS side is ``adapters``, which the
   nodes wire to the operations);
 - ``adapters`` import no node module (nodes wire them, not the reverse);
-- ``models`` and ``util`` import nothing from ``operations``; ``util`` nothing from ``models``.
-
-``KNOWN_BREAKS`` lists the imports that break a rule today; it may only shrink: a new break
-fails, and so does a listed one that is gone (remove it from the list).
+- ``models`` and ``util`` import nothing from ``operations``; ``util`` nothing from ``models``;
+- neither package imports ``test_support`` (the tests' oracles and doubles, which may import
+  both).
 """
 
 from __future__ import annotations
@@ -22,12 +21,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 ROS_CLIENT_LIBRARIES = {"rospy", "actionlib", "tf2_ros", "rosgraph", "roslaunch", "rostest"}
 PURE_LAYERS = ("operations", "models", "util")
-KNOWN_BREAKS = {
-    # test oracles and doubles of the simulator's package (to a test-support package)
-    ("sim_bridge.direct_arm", "tiago_routine.operations.trajectory_timing"),
-    ("sim_bridge.scenario", "tiago_routine.operations"),
-    ("sim_bridge.scenario", "tiago_routine.operations.approach_poses"),
-}
 
 
 def modules() -> dict[str, Path]:
@@ -57,6 +50,8 @@ def broken_rule(module: str, imported: str) -> str | None:
     top = imported.split(".")[0]
     if parts[0] == "tiago_routine" and top == "sim_bridge":
         return "the routine imports the simulator"
+    if top == "test_support":
+        return "a package imports the tests' support"
     if parts[0] == "sim_bridge" and imported.startswith(
         ("tiago_routine.operations", "tiago_routine.nodes")
     ):
@@ -84,18 +79,17 @@ def test_the_layers_hold() -> None:
         for imported in imports(path)
         if (rule := broken_rule(module, imported))
     }
-    new = {k: v for k, v in breaks.items() if k not in KNOWN_BREAKS}
-    assert not new, "imports that break a layer rule:\n" + "\n".join(
-        f"{m} imports {i}: {rule}" for (m, i), rule in sorted(new.items())
+    assert not breaks, "imports that break a layer rule:\n" + "\n".join(
+        f"{m} imports {i}: {rule}" for (m, i), rule in sorted(breaks.items())
     )
-    gone = KNOWN_BREAKS - breaks.keys()
-    assert not gone, f"fixed, so take them off KNOWN_BREAKS: {sorted(gone)}"
 
 
 def test_the_rules_catch_each_kind_of_break() -> None:
     assert broken_rule("tiago_routine.operations.grasps", "sim_bridge.world")
     assert broken_rule("sim_bridge.world", "tiago_routine.operations.grasps")
     assert broken_rule("sim_bridge.world", "tiago_routine.nodes.node_a")
+    assert broken_rule("sim_bridge.world", "test_support.oracles")
+    assert broken_rule("tiago_routine.operations.grasps", "test_support.direct_arm")
     assert broken_rule("tiago_routine.models.object_catalog", "rospy")
     assert broken_rule("tiago_routine.util.circle", "tiago_routine.models.planning_scene")
     assert broken_rule("tiago_routine.models.planning_scene", "tiago_routine.operations.grasps")

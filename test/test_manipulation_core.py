@@ -556,10 +556,10 @@ def test_the_laser_fences_walls_and_cones_but_leaves_the_tables_to_their_shapes(
 def test_the_cone_beside_the_west_pick_pose_is_in_the_scene():
     """blocked_pick, the cube picked from the west: going home, a planner's detour swung the
     gripper into the cone 0.98 m to the north-east, which the scene did not hold."""
-    from sim_bridge.direct_arm import DirectArm
     from sim_bridge.scenario import load_scenario
     from sim_bridge.simulation import Simulation
     from sim_bridge.world import build_world
+    from test_support.direct_arm import DirectArm
 
     sim = Simulation(build_world(load_scenario("blocked_pick")), seed=0)
     _teleport(sim, 6.88, -2.66, 0.0)
@@ -603,7 +603,7 @@ def _detections(sim) -> list[Detection]:
 
 
 def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
 
     sim = simulation
     config = ManipulationConfig.from_config(
@@ -680,9 +680,9 @@ def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
 ):
     """A gold obstacle 3 cm before the cube, between the robot and it, not among the
     detections: without the depth layer this pick knocked it over (moved 0.97 m)."""
-    from sim_bridge.direct_arm import DirectArm
     from sim_bridge.sensors import CameraRenderer
     from sim_bridge.snapshot import place_robot
+    from test_support.direct_arm import DirectArm
 
     sim = simulation
     hidden = "gold_obstacle_7"
@@ -710,7 +710,7 @@ def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
 
 
 def test_a_restart_with_an_empty_gripper_releases_what_was_recorded(simulation, catalog, xml):
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
 
     config = ManipulationConfig.from_config(
         CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
@@ -728,7 +728,7 @@ def test_a_restart_with_an_empty_gripper_releases_what_was_recorded(simulation, 
 
 
 def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simulation, xml):
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
 
     sim = simulation
     config = ManipulationConfig.from_config(
@@ -753,7 +753,7 @@ def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simula
 def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simulation, xml):
     """A CI run: the arm stalled on its way home with the cube; the gripper let go where the
     arm stopped and the cube fell to the floor. Now the arm carries it back down first."""
-    from sim_bridge.direct_arm import DirectArm, DirectArmError
+    from test_support.direct_arm import DirectArm, DirectArmError
 
     class StallingArm(DirectArm):
         """Fails the ``stall``-th trajectory (counted from 0), once."""
@@ -799,7 +799,7 @@ def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_cam
     see it; the respawned one, given the route the dead one recorded, backs out along it (the
     route touched nothing on the way in) to home, touching nothing. A plan home could not: its
     scene does not know the objects yet (it knocked a gold obstacle over in 1 run of 3)."""
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
     from tiago_routine.operations.trajectory_timing import TimedTrajectory
 
     class Killed(BaseException):
@@ -851,7 +851,7 @@ def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_cam
 
 def test_a_restarted_node_c_off_its_recorded_route_plans_the_arm_home(simulation, xml):
     """With no route that passes where the arm is (a stale record), the tuck plans home."""
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
 
     sim = simulation
     config = ManipulationConfig.from_config(
@@ -872,7 +872,7 @@ def test_a_restarted_node_c_off_its_recorded_route_plans_the_arm_home(simulation
 def test_the_moves_to_the_safe_poses_and_home_run_within_the_transit_limits(simulation, xml):
     """Away from anything, with nothing precise after them, they are timed faster; a route
     recorded as a parameter keeps the flag."""
-    from sim_bridge.direct_arm import DirectArm
+    from test_support.direct_arm import DirectArm
 
     sim = simulation
     config = ManipulationConfig.from_config(

@@ -318,24 +318,33 @@ def test_attach_keeps_the_relative_pose_and_detach_releases(world):
 
 
 def test_the_render_process_renders_only_the_images_asked_for(world):
-    from sim_bridge.render_process import RenderProcess
+    from sim_bridge.render_process import STREAMS, RenderProcess
 
     data = mujoco.MjData(world.model)
     mujoco.mj_forward(world.model, data)
-    camera = RenderProcess(world.model)
+    camera = RenderProcess(world.model, decimation=4)
     try:
         assert camera.wait_ready()
         frames = {}
-        for wanted in ((True, True), (False, True), (True, False)):
-            assert camera.submit(data, *wanted)
+        for wanted in (STREAMS, ("depth",), ("rgb",), ("depth_decimated",)):
+            assert camera.submit(data, wanted)
             assert camera.wait_done(30.0)
-            stamp, rgb, depth = camera.collect()
+            stamp, images = camera.collect()
             assert stamp == data.time
-            frames[wanted] = (rgb, depth)
-            assert (rgb is not None, depth is not None) == wanted
-        both_rgb, both_depth = frames[(True, True)]
-        assert both_rgb.std() > 10 and np.nanmin(both_depth) > 0.0  # a real picture
-        assert np.array_equal(frames[(True, False)][0], both_rgb)  # the same state, same image
-        assert np.allclose(frames[(False, True)][1], both_depth, equal_nan=True)
+            assert set(images) == set(wanted)
+            frames[wanted] = images
+        every = frames[STREAMS]
+        assert every["rgb"].std() > 10 and np.nanmin(every["depth"]) > 0.0  # a real picture
+        assert np.array_equal(frames[("rgb",)]["rgb"], every["rgb"])  # same state, same image
+        assert np.allclose(frames[("depth",)]["depth"], every["depth"], equal_nan=True)
+        decimated = frames[("depth_decimated",)]["depth_decimated"]
+        assert decimated.shape == (camera.height // 4, camera.width // 4)
+        assert camera.decimated_intrinsics[0, 0] == pytest.approx(camera.intrinsics[0, 0] / 4)
+        # A decimated pixel's centre is the full frame's at 4 i + 1.5: it sees what they see
+        # (away from depth edges, where the two images sample either side).
+        full = every["depth"][1::4, 1::4][: decimated.shape[0], : decimated.shape[1]]
+        assert np.nanmedian(np.abs(decimated - full)) < 0.01
+        with pytest.raises(ValueError, match="unknown camera streams"):
+            camera.submit(data, ("ir",))
     finally:
         camera.close()

@@ -32,7 +32,8 @@ from actionlib_msgs.msg import GoalStatus
 from node_pids import node_pid as pid
 from std_srvs.srv import SetBool
 
-from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from sim_bridge.scenario import load_room, load_scenario
+from test_support.oracles import delivery_approach, pick_approach
 from tiago_routine.adapters.ros_clients import (
     SERVER_LOST_S,
     call_service,

@@ -23,7 +23,8 @@ from cases import skip_unless_selected
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from sim_bridge.scenario import load_room, load_scenario
+from test_support.oracles import delivery_approach, pick_approach
 from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import (
     ModelState,

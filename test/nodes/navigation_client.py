@@ -21,7 +21,8 @@ from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
 from std_srvs.srv import Empty
 
-from sim_bridge.scenario import delivery_approach, load_room, load_scenario, pick_approach
+from sim_bridge.scenario import load_room, load_scenario
+from test_support.oracles import delivery_approach, pick_approach
 from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.operations.local_planner import wrap

@@ -29,12 +29,10 @@ from sensor_msgs.msg import CameraInfo, Image
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, RGB_INFO_TOPIC, RGB_TOPIC
 from tiago_routine.util.planar import from_transform
 from tiago_routine.util.settings import from_section
 
-IMAGE_TOPIC = "/xtion/rgb/image_raw"
-INFO_TOPIC = "/xtion/rgb/camera_info"
-MAP_FRAME, BASE_FRAME = "map", "base_footprint"
 SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
 
 
@@ -311,20 +309,20 @@ class DeliveryTablesDetector:
                 got.append(message)
                 ready.set()
 
-        subscriber = rospy.Subscriber(IMAGE_TOPIC, Image, on_image, queue_size=1, buff_size=2**24)
+        subscriber = rospy.Subscriber(RGB_TOPIC, Image, on_image, queue_size=1, buff_size=2**24)
         try:
             deadline = time.monotonic() + self.settings.timeout
             while not ready.wait(0.05):
                 if time.monotonic() > deadline or rospy.is_shutdown():
                     raise DeliveryTablesError(
-                        f"no image on {IMAGE_TOPIC} within {self.settings.timeout} s"
+                        f"no image on {RGB_TOPIC} within {self.settings.timeout} s"
                     )
         finally:
             subscriber.unregister()
         try:
-            info = rospy.wait_for_message(INFO_TOPIC, CameraInfo, timeout=self.settings.timeout)
+            info = rospy.wait_for_message(RGB_INFO_TOPIC, CameraInfo, timeout=self.settings.timeout)
         except rospy.ROSException as error:
-            raise DeliveryTablesError(f"no {INFO_TOPIC}: {error}") from error
+            raise DeliveryTablesError(f"no {RGB_INFO_TOPIC}: {error}") from error
         image = got[0]
         if image.encoding not in ("rgb8", "bgr8"):
             raise DeliveryTablesError(f"unsupported image encoding {image.encoding!r}")

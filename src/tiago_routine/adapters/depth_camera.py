@@ -11,10 +11,9 @@ from sensor_msgs.msg import CameraInfo, Image
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.names import DEPTH_INFO_TOPIC, DEPTH_TOPIC
 
 DEPTH_TIMEOUT = 3.0  # wall s for a depth frame
-DEPTH_TOPIC = "/xtion/depth_registered/image_raw"
-DEPTH_INFO_TOPIC = "/xtion/depth_registered/camera_info"
 
 
 class DepthCameraError(TiagoRoutineError):

@@ -25,8 +25,8 @@ from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
+from tiago_routine.util.names import BASE_FRAME
 
-BASE_FRAME = "base_footprint"
 TF_TIMEOUT = 1.0  # wall s for the transform at an image's stamp
 DETECTIONS_TOPIC = "/tag_detections"
 

@@ -14,9 +14,9 @@ from sensor_msgs.msg import LaserScan
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.names import MAP_FRAME, SCAN_TOPIC
 from tiago_routine.util.planar import from_transform, scan_points, transform_points
 
-MAP_FRAME = "map"
 SCAN_TIMEOUT = 5.0  # s (wall) per scan
 
 
@@ -27,7 +27,7 @@ class ScanStream:
     def __init__(self, keep: int) -> None:
         self._scans: deque[LaserScan] = deque(maxlen=keep)
         self._arrived = threading.Condition()
-        self._subscriber = rospy.Subscriber("/scan", LaserScan, self._on_scan, queue_size=1)
+        self._subscriber = rospy.Subscriber(SCAN_TOPIC, LaserScan, self._on_scan, queue_size=1)
 
     def _on_scan(self, scan: LaserScan) -> None:
         with self._arrived:

@@ -24,6 +24,7 @@ from std_msgs.msg import String
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings
+from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, ODOM_FRAME, SCAN_TOPIC
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
     compose,
@@ -34,7 +35,6 @@ from tiago_routine.util.planar import (
     yaw_of,
 )
 
-MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
 TF_RATE = 20.0  # Hz (sim): map -> odom is re-sent between scans
 TF_TIMEOUT = 0.3  # s (wall)
 # wall s after a simulator restart when scans wait and then the tf buffer is cleared once more:
@@ -65,7 +65,7 @@ class Localization:
         self.restarted_at: float | None = None  # wall s of a simulator restart being drained
         rospy.Subscriber("/localization_map", OccupancyGrid, self.on_map, queue_size=1)
         rospy.Subscriber("/initialpose", PoseWithCovarianceStamped, self.on_initial_pose)
-        rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
+        rospy.Subscriber(SCAN_TOPIC, LaserScan, self.on_scan, queue_size=1)
         # reset: a restarted simulator (sim time moving back) must not stop the timer
         rospy.Timer(rospy.Duration(1.0 / TF_RATE), self.publish_transform, reset=True)
 

@@ -56,7 +56,16 @@ from tiago_routine.operations.local_planner import (
     recovery_kind,
     wrap,
 )
-from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.depth_image import binned_camera_matrix, depth_points
+from tiago_routine.util.names import (
+    BASE_FRAME,
+    CMD_VEL_TOPIC,
+    DECIMATED_DEPTH_INFO_TOPIC,
+    DECIMATED_DEPTH_TOPIC,
+    MAP_FRAME,
+    ODOM_FRAME,
+    SCAN_TOPIC,
+)
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
     compose,
@@ -68,8 +77,6 @@ from tiago_routine.util.planar import (
 )
 from tiago_routine.util.pose_checks import navigation_goal_problem
 
-MAP_FRAME, ODOM_FRAME, BASE_FRAME = "map", "odom", "base_footprint"
-CMD_VEL = "/mobile_base_controller/cmd_vel"
 REPLAN_PERIOD = 2.0  # s (sim)
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
@@ -135,11 +142,11 @@ class MoveBase:
         self.camera_matrix = None
         self.depth_sub = None
         self.handover: tuple[tuple[float, float], rospy.Time] | None = None  # (v, w), when
-        self.cmd_pub = rospy.Publisher(CMD_VEL, Twist, queue_size=1)
+        self.cmd_pub = rospy.Publisher(CMD_VEL_TOPIC, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher("~plan", Path, queue_size=1, latch=True)
         rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
-        rospy.Subscriber("/scan", LaserScan, self.on_scan, queue_size=1)
-        rospy.Subscriber("/xtion/depth_registered/camera_info", CameraInfo, self.on_info)
+        rospy.Subscriber(SCAN_TOPIC, LaserScan, self.on_scan, queue_size=1)
+        rospy.Subscriber(DECIMATED_DEPTH_INFO_TOPIC, CameraInfo, self.on_info)
         self.server = actionlib.SimpleActionServer(
             "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False
         )
@@ -168,7 +175,9 @@ class MoveBase:
         return None if pose is None else (pose[0], pose[1])
 
     def on_info(self, info: CameraInfo) -> None:
-        self.camera_matrix = np.array(info.K, float).reshape(3, 3)
+        self.camera_matrix = binned_camera_matrix(
+            info.K, info.binning_x, info.binning_y, (info.roi.x_offset, info.roi.y_offset)
+        )
 
     def _robot_pose(self) -> tuple[tuple, float] | None:
         """map -> base_footprint for control, and its age (sim s): the latest odometry through
@@ -242,11 +251,7 @@ class MoveBase:
     def _camera(self, on: bool) -> None:
         if on and self.depth_sub is None:
             self.depth_sub = rospy.Subscriber(
-                "/xtion/depth_registered/image_raw",
-                Image,
-                self.on_depth,
-                queue_size=1,
-                buff_size=2**24,
+                DECIMATED_DEPTH_TOPIC, Image, self.on_depth, queue_size=1, buff_size=2**22
             )
         elif not on and self.depth_sub is not None:
             self.depth_sub.unregister()

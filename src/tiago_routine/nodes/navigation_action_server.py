@@ -33,10 +33,10 @@ from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.msg import NavigationAction, NavigationFeedback, NavigationResult
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings
 from tiago_routine.operations.scan_matcher import ScanMatcher
+from tiago_routine.util.names import MAP_FRAME
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.pose_checks import navigation_goal_problem
 
-MAP_FRAME = "map"
 SERVER_TIMEOUT = 30.0  # s (wall) for /move_base at start-up
 
 

@@ -35,11 +35,11 @@ from tiago_routine.operations.grasps import Pose
 from tiago_routine.operations.manipulation_scene import Detection
 from tiago_routine.operations.manipulation_settings import ManipulationConfig
 from tiago_routine.operations.objects_manipulator import ObjectsManipulator
+from tiago_routine.util.names import BASE_FRAME
 from tiago_routine.util.paths import config_file
 from tiago_routine.util.pose_checks import pose_problem
 
 ACTION = "/object_manipulation"
-BASE_FRAME = "base_footprint"
 DESCRIPTION_TIMEOUT = 30.0  # wall s for /robot_description_mjcf
 HELD_PARAM = "~held"  # what the gripper holds, kept across restarts (Held.as_dict)
 ROUTE_PARAM = "~route"  # the motions since the arm left home, kept across restarts (Motion.as_dict)

@@ -27,6 +27,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import AprilTagDetection, AprilTagDetectionArray
 from tiago_routine.operations.tag_detection import DEFAULT_BACKEND, TagDetection, TagDetector
+from tiago_routine.util.names import DEPTH_TOPIC, RGB_INFO_TOPIC, RGB_TOPIC
 
 IMAGE_BUFFER_BYTES = 2**24  # large enough that queue_size=1 really keeps only the latest
 DEPTH_WAIT_S = 0.3  # wall seconds to wait for the depth frame of an image's stamp
@@ -72,9 +73,9 @@ class TagDetectorNode(rospy.SubscribeListener):
             upscale=float(upscale) if upscale != "" else None,
             backend=str(rospy.get_param("~backend", DEFAULT_BACKEND)),
         )
-        self.image_topic = rospy.get_param("~image_topic", "/xtion/rgb/image_raw")
-        info_topic = rospy.get_param("~camera_info_topic", "/xtion/rgb/camera_info")
-        self.depth_topic = rospy.get_param("~depth_topic", "/xtion/depth_registered/image_raw")
+        self.image_topic = rospy.get_param("~image_topic", RGB_TOPIC)
+        info_topic = rospy.get_param("~camera_info_topic", RGB_INFO_TOPIC)
+        self.depth_topic = rospy.get_param("~depth_topic", DEPTH_TOPIC)
         self.use_depth = bool(rospy.get_param("~use_depth", True))
         self._lock = threading.Lock()
         self._image_sub = None

@@ -1,5 +1,5 @@
 """What the ObjectsManipulator asks of the robot (``ArmInterface``: the ROS side is
-adapters.arm_controller, the bare simulator's sim_bridge.direct_arm), and its error. No ROS."""
+adapters.arm_controller, the bare simulator's test_support.direct_arm), and its error. No ROS."""
 
 from __future__ import annotations
 

@@ -16,10 +16,9 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.util.names import CAMERA_FRAME, TORSO_FRAME
 
 PAN, TILT = "head_1_joint", "head_2_joint"
-OPTICAL_FRAME = "xtion_rgb_optical_frame"
-PARENT_FRAME = "torso_lift_link"
 AIM_TOLERANCE_RAD = math.radians(1.0)
 
 
@@ -35,8 +34,8 @@ class HeadPointing:
         self.data = mujoco.MjData(model)
         self._addresses = [model.joint(n).qposadr[0] for n in (PAN, TILT)]
         self.limits = np.array([model.joint(n).range for n in (PAN, TILT)])
-        self._optical = model.body(OPTICAL_FRAME).id
-        self._parent = model.body(PARENT_FRAME).id
+        self._optical = model.body(CAMERA_FRAME).id
+        self._parent = model.body(TORSO_FRAME).id
 
     def optical_pose(self, pan: float, tilt: float) -> tuple[np.ndarray, np.ndarray]:
         """The optical frame in torso_lift_link: origin and rotation matrix."""
@@ -77,7 +76,7 @@ class HeadPointing:
         error = self.aim_error(pan, tilt, target)
         if error > tolerance:
             raise HeadPointingError(
-                f"cannot look at {np.round(target, 3).tolist()} in {PARENT_FRAME}: best aim "
+                f"cannot look at {np.round(target, 3).tolist()} in {TORSO_FRAME}: best aim "
                 f"is {math.degrees(error):.1f} deg off at pan {pan:.2f}, tilt {tilt:.2f} "
                 f"(limits pan {self.limits[0].round(3).tolist()}, "
                 f"tilt {self.limits[1].round(3).tolist()})"

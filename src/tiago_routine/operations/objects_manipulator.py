@@ -59,7 +59,7 @@ from tiago_routine.operations.motion_planning import (
     cartesian_path,
 )
 from tiago_routine.operations.trajectory_timing import time_parameterize
-from tiago_routine.util.pose_checks import MAP_FRAME
+from tiago_routine.util.names import MAP_FRAME
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
 FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies

@@ -33,12 +33,15 @@ from tiago_routine.operations.approach_poses import (
     Approach,
     corner_pose,
     delivery_approaches,
-    nearest_side,
     pick_approach,
     pick_approaches,
     pick_sides,
     side_route,
     table_distance,
+)
+from tiago_routine.operations.delivery_tables_observation import (
+    DeliveryTablesObservation,
+    TablesNotFoundError,
 )
 from tiago_routine.operations.routine_services import (
     CrossingError,
@@ -48,16 +51,15 @@ from tiago_routine.operations.routine_services import (
     StepError,
 )
 from tiago_routine.operations.routine_settings import RoutineConfig
+from tiago_routine.operations.table_knowledge import TableKnowledge
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.planar import near_pose
 from tiago_routine.util.tree import Tree
 
 CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
-SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
-SAME_SPOT = 0.05  # m: two poses this near stand at the same spot
 PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
 # planner drives on curving below 0.7; beyond, it stops to turn on the spot)
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
-SAME_BODY = 0.05  # m: a body seen this near another (or near a tag) is that one
 # m: a robot this far along the edge from an object's pick-up pose (at the survey pose) picks
 # from where it stands (the default scene's blue hexagon, 0.27 m left of the survey pose:
 # picked; the shift cost 7 s); after a failed pick the robot moves in line (PICK_SHIFT)
@@ -67,18 +69,6 @@ REACH_SHIFT = 0.35
 # clearest side of the red table was its north one, 16 s round the divider from the
 # observation spot where the south one was 5 s away
 DOCK_CLEARANCE = 0.45
-# m: a robot stopped this near an observation spot it could not reach (a table on it) scans
-# from where it stands, turned to the spot's heading: the view is much the same, and bench
-# seed 1 had a table on the first spot and on both spare spots
-NEAR_SPOT = 1.5
-
-
-def near_pose(a: tuple[float, float, float], b: tuple[float, float, float], reach: float) -> bool:
-    """Whether the poses (x, y, yaw) stand at most ``reach`` apart, facing the same way."""
-    return (
-        math.hypot(a[0] - b[0], a[1] - b[1]) <= reach
-        and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
-    )
 
 
 def build_tree(
@@ -118,18 +108,13 @@ class PickupDeliveryRoutine:
         self.extra_points = extra_points
         self.clock = clock
         self.side = ""  # the pick-up table's side the robot is at ("" before the table)
-        self.seen: dict[int, tuple[float, float]] = {}  # map positions of the tags seen
-        self.surveyed: set[str] = set()  # the pick-up table's sides surveyed from
-        self.seen_from: dict[str, set[int]] = {}  # the tags each side's detections saw
-        self.untagged: list[tuple[float, float, float]] = []  # bodies with no tag seen: x, y, h
-        self.picked_from: list[tuple[float, float]] = []  # where picked objects stood
+        self.known = TableKnowledge(config.table, catalog, config.first_side)
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         # The survey's detection while the robot stands where it made it and nothing was
         # picked since: a pick from the survey pose starts from it (the same sweep again from
         # the same spot cost the default scene's hexagon 3 views, ~5 s)
         self.look: Detections | None = None
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
-        self.scanned: list[tuple[float, float, float]] = []  # the observation's scan poses
         self.tables: dict[str, tuple[float, float]] = {}
         self.report: RoutineReport | None = None
 
@@ -189,7 +174,7 @@ class PickupDeliveryRoutine:
         entry = self._entry(step.target)
         try:
             self._locate(step.target, entry)
-            sides = pick_sides(self.config.table, *self.seen[step.target])
+            sides = pick_sides(self.config.table, *self.known.seen[step.target])
             self._reach_pick_pose(step, sides)
             for attempt in range(1, self.config.pick_attempts + 1):
                 if attempt > 1:  # from where the arm reaches it square-on, if not there yet
@@ -199,16 +184,20 @@ class PickupDeliveryRoutine:
                 if detections is None or step.target not in detections.positions:
                     self._status(step, f"detecting (attempt {attempt})")
                     with self._phase("detection"):
-                        detections = self.services.detect(self._neighbourhood(step.target))
+                        detections = self.services.detect(
+                            self.known.neighbourhood(
+                                step.target, self.side, self.config.pick_view_radius
+                            )
+                        )
                 else:
                     self._status(step, "detected by the survey from here")
-                self._remember(detections)
+                self.known.remember(detections.positions, self.side)
                 if step.target not in detections.positions:
                     entry.reason = f"not seen at its pick-up pose: {detections.message}"
                     continue
                 self._status(step, f"picking (attempt {attempt})")
                 # what this view misses is still on the table: the arm must not sweep it
-                remembered = tuple(i for i in self.seen if i not in detections.positions)
+                remembered = tuple(i for i in self.known.seen if i not in detections.positions)
                 try:
                     with self._phase("pick"):
                         self.services.pick(step.target, detections, remembered)
@@ -216,7 +205,7 @@ class PickupDeliveryRoutine:
                     entry.reason = f"pick: {error}"
                     continue
                 entry.picked, entry.reason = True, ""
-                self.picked_from.append(self.seen.pop(step.target))
+                self.known.picked(step.target)
                 return True
         except StepError as error:
             entry.reason = str(error)
@@ -269,7 +258,10 @@ class PickupDeliveryRoutine:
         reasons = []
         for side in sides:
             approaches = pick_approaches(
-                self.config.table, *self.seen[step.target], self.services.wall_clearance, side=side
+                self.config.table,
+                *self.known.seen[step.target],
+                self.services.wall_clearance,
+                side=side,
             )
             if self.side == side and self._within_reach(approaches[0], reach):
                 return
@@ -289,11 +281,13 @@ class PickupDeliveryRoutine:
         return self.at is not None and near_pose(self.at, (pose.x, pose.y, pose.yaw), reach)
 
     def _locate(self, target: int, entry: ObjectReport) -> None:
-        """Survey the table's sides, each once, the next chosen by ``_survey_order`` after
-        each look, until ``target``'s tag has been seen."""
+        """Survey the table's sides, each once, the next chosen by what is known of the table
+        (``TableKnowledge.survey_order``) after each look, until ``target``'s tag is seen."""
         tried: set[str] = set()
-        while target not in self.seen:
-            side = next((s for s in self._survey_order(target) if s not in tried), None)
+        while target not in self.known.seen:
+            side = next(
+                (s for s in self.known.survey_order(target, self.side) if s not in tried), None
+            )
             if side is None:
                 raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
             tried.add(side)
@@ -307,17 +301,20 @@ class PickupDeliveryRoutine:
                 continue
             with self._phase("detection"):  # Node B sweeps for the objects still unseen
                 detections = self.services.detect(self._unseen())
-                self._remember(detections)
+                self.known.remember(detections.positions, side)
                 self.look = detections
-                self.surveyed.add(side)
-                self.untagged = self._bodies(self._untagged()) if self._unseen() else []
+                self.known.surveyed.add(side)
+                if self._unseen():
+                    self.known.add_bodies(self._untagged())
+                else:
+                    self.known.untagged = []
 
     def _untagged(self) -> list[tuple[float, float, float]]:
         """Where on the table the objects still unseen may stand: the bodies the depth
         camera sees with no tag seen on them (none when it cannot tell: the survey goes on
         round the table)."""
         try:
-            bodies = self.services.unexplained(list(self.seen.values()))
+            bodies = self.services.unexplained(list(self.known.seen.values()))
         except StepError as error:
             self.services.status(f"no look at the table's top ({error}); surveying round it")
             return []
@@ -326,66 +323,9 @@ class PickupDeliveryRoutine:
             self.services.status(f"bodies with no tag seen at {where}")
         return bodies
 
-    def _bodies(self, new: list[tuple[float, float, float]]) -> list[tuple[float, float, float]]:
-        """The bodies with no tag seen so far: ``new`` (the last look) and those earlier looks
-        saw that it did not (a side sees what stands near it: seed 2's cube, seen from the
-        north, was hidden from the west, and the next survey went east first), but for those
-        where a tag has been seen since or an object was picked."""
-        gone = [*self.seen.values(), *self.picked_from]
-        kept = [
-            (x, y, h)
-            for x, y, h in self.untagged
-            if all(math.hypot(x - bx, y - by) > SAME_BODY for bx, by, _ in new)
-            and all(math.hypot(x - gx, y - gy) > SAME_BODY for gx, gy in gone)
-        ]
-        return new + kept
-
-    def _survey_order(self, target: int) -> list[str]:
-        """The sides clockwise from the current one (one corner between each): first those
-        not surveyed yet, the sides nearest a body with no tag seen (``untagged``) before
-        the others (pickable objects stand within reach of their nearest edge, and the
-        triangle's sloped tag faces it), those nearest a body as high as ``target`` first
-        (of the catalogue's heights, its own is the nearest: the triangle 3 cm, the cube 5,
-        the hexagon 10, the obstacles 20); then the surveyed ones again (a picked object may
-        have hidden a tag)."""
-        start = SIDES.index(self.side or self.config.first_side)
-        clockwise = [SIDES[(start + k) % len(SIDES)] for k in range(len(SIDES))]
-        table = self.config.table
-        hinted = {nearest_side(table, x, y) for x, y, _ in self.untagged}
-        likely = {nearest_side(table, x, y) for x, y, h in self.untagged if self._is(target, h)}
-        return sorted(
-            clockwise,
-            key=lambda side: (side in self.surveyed, side not in likely, side not in hinted),
-        )
-
-    def _is(self, tag_id: int, height: float) -> bool:
-        """Whether a body ``height`` high is more likely ``tag_id``'s than any other shape's
-        in the catalogue."""
-        heights = {spec.height for spec in self.catalog.specs}
-        return min(heights, key=lambda h: abs(h - height)) == self.catalog[tag_id].height
-
-    def _neighbourhood(self, target: int) -> tuple[int, ...]:
-        """The target and the tags seen within ``pick_view_radius`` of it: Node B sweeps the
-        head until it has found them (what is further away is remembered, not looked for),
-        but for those a detection from this side did not see (hidden from it: bench seed 3's
-        cube pick swept all six views for an obstacle seen only from the other side, ~7 s)."""
-        tx, ty = self.seen[target]
-        radius = self.config.pick_view_radius
-        visible = self.seen_from.get(self.side)
-        near = (
-            i
-            for i, (x, y) in self.seen.items()
-            if math.hypot(x - tx, y - ty) <= radius and (visible is None or i in visible)
-        )
-        return (target, *sorted(i for i in near if i != target))
-
     def _unseen(self) -> tuple[int, ...]:
         """The objects still to pick whose tags have not been seen yet."""
-        return tuple(o.id for o in self.report.objects if not o.picked and o.id not in self.seen)
-
-    def _remember(self, detections: Detections) -> None:
-        self.seen.update(detections.positions)
-        self.seen_from.setdefault(self.side, set()).update(detections.positions)
+        return self.known.unseen([o.id for o in self.report.objects if not o.picked])
 
     def _go_to_side(self, side: str, pose: Approach, label: str) -> None:
         """Round the table's corners from the current side to ``side`` (the other way round
@@ -430,128 +370,24 @@ class PickupDeliveryRoutine:
 
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
-        """Drive to the observation poses in turn, gathering the circles, until the tables'
-        colours are told (the next pose only while a table is missing). A pose that cannot be
-        reached is scanned from where the robot stopped near it, else replaced by a spare spot
-        with the same heading. With tables still missing (out of the laser's field, or hidden
-        behind another table) the robot looks again: turned round on the spot, then from the
-        spare spots both ways; never twice from the same pose."""
+        """The extra part (``DeliveryTablesObservation``), from leaving the pick-up table to
+        the tables' colours told; the circles its scans saw are kept for the delivery poses."""
         self.services.status("extra part: looking for the delivery tables")
-        circles: list[Circle] = []
-        self.scanned = []
-        spares = list(self.config.observation_alternatives)
-        unreachable: list[tuple[float, float]] = []
         with self._phase("observation"):
             self._leave_table(self.config.observation[0][:2])
-            found, spot = None, None
-            for x, y, yaw in self.config.observation:
-                if spot is not None and (x, y) in unreachable:
-                    x, y = spot[:2]  # turn where the last scan was made
-                try:
-                    spot = self._look(x, y, yaw, spares, circles, unreachable)
-                except StepError as error:
-                    if spot is None:
-                        raise
-                    missing = error  # what the scans so far hold may still do
-                    continue
-                try:
-                    found = self.services.detect_tables(circles)
-                    break
-                except StepError as error:
-                    missing = error
-            if found is None:
-                found = self._look_again(spot, spares, circles, missing)
-            self.obstacles = circles
+            observation = DeliveryTablesObservation(self.services, self.config, self._navigate)
+            try:
+                found = observation.run()
+            except TablesNotFoundError as error:
+                self.report.tables_source = f"extra part failed: {error.last}"
+                raise
+            self.obstacles = observation.circles
         self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
         self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
         self.services.status(
             "extra part: "
             + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
         )
-
-    def _look(
-        self, x, y, yaw, spares: list, circles: list[Circle], unreachable: list
-    ) -> tuple[float, float, float]:
-        """Scan from (x, y, yaw), or from the next spare spot with that heading; the pose
-        scanned from. Spots that could not be reached join ``unreachable``."""
-        while True:
-            try:
-                self._scan_from(x, y, yaw, circles)
-                return x, y, yaw
-            except StepError as error:
-                unreachable.append((x, y))
-                near = self._scan_near(x, y, yaw, circles)
-                if near is not None:
-                    return near
-                if not spares:
-                    raise
-                self.services.status(f"observation pose unreachable ({error}); another")
-                x, y = spares.pop(0)
-
-    def _scan_near(
-        self, x: float, y: float, yaw: float, circles: list[Circle]
-    ) -> tuple[float, float, float] | None:
-        """After the spot (x, y) could not be reached: the pose scanned from where the robot
-        stopped, turned to ``yaw`` (or as it stands, when too near what stopped it to turn),
-        when that is within NEAR_SPOT of the spot; else None."""
-        where = self.services.where()
-        if where is None or math.hypot(where[0] - x, where[1] - y) > NEAR_SPOT:
-            return None
-        self.services.status(
-            f"observation spot ({x:.2f}, {y:.2f}) unreachable; scanning from where the robot "
-            f"stopped ({where[0]:.2f}, {where[1]:.2f})"
-        )
-        sx, sy, syaw = where
-        try:
-            self._navigate(sx, sy, yaw, "observation")
-            syaw = yaw
-        except StepError as error:
-            self.services.status(f"no turn there ({error}); scanning as it stands")
-        try:
-            self._scan(sx, sy, syaw, circles)
-        except StepError:
-            return None
-        return sx, sy, syaw
-
-    def _scan_from(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
-        """Drive to (x, y, yaw) and add the circles its scans see to ``circles``."""
-        self._check_spot(x, y, circles)
-        self._navigate(x, y, yaw, "observation")
-        self._scan(x, y, yaw, circles)
-
-    def _scan(self, x: float, y: float, yaw: float, circles: list[Circle]) -> None:
-        """Add what the scans from the pose (x, y, yaw) the robot stands at see to ``circles``."""
-        circles += self.services.scan_circles()
-        self.scanned.append((x, y, yaw))
-
-    def _check_spot(self, x: float, y: float, circles: list[Circle]) -> None:
-        """Raises StepError when a circle the scans saw stands within the navigation's lethal
-        radius of the spot (x, y): a table on a spare spot cost ~10 s of move_base's drive
-        and recovery before it refused the goal."""
-        for c in circles:
-            gap = math.hypot(c.x - x, c.y - y) - c.radius
-            if gap < self.config.table.wall_clearance:
-                raise StepError(
-                    f"a circle seen at ({c.x:.2f}, {c.y:.2f}) is {gap:.2f} m from the spot "
-                    f"({x:.2f}, {y:.2f})"
-                )
-
-    def _look_again(self, spot, spares: list, circles: list[Circle], error: StepError) -> dict:
-        x, y, yaw = spot
-        headings = [h for *_, h in self.config.observation]
-        looks = [(x, y, math.remainder(yaw + math.pi, math.tau))]
-        looks += [(sx, sy, h) for sx, sy in spares for h in headings]
-        for lx, ly, lyaw in looks:
-            if any(near_pose((lx, ly, lyaw), done, SAME_SPOT) for done in self.scanned):
-                continue  # seen already (turned round to the first heading, say)
-            self.services.status(f"extra part: {error}; looking again from ({lx:.2f}, {ly:.2f})")
-            try:
-                self._scan_from(lx, ly, lyaw, circles)
-                return self.services.detect_tables(circles)
-            except StepError as again:
-                error = again
-        self.report.tables_source = f"extra part failed: {error}"
-        raise StepError(f"delivery tables not found: {error}")
 
     def _leave_table(self, towards: tuple[float, float]) -> None:
         """From a side of the pick-up table towards the delivery half (``towards``): past the
@@ -658,9 +494,9 @@ class PickupDeliveryRoutine:
         position = self._entry(step.target).position_in_order
         later = (o for o in self.report.objects if o.position_in_order > position)
         following = next((o for o in later if not o.picked), None)
-        if following is None or following.id not in self.seen:
+        if following is None or following.id not in self.known.seen:
             return None
-        x, y = self.seen[following.id]
+        x, y = self.known.seen[following.id]
         table = self.config.table
         side = pick_sides(table, x, y)[0]
         pose = pick_approaches(table, x, y, self.services.wall_clearance, side=side)[0]

@@ -17,3 +17,18 @@ def depth_points(
     x = (u[valid] - k[0, 2]) / k[0, 0] * z[valid]
     y = (v[valid] - k[1, 2]) / k[1, 1] * z[valid]
     return np.column_stack([x, y, z[valid]])
+
+
+def binned_camera_matrix(
+    k: np.ndarray, binning_x: int = 0, binning_y: int = 0, roi_offset: tuple[int, int] = (0, 0)
+) -> np.ndarray:
+    """The K of the image as published, from camera_info's full-resolution K and its binning
+    and region of interest (image_proc's crop_decimate keeps K and sets these, as
+    image_geometry's PinholeCameraModel reads them; 0 or 1 means no binning)."""
+    k = np.array(k, float).reshape(3, 3)
+    bx, by = max(1, binning_x), max(1, binning_y)
+    k[0, 2] -= roi_offset[0]
+    k[1, 2] -= roi_offset[1]
+    k[0] /= bx
+    k[1] /= by
+    return k

@@ -68,3 +68,14 @@ def set_pose(pose_message, xy_yaw: tuple) -> None:
     pose_message.orientation.x = pose_message.orientation.y = 0.0
     pose_message.orientation.z = math.sin(xy_yaw[2] / 2)
     pose_message.orientation.w = math.cos(xy_yaw[2] / 2)
+
+
+SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
+
+
+def near_pose(a: tuple, b: tuple, reach: float) -> bool:
+    """Whether the poses (x, y, yaw) stand at most ``reach`` apart, facing the same way."""
+    return (
+        math.hypot(a[0] - b[0], a[1] - b[1]) <= reach
+        and abs(math.remainder(a[2] - b[2], math.tau)) <= SAME_HEADING
+    )

@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-MAP_FRAME = "map"
+from tiago_routine.util.names import MAP_FRAME
+
 NAVIGATION_FRAMES = ("", MAP_FRAME)  # "" is taken as the map, as move_base does
 UNIT_TOLERANCE = 0.01  # |q| may differ from 1 by this
 MAX_GOAL_TILT_DEG = 1.0  # a base goal turns about z only (as move_base)

@@ -10,8 +10,8 @@ from sim_bridge.trajectory import TrajectoryPoint
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.names import BASE_FRAME, CAMERA_FRAME, MAP_FRAME
 from tiago_routine.util.planar import scan_points
-from tiago_routine.util.pose_checks import MAP_FRAME
 
 CONTROLLERS = {
     "torso_controller": ("torso_lift_joint",),
@@ -19,12 +19,11 @@ CONTROLLERS = {
 }
 GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
 LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
-OPTICAL_FRAME = "xtion_rgb_optical_frame"
 
 
 def optical_in_base(data) -> tuple[np.ndarray, np.ndarray]:
     """The head camera's optical frame in base_footprint (rotation, origin), as tf gives it."""
-    base, optical = data.body("base_footprint"), data.body(OPTICAL_FRAME)
+    base, optical = data.body(BASE_FRAME), data.body(CAMERA_FRAME)
     base_rotation = base.xmat.reshape(3, 3)
     return (
         base_rotation.T @ optical.xmat.reshape(3, 3),
