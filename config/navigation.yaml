@@ -34,6 +34,7 @@ global_planner:
   # A periodic replan replaces the plan being followed only if that one is blocked or the new
   # one is this fraction cheaper (two near-equal ways round the divider swapped every replan).
   replan_hysteresis: 0.15
+  replan_period: 2.0  # s (sim) between a drive's plan refreshes
 
 local_planner:
   max_linear: 1.0  # the controller's limit (0.8 cost 8 s a routine)
@@ -54,6 +55,15 @@ local_planner:
   # s (sim): an arrival is confirmed after the base has stood still this long (under load the
   # pose can lag the robot); the scans of that time count for the obstacles seen there
   arrival_settle: 0.3
+  # tolerances times this still count for an arrival checked after the settling (the pose's
+  # lag under load moved it 1-2 deg past the 1 deg tolerance: a turn back and another
+  # settling); the truth stays within the navigation tests' 5 cm and 3 deg
+  arrival_slack: 1.5
+  # s (sim): a command ramps over the sim time since the last one, at most this (the base's
+  # cmd_vel timeout): a late loop must not brake at one nominal period's ramp (a goal overrun
+  # by 0.35 m), nor several commands at one instant each ramp a period (they ran ahead of the
+  # base)
+  max_control_period: 0.25
   fine_approach_gain: 2.0  # 1/s: at this speed per metre left (1.0 took 2.7 s for the last 0.4 m)
 
 recovery:
@@ -63,6 +73,11 @@ recovery:
   rotate_angle: 6.283
   backup_distance: 0.25
   goal_timeout: 180.0
+  stall_factor: 3  # no progress for this many stuck_times (while not blocked): a recovery
+  # refreshes in a row that find the goal in collision abort it, as it would have been
+  # refused at the start (a delivery table beside an observation spot: the drive on to be
+  # blocked there and refused by recovery 1 cost ~5 s)
+  collision_replans: 2
 
 localization:
   initial_pose: [0.0, 0.0, 0.0]  # x, y, yaw in the map

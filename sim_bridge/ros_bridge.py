@@ -24,7 +24,6 @@ message), noise (bool: laser noise as the scenario says, or none), enable_sim_co
 
 from __future__ import annotations
 
-import json
 import math
 import os
 import threading
@@ -39,10 +38,10 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry as OdometryMsg
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
-from std_srvs.srv import Empty, EmptyResponse, SetBool, SetBoolResponse, Trigger, TriggerResponse
 from tf2_msgs.msg import TFMessage
 
 from sim_bridge.controller_server import ControllerServer
+from sim_bridge.pacer import Pacer
 from sim_bridge.render_process import RenderProcess
 from sim_bridge.ros_messages import (
     camera_info_msg,
@@ -52,23 +51,12 @@ from sim_bridge.ros_messages import (
     transform_msg,
 )
 from sim_bridge.scenario import load_scenario
+from sim_bridge.sim_services import SimServices
 from sim_bridge.simulation import Simulation
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.world import build_world
 from tiago_routine.msg import (
     ModelStates,
-)
-from tiago_routine.srv import (
-    Attach,
-    AttachResponse,
-    GetContacts,
-    GetContactsResponse,
-    GetModelState,
-    GetModelStateResponse,
-    SetModelState,
-    SetModelStateResponse,
-    StepSimulation,
-    StepSimulationResponse,
 )
 from tiago_routine.util.names import (
     CAMERA_FRAME,
@@ -91,8 +79,6 @@ CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera
 BASE_SYNC_S = 0.1
 BASE_SYNC_TIMEOUT_S = 1.0
 DEPTH_RANGE = (0.3, 8.0)  # the Xtion's, m; outside it depth reads NaN
-MAX_STEP_REQUEST = 100000
-MAX_MODEL_COORDINATE = 100.0  # m: a model placed further out is outside the world (physics breaks)
 
 
 def _own_the_clock() -> None:
@@ -172,19 +158,9 @@ class SimBridge:
             self._start_camera()
         rospy.Subscriber(CMD_VEL_TOPIC, Twist, self.on_cmd_vel, queue_size=5)
         self.controllers = [ControllerServer(self, n) for n in self.sim.controllers]
-        rospy.Service("/link_attacher_node/attach", Attach, self.on_attach)
-        rospy.Service("/link_attacher_node/detach", Attach, self.on_detach)
-        rospy.Service("/sim/pause", Empty, self.on_pause)
-        rospy.Service("/sim/unpause", Empty, self.on_unpause)
-        rospy.Service("/sim/step", StepSimulation, self.on_step)
-        rospy.Service("/sim/info", Trigger, self.on_info)
-        rospy.Service("/sim/get_model_state", GetModelState, self.on_get_model_state)
-        rospy.Service("/sim/get_contacts", GetContacts, self.on_get_contacts)
         self.sim_control = bool(rospy.get_param("~enable_sim_control", False))
-        rospy.Service("/sim/set_model_state", SetModelState, self.on_set_model_state)
-        rospy.Service("/sim/reset", Trigger, self.on_reset)
         self.camera_stopped = False  # a camera outage (/sim/set_camera false): no frames
-        rospy.Service("/sim/set_camera", SetBool, self.on_set_camera)
+        self.services = SimServices(self)
         self.measured_rtf = 0.0
         self.step_seconds = 0.0
         self.viewer = self._open_viewer() if rospy.get_param("~gui", False) else None
@@ -221,132 +197,6 @@ class SimBridge:
                 "physics goes on without it",
                 age, self.base_sync_timeout,
             )  # fmt: skip
-
-    def on_attach(self, request) -> AttachResponse:
-        hold = self.slipping_grasps <= 0  # the scenario's fault: answered as done, not welded
-        ok, reason = self.sim.attach(
-            request.model_name_1,
-            request.link_name_1,
-            request.model_name_2,
-            request.link_name_2,
-            hold=hold,
-        )
-        self.slipping_grasps -= int(ok and not hold)
-        (rospy.loginfo if ok and hold else rospy.logwarn)("attach: %s", reason)
-        return AttachResponse(ok=ok)
-
-    def on_detach(self, request) -> AttachResponse:
-        ok, reason = self.sim.detach(
-            request.model_name_1, request.link_name_1, request.model_name_2, request.link_name_2
-        )
-        (rospy.loginfo if ok else rospy.logwarn)("detach: %s", reason)
-        return AttachResponse(ok=ok)
-
-    def on_pause(self, _request) -> EmptyResponse:
-        self.paused = True
-        return EmptyResponse()
-
-    def on_unpause(self, _request) -> EmptyResponse:
-        self.paused = False
-        return EmptyResponse()
-
-    def on_step(self, request) -> StepSimulationResponse:
-        if not self.paused:
-            return StepSimulationResponse(success=False, message="not paused: call /sim/pause")
-        if not 0 < request.steps <= MAX_STEP_REQUEST:
-            return StepSimulationResponse(
-                success=False, message=f"steps must be 1..{MAX_STEP_REQUEST}"
-            )
-        self.pending_steps += request.steps
-        return StepSimulationResponse(success=True, message=f"{request.steps} steps queued")
-
-    def on_info(self, _request) -> TriggerResponse:
-        scenario = self.world.scenario
-        info = {
-            "scenario": scenario.name,
-            "seed": scenario.seed,
-            "sim_time": self.sim.time,
-            "real_time_factor_target": self.rtf_target,
-            "real_time_factor": self.measured_rtf,
-            "paused": self.paused,
-            "gl_renderer": self.gl_renderer,
-            "camera": self.camera_on,
-            "models": self.sim.model_names(),
-        }
-        return TriggerResponse(success=True, message=json.dumps(info))
-
-    def on_get_model_state(self, request) -> GetModelStateResponse:
-        response = GetModelStateResponse()
-        response.header.stamp = sim_stamp(self.sim.time)
-        response.header.frame_id = request.relative_entity_name or "world"
-        if request.relative_entity_name not in ("", "world", "map"):
-            response.status_message = "only the world frame is supported ('', 'world', 'map')"
-            return response
-        try:
-            position, quaternion, linear, angular = self.sim.model_pose(request.model_name)
-        except KeyError as error:
-            response.status_message = str(error)
-            return response
-        response.pose = pose_msg(position, quaternion)
-        response.twist.linear.x, response.twist.linear.y, response.twist.linear.z = linear
-        response.twist.angular.x, response.twist.angular.y, response.twist.angular.z = angular
-        response.success = True
-        response.status_message = "ok"
-        return response
-
-    def on_get_contacts(self, request) -> GetContactsResponse:
-        with self.sim.lock:
-            log = sorted(self.sim.contacts.items())
-            if request.clear:
-                self.sim.contacts.clear()
-        response = GetContactsResponse()
-        for (ours, theirs), record in log:
-            response.robot_bodies.append(ours)
-            response.other_bodies.append(theirs)
-            response.first_times.append(record.first)
-            response.last_times.append(record.last)
-            response.steps.append(record.steps)
-        return response
-
-    def on_set_model_state(self, request) -> SetModelStateResponse:
-        if not self.sim_control:
-            return SetModelStateResponse(False, "sim control is off (~enable_sim_control)")
-        state = request.model_state
-        if state.reference_frame not in ("", "world", "map"):
-            return SetModelStateResponse(False, "only the world frame is supported")
-        p, q = state.pose.position, state.pose.orientation
-        values = [p.x, p.y, p.z, q.w, q.x, q.y, q.z]
-        norm = math.sqrt(q.w**2 + q.x**2 + q.y**2 + q.z**2)
-        if not all(math.isfinite(v) for v in values) or norm < 1e-9:
-            return SetModelStateResponse(False, f"invalid pose {values}")
-        if max(abs(p.x), abs(p.y), abs(p.z)) > MAX_MODEL_COORDINATE:
-            return SetModelStateResponse(
-                False,
-                f"position {[p.x, p.y, p.z]} beyond {MAX_MODEL_COORDINATE} m: outside the world",
-            )
-        try:
-            self.sim.set_model_pose(
-                state.model_name, (p.x, p.y, p.z), (q.w / norm, q.x / norm, q.y / norm, q.z / norm)
-            )
-        except KeyError as error:
-            return SetModelStateResponse(False, str(error))
-        return SetModelStateResponse(True, f"{state.model_name} moved")
-
-    def on_reset(self, _request) -> TriggerResponse:
-        if not self.sim_control:
-            return TriggerResponse(False, "sim control is off (~enable_sim_control)")
-        self.sim.reset()
-        return TriggerResponse(True, "scene reset to the scenario; sim time keeps running")
-
-    def on_set_camera(self, request) -> SetBoolResponse:
-        """A camera outage for fault tests: false stops the frames, true brings them back."""
-        if not self.sim_control:
-            return SetBoolResponse(False, "sim control is off (~enable_sim_control)")
-        if not self.camera_on:
-            return SetBoolResponse(False, "the camera is off (~camera)")
-        self.camera_stopped = not request.data
-        rospy.logwarn("sim_bridge: camera frames %s", "stopped" if self.camera_stopped else "on")
-        return SetBoolResponse(True, f"camera frames {'stopped' if self.camera_stopped else 'on'}")
 
     # --- publishing ----------------------------------------------------------------------------
     def _due(self, name: str, now: float) -> bool:
@@ -519,13 +369,12 @@ class SimBridge:
     # --- the physics loop ------------------------------------------------------------------------
     def run(self) -> None:
         self.publish_due()
-        wall_origin, sim_origin = time.perf_counter(), self.sim.time
-        window_wall, window_sim = wall_origin, sim_origin
+        pacer = Pacer(self.rtf_target, self.sim.time, time.perf_counter())
         step_time, step_count = 0.0, 0
         while not rospy.is_shutdown():
             if self.paused and self.pending_steps <= 0:
                 time.sleep(0.01)
-                wall_origin, sim_origin = time.perf_counter(), self.sim.time
+                pacer.restart(self.sim.time, time.perf_counter())
                 continue
             steps = self.clock_steps
             if self.paused:
@@ -539,17 +388,13 @@ class SimBridge:
             step_count += steps
             self.publish_due()
             wall_now = time.perf_counter()
-            if wall_now - window_wall >= 1.0:
-                self.measured_rtf = (self.sim.time - window_sim) / (wall_now - window_wall)
+            if pacer.measure(self.sim.time, wall_now):
+                self.measured_rtf = pacer.measured
                 self.step_seconds = step_time / max(step_count, 1)
-                window_wall, window_sim, step_time, step_count = wall_now, self.sim.time, 0.0, 0
+                step_time, step_count = 0.0, 0
                 self._publish_diagnostics()
-            if self.rtf_target > 0 and not self.paused:
-                ahead = (self.sim.time - sim_origin) / self.rtf_target - (wall_now - wall_origin)
-                if ahead > 0:
-                    time.sleep(ahead)
-                elif ahead < -0.5:  # fell behind (slow machine): do not try to catch up in bursts
-                    wall_origin, sim_origin = wall_now, self.sim.time
+            if not self.paused and (delay := pacer.delay(self.sim.time, wall_now)) > 0:
+                time.sleep(delay)
             if self.viewer is not None and self.viewer.is_running():
                 with self.sim.lock:
                     self.viewer.sync()

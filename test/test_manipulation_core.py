@@ -626,8 +626,8 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         gripper_moves.append((p, t, wait)) or move_gripper(p, t, wait)
     )
     # The move to the safe pose starts before the rest is planned (it runs meanwhile).
-    calls, plan, execute = [], manipulator._plan, arm.execute
-    manipulator._plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
+    calls, plan, execute = [], manipulator.planner.plan, arm.execute
+    manipulator.planner.plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
     arm.execute = lambda j, t, wait=True: calls.append(("execute", wait)) or execute(j, t, wait)
     held = manipulator.pick(3, _detections(sim))
     assert calls[:3] == [
@@ -658,8 +658,8 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert manipulator.held.object_in_tool.position == pytest.approx(held.object_in_tool.position)
     _teleport(sim, 10.587, -1.1, 90)
     calls.clear()
-    plan = manipulator._plan
-    manipulator._plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
+    plan = manipulator.planner.plan
+    manipulator.planner.plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
     manipulator.place()
     assert calls[:3] == [
         ("plan", "moving to the safe place pose"), ("execute", False),

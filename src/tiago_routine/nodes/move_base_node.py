@@ -2,11 +2,11 @@
 local controller (operations.costmap, global_planner, local_planner).
 
 The costmap's obstacle layers come from ``/scan`` (always) and, while a goal is active, from
-the depth camera (points between ``costmap.camera_height_band`` above the floor, projected
-down: the pick-up table's top, which the laser's plane passes under). A goal is refused with
+the depth camera (adapters.costmap_sensors). A goal is refused with
 its reason at once when it is malformed, outside the map, inside a wall or in collision, or
-unreachable; during the drive the plan is refreshed every REPLAN_PERIOD, and when the robot is
-blocked for ``recovery.stuck_time`` (or makes no progress for STALL_FACTOR times that) it runs
+unreachable; during the drive (operations.drive_supervisor's rules) the plan is refreshed every
+``global_planner.replan_period``, and when the robot is blocked for ``recovery.stuck_time``
+(or makes no progress for ``recovery.stall_factor`` times that) it runs
 recoveries in turn (replan, rotate in place, move away and clear the obstacle layers; blocked,
 no rotation), aborting with the reason after ``recovery.max_recoveries``; blocked near a goal
 the costmap now has in collision, it aborts at once. A cancel stops the base at once; a new
@@ -20,7 +20,6 @@ topics (``/move_base_simple/goal``, the costmaps) live in adapters.move_base_top
 from __future__ import annotations
 
 import math
-import threading
 import time
 
 import actionlib
@@ -33,15 +32,15 @@ from move_base_msgs.msg import (
     MoveBaseFeedback,
     MoveBaseResult,
 )
-from nav_msgs.msg import OccupancyGrid, Path
+from nav_msgs.msg import Path
 from nav_msgs.srv import GetPlan, GetPlanResponse
-from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
 from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.costmap_sensors import CostmapSensors
 from tiago_routine.adapters.move_base_topics import MoveBaseTopics
-from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
-from tiago_routine.models.occupancy_grid import grid_from_message
+from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
+from tiago_routine.operations.drive_supervisor import Arrival, DriveSettings, DriveSupervisor
 from tiago_routine.operations.global_planner import (
     GoalInCollisionError,
     PlanningError,
@@ -56,51 +55,25 @@ from tiago_routine.operations.local_planner import (
     recovery_kind,
     wrap,
 )
-from tiago_routine.util.depth_image import binned_camera_matrix, depth_points
 from tiago_routine.util.names import (
     BASE_FRAME,
     CMD_VEL_TOPIC,
-    DECIMATED_DEPTH_INFO_TOPIC,
-    DECIMATED_DEPTH_TOPIC,
     MAP_FRAME,
     ODOM_FRAME,
-    SCAN_TOPIC,
 )
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
     compose,
     from_transform,
-    scan_points,
     set_pose,
-    transform_points,
     yaw_of,
 )
 from tiago_routine.util.pose_checks import navigation_goal_problem
 
-REPLAN_PERIOD = 2.0  # s (sim)
-SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
-TF_TIMEOUT = 0.3  # s (wall)
-# A depth frame counts only if the camera turned less than HEAD_STEADY_ANGLE (rad) on the
-# robot in the HEAD_STEADY_WINDOW (s sim) before it (see MoveBase._camera_turning)
-HEAD_STEADY_WINDOW = 0.1
-HEAD_STEADY_ANGLE = 0.005
-# tolerances an arrival checked after the settling may be off (the pose's lag under load moved
-# it 1-2 deg past the 1 deg tolerance: a turn back and another settling, 0.5-1 s a goal)
-ARRIVAL_SLACK = 1.5  # the truth stays within the navigation tests' 5 cm and 3 deg
 FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settling
 ESCAPE_SPEED = 0.1  # m/s, a recovery's drive away from an obstacle
 ESCAPE_ANGULAR = 0.5  # rad/s, its turn first
-STALL_FACTOR = 3  # no distance progress for this many stuck_times (while not blocked): stuck
-# replans in a row that find the goal in collision abort it, as it would have been refused at
-# the start: the drive on to be blocked there and refused by recovery 1 cost a routine ~5 s
-# (bench seeds 5 and 9: a delivery table beside the observation spot)
-COLLISION_REPLANS = 2
 HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the base's speed
-# s (sim): the local planner ramps over the sim time since its last command, at most this
-# (the base's cmd_vel timeout). A loop late by 0.2 s then braked at one nominal period's ramp
-# (a goal overrun by 0.35 m); catching up, several commands at one sim instant ramped one
-# period each (the commands ran ahead of the base: 0.02 m/s asked, 0.32 driven).
-MAX_CONTROL_PERIOD = 0.25
 # s (sim): the base is driven only on odometry at most this old (the bridge's is at 50 Hz;
 # 0.2-0.3 s a few times a run on a loaded machine; the stop rule looks 0.6 s of travel ahead)
 MAX_POSE_AGE = 0.3
@@ -117,10 +90,6 @@ def _path_message(path: np.ndarray) -> Path:
     return message
 
 
-def _times(state_time: dict[str, float]) -> str:
-    return ", ".join(f"{state or 'start'} {s:.1f}" for state, s in state_time.items())
-
-
 class MoveBase:
     def __init__(self) -> None:
         config = load_navigation_config()
@@ -128,25 +97,18 @@ class MoveBase:
         self.costmap_settings = CostmapSettings.from_config(config)
         self.local_settings = LocalPlannerSettings.from_config(config)
         self.recovery = config["recovery"]
+        self.drive_settings = DriveSettings.from_config(config)
         self.cost_scale = float(config["costmap"]["cost_scale"])
         self.replan_hysteresis = float(config["global_planner"]["replan_hysteresis"])
-        self.height_band = tuple(config["costmap"]["camera_height_band"])
-        self.camera_range = float(config["costmap"]["camera_range"])
-        self.camera_stride = int(config["costmap"]["camera_stride"])
         self.rate = float(config["local_planner"]["rate"])
         self.arrival_settle = float(config["local_planner"]["arrival_settle"])
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
-        self.costmap: Costmap | None = None
-        self.lock = threading.Lock()
-        self.camera_matrix = None
-        self.depth_sub = None
+        self.sensors = CostmapSensors(config, self.costmap_settings, self.tf_buffer)
+        self.lock = self.sensors.lock
         self.handover: tuple[tuple[float, float], rospy.Time] | None = None  # (v, w), when
         self.cmd_pub = rospy.Publisher(CMD_VEL_TOPIC, Twist, queue_size=1)
         self.plan_pub = rospy.Publisher("~plan", Path, queue_size=1, latch=True)
-        rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
-        rospy.Subscriber(SCAN_TOPIC, LaserScan, self.on_scan, queue_size=1)
-        rospy.Subscriber(DECIMATED_DEPTH_INFO_TOPIC, CameraInfo, self.on_info)
         self.server = actionlib.SimpleActionServer(
             "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False
         )
@@ -164,20 +126,14 @@ class MoveBase:
             float(config["costmap"]["local_window"]),
         )
 
-    # --- sensors -----------------------------------------------------------------------------
-    def on_map(self, message: OccupancyGrid) -> None:
-        with self.lock:
-            self.costmap = Costmap(grid_from_message(message), self.costmap_settings)
-        rospy.loginfo("move_base: costmap %dx%d", message.info.width, message.info.height)
+    # --- the robot's pose ----------------------------------------------------------------------
+    @property
+    def costmap(self) -> Costmap | None:
+        return self.sensors.costmap
 
     def _robot_xy(self) -> tuple[float, float] | None:
         pose = self._pose(BASE_FRAME, rospy.Time(0))
         return None if pose is None else (pose[0], pose[1])
-
-    def on_info(self, info: CameraInfo) -> None:
-        self.camera_matrix = binned_camera_matrix(
-            info.K, info.binning_x, info.binning_y, (info.roi.x_offset, info.roi.y_offset)
-        )
 
     def _robot_pose(self) -> tuple[tuple, float] | None:
         """map -> base_footprint for control, and its age (sim s): the latest odometry through
@@ -193,69 +149,7 @@ class MoveBase:
         return compose(from_transform(correction), from_transform(odometry)), age
 
     def _pose(self, frame: str, stamp: rospy.Time) -> tuple | None:
-        try:
-            return from_transform(lookup(self.tf_buffer, MAP_FRAME, frame, stamp, TF_TIMEOUT))
-        except TF_ERRORS:
-            return None
-
-    def on_scan(self, scan: LaserScan) -> None:
-        if self.costmap is None:
-            return
-        laser = self._pose(scan.header.frame_id, scan.header.stamp)
-        if laser is None:
-            return
-        ranges = np.asarray(scan.ranges, float)
-        no_hit = ~np.isfinite(ranges)
-        ranges = np.where(no_hit, self.costmap_settings.laser_clear_range + 1.0, ranges)
-        points = transform_points(laser, scan_points(ranges, scan.angle_min, scan.angle_increment))
-        with self.lock:
-            self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
-
-    def _camera_turning(self, frame: str, stamp: rospy.Time) -> bool:
-        """Whether the camera turned on the robot in the HEAD_STEADY_WINDOW before ``stamp``.
-        The head's tf comes from robot_state_publisher, which keeps only the latest joint
-        state: on a loaded machine it skips some, and a pose between two far-apart ones is
-        interpolated; while the head turns that puts the floor above the obstacle band."""
-        try:
-            before, now = (
-                lookup(self.tf_buffer, BASE_FRAME, frame, at, TF_TIMEOUT).transform.rotation
-                for at in (stamp - rospy.Duration(HEAD_STEADY_WINDOW), stamp)
-            )
-        except TF_ERRORS:
-            return True
-        dot = abs(before.x * now.x + before.y * now.y + before.z * now.z + before.w * now.w)
-        return 2.0 * math.acos(min(1.0, dot)) > HEAD_STEADY_ANGLE
-
-    def on_depth(self, depth: Image) -> None:
-        if self.costmap is None or self.camera_matrix is None or depth.encoding != "32FC1":
-            return
-        if self._camera_turning(depth.header.frame_id, depth.header.stamp):
-            return
-        try:
-            transform = lookup(
-                self.tf_buffer, MAP_FRAME, depth.header.frame_id, depth.header.stamp, TF_TIMEOUT
-            )
-        except TF_ERRORS:
-            return
-        image = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
-        points = depth_points(image, self.camera_matrix, self.camera_stride, self.camera_range)
-        world = transform_points3d(transform.transform, points)
-        band = (world[:, 2] > self.height_band[0]) & (world[:, 2] < self.height_band[1])
-        base = self._pose(BASE_FRAME, depth.header.stamp)
-        if base is not None:
-            near = np.hypot(world[:, 0] - base[0], world[:, 1] - base[1])
-            band &= near > self.costmap_settings.robot_radius + SELF_FILTER
-        with self.lock:
-            self.costmap.mark_camera(world[band, :2])
-
-    def _camera(self, on: bool) -> None:
-        if on and self.depth_sub is None:
-            self.depth_sub = rospy.Subscriber(
-                DECIMATED_DEPTH_TOPIC, Image, self.on_depth, queue_size=1, buff_size=2**22
-            )
-        elif not on and self.depth_sub is not None:
-            self.depth_sub.unregister()
-            self.depth_sub = None
+        return self.sensors.pose(frame, stamp)
 
     # --- the action --------------------------------------------------------------------------
     def _stop(self) -> None:
@@ -368,7 +262,7 @@ class MoveBase:
             math.degrees(goal_pose[2]),
             len(path),
         )
-        self._camera(True)
+        self.sensors.camera(True)
         replaced = False
         try:
             replaced = self._drive(goal_pose, path)
@@ -377,11 +271,12 @@ class MoveBase:
         finally:
             if not replaced:
                 self._stop()
-                self._camera(False)
+                self.sensors.camera(False)
 
     def _drive(self, goal_pose: tuple, path: np.ndarray) -> bool:
-        """Follow ``path`` to ``goal_pose`` and end the goal; True when a new goal replaced
-        it (the base is left driving: the next goal ramps from ``self.handover``)."""
+        """Follow ``path`` to ``goal_pose`` and end the goal, as the DriveSupervisor's rules
+        decide; True when a new goal replaced it (the base is left driving: the next goal
+        ramps from ``self.handover``)."""
         local = LocalPlanner(self.local_settings)
         local.set_plan(path, goal_pose[2])
         handover, self.handover = self.handover, None
@@ -389,13 +284,7 @@ class MoveBase:
             local.reset_velocity(handover[0])
         rate = rospy.Rate(self.rate)
         started = rospy.Time.now()
-        last_plan = last_command = started
-        best_distance, best_time = math.inf, started
-        recoveries = 0
-        blocked_since, command_state = None, ""
-        in_collision = 0  # replans in a row that found the goal in collision
-        settled = False
-        state_time: dict[str, float] = {}  # sim s in each controller state (for the log)
+        supervisor = DriveSupervisor(self.drive_settings, started.to_sec())
         feedback = MoveBaseFeedback()
         while not rospy.is_shutdown():
             if self.server.is_preempt_requested():
@@ -403,7 +292,7 @@ class MoveBase:
                     self.handover = (local.velocity, rospy.Time.now())
                     rospy.loginfo(
                         "move_base: replaced by a new goal after %.1f s: %s",
-                        (rospy.Time.now() - started).to_sec(), _times(state_time),
+                        (rospy.Time.now() - started).to_sec(), supervisor.times(),
                     )  # fmt: skip
                     self.server.set_preempted(MoveBaseResult(), "replaced by a new goal")
                     return True
@@ -412,6 +301,7 @@ class MoveBase:
                 self.server.set_preempted(MoveBaseResult(), "preempted")
                 return False
             now = rospy.Time.now()
+            t = now.to_sec()
             located = self._robot_pose()
             if located is None:
                 return self._refuse("lost the transform map -> base_footprint")
@@ -424,93 +314,64 @@ class MoveBase:
                 )
                 rate.sleep()
                 continue
-            if (now - started).to_sec() > float(self.recovery["goal_timeout"]):
-                return self._refuse(f"goal not reached within {self.recovery['goal_timeout']} s")
+            if reason := supervisor.timed_out(t):
+                return self._refuse(reason)
             distance = math.hypot(goal_pose[0] - pose[0], goal_pose[1] - pose[1])
-            remaining = local.remaining() if distance > local.settings.xy_tolerance else 0.0
-            if remaining < best_distance - float(self.recovery["progress_distance"]):
-                best_distance, best_time = remaining, now
-            if blocked_since is None and command_state == "blocked":
-                blocked_since = now
-                # Blocked near a goal now seen in collision: no wait or recovery can reach it
-                # (in the last 0.4 m no replan looks: seeds 1 and 5 waited 8 s to be refused).
+            supervisor.progress(
+                t, local.remaining() if distance > local.settings.xy_tolerance else 0.0
+            )
+            if supervisor.newly_blocked(t):
+                # In the last 0.4 m no refresh looks at the goal: check it here.
                 with self.lock:
                     self.costmap.update()
                     collision = goal_collision(self.costmap, goal_pose[:2])
                 if collision:
                     return self._refuse(f"{collision} (blocked on the way)")
-            elif command_state != "blocked":
-                blocked_since = None
-            stuck_time = float(self.recovery["stuck_time"])
-            blocked = blocked_since is not None and (now - blocked_since).to_sec() > stuck_time
-            # Progress is along the plan (detours count); turning and aligning make none, so
-            # only a long wait without it counts.
-            idle = (now - best_time).to_sec() > STALL_FACTOR * stuck_time
-            if blocked or idle:
-                recoveries += 1
-                if recoveries > int(self.recovery["max_recoveries"]):
-                    return self._refuse(
-                        f"no progress after {recoveries - 1} recoveries "
-                        f"({distance:.2f} m from the goal)"
-                    )
-                why = "blocked" if blocked else f"no progress ({command_state})"
+            if due := supervisor.recovery_due(t):
+                why, blocked = due
+                if reason := supervisor.start_recovery(distance):
+                    return self._refuse(reason)
+                attempt = supervisor.recoveries
                 try:
-                    path = self._recover(recoveries, pose, goal_pose, why, blocked)
+                    path = self._recover(attempt, pose, goal_pose, why, blocked)
                 except PlanningError as error:
-                    return self._refuse(f"recovery {recoveries} could not replan: {error}")
+                    return self._refuse(f"recovery {attempt} could not replan: {error}")
                 local.set_plan(path, goal_pose[2])
                 local.reset_velocity()
-                best_distance, best_time, last_plan = math.inf, rospy.Time.now(), rospy.Time.now()
-                blocked_since, command_state = None, ""
+                supervisor.recovered(rospy.Time.now().to_sec())
                 continue
-            if (
-                now - last_plan
-            ).to_sec() > REPLAN_PERIOD and distance > local.settings.fine_approach_distance:
+            if supervisor.replan_due(t, distance):
                 try:
                     path = self._plan(pose, goal_pose, local.ahead(pose[0], pose[1]))
-                    in_collision = 0
                     if path is not None:
-                        # Progress counts along the new plan: one round the far side of an
-                        # obstacle first seen now is longer, and that is no stall.
                         local.set_plan(path, goal_pose[2])
-                        best_distance, best_time = local.remaining(), now
+                    supervisor.replanned(t, None if path is None else local.remaining())
                 except PlanningError as error:
-                    in_collision = (
-                        in_collision + 1 if isinstance(error, GoalInCollisionError) else 0
-                    )
-                    if in_collision >= COLLISION_REPLANS:
-                        return self._refuse(f"{error} (on {in_collision} replans in a row)")
+                    if supervisor.replan_failed(t, isinstance(error, GoalInCollisionError)):
+                        return self._refuse(
+                            f"{error} (on {supervisor.collisions_in_a_row} replans in a row)"
+                        )
                     rospy.logwarn_throttle(2.0, "move_base: replanning failed: %s", error)
-                last_plan = now
             with self.lock:
                 clearance = self.costmap.local_clearance(pose[0], pose[1])
                 unmapped = self.costmap.unmapped_clearance(pose[0], pose[1])
-            dt = min(max(0.0, (now - last_command).to_sec()), MAX_CONTROL_PERIOD)
-            last_command = now
+            dt = supervisor.command_period(t)
             command = local.command(pose, clearance, dt, unmapped)
-            state_time[command_state] = state_time.get(command_state, 0.0) + dt
-            command_state = command.state
-            arrived = command.state == "arrived" or (
-                settled and self._within_slack(distance, abs(wrap(goal_pose[2] - pose[2])))
-            )
-            if arrived and not settled:
-                # Under load the pose (tf) can lag the robot: stand still, look again.
+            supervisor.commanded(command.state, dt)
+            yaw_error = abs(wrap(goal_pose[2] - pose[2]))
+            arrival = supervisor.arrival(command.state, distance, yaw_error)
+            if arrival is Arrival.SETTLE:
                 self._stop()
-                settled = True
                 self._wait_for_fresh_pose(rospy.Time.now() + rospy.Duration(self.arrival_settle))
                 continue
-            settled = arrived
-            if arrived:
+            if arrival is Arrival.ARRIVED:
                 self._stop()
                 rospy.loginfo(
                     "move_base: goal reached (%.3f m, %.1f deg) in %.1f s: %s",
-                    distance,
-                    math.degrees(abs(wrap(goal_pose[2] - pose[2]))),
-                    (now - started).to_sec(),
-                    _times(state_time),
-                )
+                    distance, math.degrees(yaw_error), t - started.to_sec(), supervisor.times(),
+                )  # fmt: skip
                 self.server.set_succeeded(MoveBaseResult(), "goal reached")
-                return
+                return False
             if command.state == "blocked":
                 rospy.logwarn_throttle(
                     2.0,
@@ -529,14 +390,7 @@ class MoveBase:
             set_pose(feedback.base_position.pose, pose)
             self.server.publish_feedback(feedback)
             rate.sleep()
-
-    def _within_slack(self, distance: float, yaw_error: float) -> bool:
-        """Whether a robot that stood still after arriving is still near enough: ARRIVAL_SLACK
-        times the tolerances (what the pose moved while it settled is its lag, not motion)."""
-        s = self.local_settings
-        return distance <= ARRIVAL_SLACK * s.xy_tolerance and (
-            yaw_error <= ARRIVAL_SLACK * s.yaw_tolerance
-        )
+        return False
 
     def _wait_for_fresh_pose(self, since: rospy.Time) -> None:
         """Until the pose (tf) is stamped ``since`` or later: the robot has stood still that

@@ -11,15 +11,15 @@ still hold it after the lift.
 Place: safe_place -> above the table's centre -> linear descent until the object is just above
 the top -> open -> detach -> linear retreat -> home.
 
-The robot is reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives
-in adapters.arm_controller), so this sequence is testable against the simulator without a
+The motions are planned by a ``ManipulationPlanner`` (operations.manipulation_planner); the
+robot is reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives in
+adapters.arm_controller), so this sequence is testable against the simulator without a
 master. Its settings live in operations.manipulation_settings.
 """
 
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 
 import numpy as np
@@ -28,21 +28,19 @@ from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
 from tiago_routine.operations.arm_interface import ArmInterface, ManipulationError
-from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.arm_route import Held, Motion, way_back
 from tiago_routine.operations.grasps import (
-    FingerGeometry,
     Grasp,
     Pose,
     grasp_candidates,
     place_candidates,
 )
-from tiago_routine.operations.inverse_kinematics import IkError, solve_ik
+from tiago_routine.operations.inverse_kinematics import IkError
+from tiago_routine.operations.manipulation_planner import CARRYING_LINK, ManipulationPlanner
 from tiago_routine.operations.manipulation_scene import (
     DELIVERY_TABLE,
     PICK_TABLE,
     Detection,
-    collision_object,
     delivery_scene,
     depth_occupancy,
     find_delivery_tables,
@@ -54,19 +52,12 @@ from tiago_routine.operations.manipulation_scene import (
 )
 from tiago_routine.operations.manipulation_settings import Figures, ManipulationConfig
 from tiago_routine.operations.motion_planning import (
-    JointPlanner,
     MotionPlanningError,
-    cartesian_path,
 )
 from tiago_routine.operations.trajectory_timing import time_parameterize
 from tiago_routine.util.names import MAP_FRAME
 
-DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
-FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies
 FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still count as within
-# The planning scene hangs a held object on this link: the fingers are its children, so
-# MuJoCo's parent-child rule keeps them from colliding with what they hold.
-CARRYING_LINK = "gripper_link"
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
 # s: the shortest finger move commanded; longer ones take their travel at the description's
 # finger speed (0.05 m/s: 0.9 s fully open to closed)
@@ -92,20 +83,14 @@ class ObjectsManipulator:
         self.config = config
         self.arm = arm
         self.feedback = feedback
-        self.rng = np.random.default_rng(seed)
         self._held: Held | None = None
         self.on_held = on_held
         self._route: list[Motion] = []
         self.on_route = on_route
         self._running: Motion | None = None  # a motion _run left running
         self._opened = config.gripper_open  # the opening a pick's first motion opened to
+        self.planner = ManipulationPlanner(robot_xml, config, seed)
         self.figures = Figures()
-        bare = self._arm_model(PlanningScene(), config.gripper_open)
-        self._robot = bare  # the robot alone: what the depth camera sees of itself
-        self.fingers = _finger_geometry(bare, config.home)
-        self.max_velocity, self.max_acceleration = config.timing_limits(bare)
-        self.transit_limits = config.timing_limits(bare, transit=True)
-        self.finger_speed = min(bare.velocity_limit(j) for j in config.finger_joints)
 
     @property
     def held(self) -> Held | None:
@@ -166,64 +151,21 @@ class ObjectsManipulator:
         column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
         if column is not None:
             scene.add(table_slab(column, c.table_top, c.table_size, c.scene, self._table_yaw()))
-        planner = self._planner(scene, c.gripper_open)
+        planner = self.planner.planner(scene, c.gripper_open)
         start = self._current()
         position, rotation = planner.arm.forward(start)
         if position[2] < c.safe_pick[2]:
             up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
             try:
-                self._run(self._line(planner, start, up, "tucking: up", frozenset()))
+                self._run(self.planner.line(planner, start, up, "tucking: up", frozenset()))
             except TiagoRoutineError as error:  # beneath the table top, say: plan from here
                 self.feedback(f"tucking: not straight up ({error})")
         self._run(
-            self._plan(planner, self._current(), c.home, "tucking: moving home", transit=False)
+            self.planner.plan(
+                planner, self._current(), c.home, "tucking: moving home", transit=False
+            )
         )
         return f"{moved}: tucked"
-
-    # --- planning helpers --------------------------------------------------------------------
-    def _arm_model(self, scene: PlanningScene, finger: float) -> ArmModel:
-        return ArmModel(
-            scene.compile(self.robot_xml, self.config.planner.clearance),
-            self.config.joints,
-            self.config.tool_frame,
-            dict.fromkeys(self.config.finger_joints, finger),
-        )
-
-    def _planner(self, scene: PlanningScene, finger: float) -> JointPlanner:
-        return JointPlanner(
-            self._arm_model(scene, finger),
-            self.config.planner,
-            self.config.limit_margin,
-            self.config.vias,
-        )
-
-    def _ik(self, planner: JointPlanner, pose: Pose, seeds) -> np.ndarray:
-        return solve_ik(
-            planner.arm, pose.position, pose.rotation, list(seeds), self.config.ik, self.rng,
-            frozenset(), planner.lower, planner.upper,
-        )  # fmt: skip
-
-    def _plan(self, planner: JointPlanner, start, goal, status, transit=True) -> Motion:
-        result = planner.plan(start, goal)
-        self.figures.planning_times.append(result.planning_time)
-        return Motion(status, result.waypoints, transit=transit)
-
-    def _line(self, planner: JointPlanner, start, pose: Pose, status, allowed) -> Motion:
-        began = time.monotonic()
-        line = cartesian_path(
-            planner, start, pose.position, pose.rotation, self.config.ik, self.rng, allowed,
-            self.max_velocity,
-        )  # fmt: skip
-        self.figures.planning_times.append(time.monotonic() - began)
-        if line.fraction < self.config.planner.cartesian_min_fraction:
-            raise MotionPlanningError(
-                f"{status}: only {line.fraction:.0%} of the straight line is feasible "
-                f"({line.reason})"
-            )
-        return Motion(status, line.waypoints, dense=True)
-
-    def _safe(self, planner: JointPlanner, position: np.ndarray, seeds) -> np.ndarray:
-        return self._ik(planner, Pose(position, DOWN), seeds)
 
     # --- execution helpers -------------------------------------------------------------------
     def _check_preempt(self) -> None:
@@ -236,8 +178,11 @@ class ObjectsManipulator:
         ``wait`` it runs on until ``_finish``."""
         self._check_preempt()
         self.feedback(motion.status)
+        planner = self.planner
         velocity, acceleration = (
-            self.transit_limits if motion.transit else (self.max_velocity, self.max_acceleration)
+            planner.transit_limits
+            if motion.transit
+            else (planner.max_velocity, planner.max_acceleration)
         )
         trajectory = time_parameterize(
             motion.waypoints,
@@ -286,12 +231,17 @@ class ObjectsManipulator:
     def _current(self) -> np.ndarray:
         return np.asarray(self.arm.joint_positions(self.config.joints), float)
 
+    def _new_figures(self) -> None:
+        """A pick's or a place's figures, the planner's times among them."""
+        self.planner.planning_times = []
+        self.figures = Figures(planning_times=self.planner.planning_times)
+
     # --- pick --------------------------------------------------------------------------------
     def pick(self, target_id: int, detections: list[Detection]) -> Held:
         """Pick ``target_id`` among ``detections`` (base_footprint); returns what is held.
 
         Raises ManipulationError (why), Preempted."""
-        self.figures = Figures()
+        self._new_figures()
         if self.held is not None:
             raise ManipulationError(f"already holding {self.held.spec.name}; place it first")
         by_id = {d.id: d for d in detections}
@@ -323,14 +273,16 @@ class ObjectsManipulator:
         reasons = []
         first: Motion | None = None  # to the safe pose: it runs while the rest is planned
         try:
-            for grasp in grasp_candidates(spec, target.pose, self.fingers, self.config.grasp):
+            fingers = self.planner.fingers
+            for grasp in grasp_candidates(spec, target.pose, fingers, self.config.grasp):
                 self._check_preempt()
                 try:
                     if first is None:
-                        first = self._plan_to_safe(scene, grasp, start)
+                        first = self.planner.to_safe_pick(scene, grasp, start)
                         self._open_gripper(grasp)
                         self._run(first, wait=False)
-                    motions = self._plan_pick(scene, spec, grasp, first.waypoints[-1], start)
+                    safe = first.waypoints[-1]
+                    motions = self.planner.pick_motions(scene, spec, grasp, safe, start)
                 except (IkError, MotionPlanningError) as error:
                     reasons.append(f"{grasp.name}: {error}")
                     continue
@@ -366,7 +318,7 @@ class ObjectsManipulator:
             self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
             return []
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
-        robot, q = self._robot, self._current()
+        robot, q = self.planner.robot, self._current()
         robot.set_fixed(
             dict(zip(c.finger_joints, self.arm.joint_positions(c.finger_joints), strict=True))
         )
@@ -382,49 +334,6 @@ class ObjectsManipulator:
             self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
         return boxes
 
-    def _plan_to_safe(self, scene: PlanningScene, grasp: Grasp, start) -> Motion:
-        """The pick's first motion, with the fingers at ``grasp``'s opening."""
-        planner = self._planner(scene, self._opening(grasp))
-        safe = self._safe(planner, self.config.safe_pick, [start, self.config.home])
-        return self._plan(planner, start, safe, "moving to the safe pose")
-
-    def _plan_pick(self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, safe, start):
-        """The motions after the safe pose ``safe``: above the object, the approach, the
-        lift, back to the safe pose and home."""
-        c = self.config
-        name = object_name(spec)
-        opening = self._opening(grasp)
-        open_planner = self._planner(scene, opening)
-        pre = self._ik(open_planner, grasp.pre_grasp, [safe, start])
-        free_scene = PlanningScene(dict(scene.objects))
-        free_scene.remove(name)
-        free = self._planner(free_scene, opening)
-        motions = [
-            self._plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})"),
-        ]
-        approach = self._line(free, pre, grasp.tool, "approaching", frozenset())
-        motions.append(approach)
-        grasped = approach.waypoints[-1]
-        # The way back with the object on the arm (its geometry in gripper_link).
-        held_scene = PlanningScene(dict(free_scene.objects))
-        finger = max(c.gripper_closed, grasp.width / 2)
-        held_model = self._arm_model(PlanningScene(), finger)
-        held_scene.attach(
-            _in_link(held_model, grasped, grasp.object_in_tool, spec, c.scene.padding),
-            CARRYING_LINK,
-        )
-        held = self._planner(held_scene, finger)
-        # Lifting, the object leaves the table it rests on: that contact does not count.
-        lift = self._line(held, grasped, grasp.lifted, "lifting", frozenset({PICK_TABLE}))
-        lifted = lift.waypoints[-1]
-        safe_back = self._safe(held, c.safe_pick, [lifted, safe])
-        motions += [
-            lift,
-            self._plan(held, lifted, safe_back, "moving to the safe pose"),
-            self._plan(held, safe_back, c.home, "moving home"),
-        ]
-        return motions
-
     def _gripper(
         self, position: float, wait: bool = True, fingers: np.ndarray | None = None
     ) -> np.ndarray | None:
@@ -433,19 +342,15 @@ class ObjectsManipulator:
         if fingers is None:
             fingers = self.arm.joint_positions(self.config.finger_joints)
         travel = float(np.max(np.abs(fingers - position)))
-        duration = max(GRIPPER_MIN_TIME, travel / self.finger_speed)
+        duration = max(GRIPPER_MIN_TIME, travel / self.planner.finger_speed)
         return self.arm.move_gripper(position, duration, wait)
-
-    def _opening(self, grasp: Grasp) -> float:
-        """Fingers open just wider than the object (less to hit among its neighbours)."""
-        return min(self.config.gripper_open, grasp.width / 2 + self.config.grasp.finger_clearance)
 
     def _open_gripper(self, grasp: Grasp) -> None:
         """To ``grasp``'s opening: fingers that only open towards it stay inside the model
         the first motion was planned with, so they open on the way (``wait_gripper`` after
         it, ~2 s saved); wider ones close to it first."""
         c = self.config
-        self._opened = self._opening(grasp)
+        self._opened = self.planner.opening(grasp)
         self.feedback("opening the gripper")
         fingers = self.arm.joint_positions(c.finger_joints)
         wait = not np.all(fingers <= self._opened + FINGER_SLACK)
@@ -476,7 +381,7 @@ class ObjectsManipulator:
     def _pick_motions(self, spec, grasp: Grasp, motions: list[Motion], executed: list) -> Held:
         c = self.config
         name = object_name(spec)
-        opening = self._opening(grasp)
+        opening = self.planner.opening(grasp)
         if opening != self._opened:  # another grasp's than the one the first motion opened to
             self._gripper(opening)
         for motion in motions[1:GRASP_AFTER]:
@@ -551,7 +456,7 @@ class ObjectsManipulator:
     def place(self) -> None:
         """Put the held object upright on the centre of the delivery table ahead (found in the
         laser scan). Raises ManipulationError, Preempted."""
-        self.figures = Figures()
+        self._new_figures()
         if self.held is None:
             raise ManipulationError("nothing is held: pick an object first")
         c = self.config
@@ -573,15 +478,14 @@ class ObjectsManipulator:
         scene = PlanningScene(dict(tables))
         for obj in laser_obstacles(points, c.scene, list(tables.values())):
             scene.add(obj)
-        held_model = self._arm_model(PlanningScene(), finger)
         scene.attach(
-            _in_link(held_model, start, self.held.object_in_tool, spec, c.scene.padding),
+            self.planner.held_object(start, self.held.object_in_tool, spec, finger),
             CARRYING_LINK,
         )
-        planner = self._planner(scene, finger)
+        planner = self.planner.planner(scene, finger)
         try:
-            safe = self._safe(planner, c.safe_place, [start, c.home])
-            to_safe = self._plan(planner, start, safe, "moving to the safe place pose")
+            safe = self.planner.safe(planner, c.safe_place, [start, c.home])
+            to_safe = self.planner.plan(planner, start, safe, "moving to the safe place pose")
         except (IkError, MotionPlanningError) as error:
             raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
         self._run(to_safe, wait=False)  # while the rest is planned
@@ -603,18 +507,10 @@ class ObjectsManipulator:
         for above, release in candidates:
             self._check_preempt()
             try:
-                above_q = self._ik(planner, above, [safe, start])
-                to_above = self._plan(planner, safe, above_q, "moving above the delivery table")
-                # Touching down is the point of the descent.
-                lower = self._line(planner, above_q, release, "lowering", frozenset({table.name}))
-                placed = PlanningScene(dict(tables))
-                placed.add(collision_object(spec, release.compose(self.held.object_in_tool), 0.0))
-                open_planner = self._planner(placed, c.gripper_open)
-                back = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])
-                retreat = self._line(
-                    open_planner, lower.waypoints[-1], back, "retreating", frozenset({name})
-                )
-                home = self._plan(open_planner, retreat.waypoints[-1], c.home, "moving home")
+                to_above, lower, retreat, home = self.planner.place_motions(
+                    planner, tables, table, spec, self.held.object_in_tool, safe, start,
+                    above, release,
+                )  # fmt: skip
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue
@@ -639,29 +535,3 @@ class ObjectsManipulator:
             f"no place pose for {spec.name} on the table at ({circle.x:.2f}, {circle.y:.2f}) "
             "can be planned: " + " | ".join(reasons[:3])
         )
-
-
-def _in_link(
-    model: ArmModel, q: np.ndarray, object_in_tool: Pose, spec: ObjectSpec, padding: float
-) -> CollisionObject:
-    """The held object's collision object in the carrying link's frame, the arm at ``q``."""
-    link = Pose(*model.frame(q, CARRYING_LINK))
-    held = Pose(*model.forward(q)).compose(object_in_tool)
-    return collision_object(spec, link.inverse().compose(held), padding)
-
-
-def _finger_geometry(arm: ArmModel, q: np.ndarray) -> FingerGeometry:
-    """The pads' reach along the tool's x axis, measured on the model."""
-    position, rotation = arm.forward(q)
-    reach = []
-    model, data = arm.model, arm.data
-    for body in FINGER_LINKS:
-        for geom in range(model.ngeom):
-            if model.geom_bodyid[geom] != model.body(body).id:
-                continue
-            half = model.geom_size[geom]
-            corners = np.array(np.meshgrid(*[[-h, h] for h in half])).T.reshape(-1, 3)
-            world = data.geom_xpos[geom] + corners @ data.geom_xmat[geom].reshape(3, 3).T
-            reach.extend((world - position) @ rotation[:, 0])
-    reach = np.array(reach)
-    return FingerGeometry(tip=float(reach.max()), middle=float((reach.max() + reach.min()) / 2))
