@@ -18,13 +18,11 @@ import sys
 import time
 from pathlib import Path
 
-import actionlib
 import numpy as np
 import rospy
 import tf2_ros
 import yaml
-from actionlib_msgs.msg import GoalStatus
-from geometry_msgs.msg import Point, PointStamped, Pose, PoseStamped, Quaternion
+from geometry_msgs.msg import Point, PointStamped
 from nav_msgs.msg import OccupancyGrid
 from nav_msgs.srv import GetPlan
 from std_msgs.msg import String
@@ -34,13 +32,16 @@ from tiago_routine.adapters.delivery_tables_detector import (
     TablesSettings,
 )
 from tiago_routine.adapters.depth_camera import DepthCamera
+from tiago_routine.adapters.navigation_action_client import (
+    NAVIGATION_ACTION,
+    PLAN_SERVICE,
+    NavigationActionClient,
+)
+from tiago_routine.adapters.node_c_action_client import MANIPULATION_ACTION, NodeCActionClient
 from tiago_routine.adapters.ros_clients import (
-    PASSING,
     ServiceLostError,
     call_service,
-    run_goal,
     wait_for_action_server,
-    wait_goal,
 )
 from tiago_routine.adapters.scan_obstacles import ScanStream, scan_circles
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
@@ -48,14 +49,6 @@ from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
 from tiago_routine.errors import InvalidOrderError, TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, load_catalog
 from tiago_routine.models.occupancy_grid import grid_from_message
-from tiago_routine.msg import (
-    NavigationAction,
-    NavigationGoal,
-    ObjectManipulationAction,
-    ObjectManipulationGoal,
-    PickUpObject,
-    PickUpObstacle,
-)
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.global_planner import route_costs
 from tiago_routine.operations.human_order import ask_valid_order
@@ -66,16 +59,13 @@ from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
 from tiago_routine.srv import DetectedObjects, Objs
+from tiago_routine.util.names import BASE_FRAME, MAP_FRAME
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.planar import from_transform, inverse, set_pose, transform_pose3d
+from tiago_routine.util.planar import from_transform, transform_pose3d
 
 HUMAN_SERVICE = "/human_objects_srv"
 DETECTION_SERVICE = "/detected_objects"
-NAVIGATION_ACTION = "/navigation"
-PLAN_SERVICE = "/move_base/make_plan"  # move_base's plans, asked without driving them
-MANIPULATION_ACTION = "/object_manipulation"
-MAP_FRAME, BASE_FRAME = "map", "base_footprint"
 
 
 class StartError(TiagoRoutineError):
@@ -121,14 +111,20 @@ class RosServices:
         self._status = status
         self.catalog = catalog
         self.known: dict[int, tuple[tuple, tuple]] = {}  # map pose of every tag seen, by id
-        self.passing: str | None = None  # the waypoint whose goal was left running
         self.tf = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf)
         start = float(timeouts["start"])
         wait_for_service(DETECTION_SERVICE, DetectedObjects, start)
         wait_for_service(PLAN_SERVICE, GetPlan, start)
-        self.navigation = self._action(NAVIGATION_ACTION, NavigationAction, start)
-        self.manipulation = self._action(MANIPULATION_ACTION, ObjectManipulationAction, start)
+        self.navigation = NavigationActionClient(self.tf, timeouts)
+        self.manipulation = NodeCActionClient(catalog, timeouts)
+        for name, client in (
+            (NAVIGATION_ACTION, self.navigation.client),
+            (MANIPULATION_ACTION, self.manipulation.client),
+        ):
+            rospy.loginfo("node_a: waiting for %s", name)
+            if not wait_for_action_server(client, start):
+                raise StartError(f"no {name} action server after {start} s")
         try:
             grid = rospy.wait_for_message("/map", OccupancyGrid, timeout=start)
         except rospy.ROSException as error:
@@ -141,7 +137,6 @@ class RosServices:
         self.cost_scale = float(navigation["costmap"]["cost_scale"])
         self._route_map: tuple[tuple, Costmap] | None = None  # route_costs' last (obstacles, map)
         self.scans = ScanStream(self.obstacle_settings.scans)
-        self.arrived: rospy.Time | None = None  # when the last goal succeeded (none since)
         try:
             head = TiagoHeadController(self.tf, server_timeout=start)
         except TiagoRoutineError as error:
@@ -151,7 +146,9 @@ class RosServices:
             {**config["tables_detector"], "radius": room["delivery_table"]["radius"]}
         )
         colours = sorted({s.colour for s in self.catalog.specs if s.is_pickable})
-        self.tables = DeliveryTablesDetector(head, self.tf, tables, colours, self._turn_to)
+        self.tables = DeliveryTablesDetector(
+            head, self.tf, tables, colours, self.navigation.turn_to
+        )
         self.head = head
         self.camera = DepthCamera(self.tf)
         self.survey = SurveySettings.from_config(config["survey"])
@@ -161,14 +158,6 @@ class RosServices:
             float(room["pick_table"]["top_size"][0]) / 2,
             float(room["pick_table"]["top_surface_z"]),
         )
-
-    @staticmethod
-    def _action(name: str, kind, timeout: float):
-        rospy.loginfo("node_a: waiting for %s", name)
-        client = actionlib.SimpleActionClient(name, kind)
-        if not wait_for_action_server(client, timeout):
-            raise StartError(f"no {name} action server after {timeout} s")
-        return client
 
     # --- RoutineServices ---------------------------------------------------------------------
     def status(self, text: str) -> None:
@@ -197,84 +186,32 @@ class RosServices:
         return route_costs(self._route_map[1], origin[:2], points, self.cost_scale)
 
     def navigate(self, x: float, y: float, yaw: float, label: str, passed=None) -> None:
-        goal = NavigationGoal()
-        goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
-        set_pose(goal.target_pose, (x, y, yaw))
-        rospy.loginfo("node_a: navigating %s %s (%.2f, %.2f, %.0f deg)",
-                      "past" if passed else "to", label, x, y,
-                      yaw * 57.2958)  # fmt: skip
-        self.passing = None  # the goal sent now replaces one left running
-        self.arrived = None
-        until = (lambda: self._robot_passed(passed)) if passed else None
-        state, text = self._run(self.navigation, goal, float(self.timeouts["navigation"]), until)
-        if state == GoalStatus.ACTIVE and text == PASSING:
-            self.passing = f"{label} ({x:.2f}, {y:.2f})"
-        elif state != GoalStatus.SUCCEEDED:
-            raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): {text}")
-        else:
-            self.arrived = rospy.Time.now()
-
-    def _robot_passed(self, passed) -> bool:
-        try:
-            pose = from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 0.1))
-        except TF_ERRORS:
-            return False
-        return passed(*pose)
-
-    def _arrive(self) -> None:
-        """Before anything but the next goal: wait for a waypoint's goal left running to end
-        (the robot stops there)."""
-        if self.passing is None:
-            return
-        label, self.passing = self.passing, None
-        state, text = wait_goal(self.navigation, float(self.timeouts["navigation"]))
-        if state != GoalStatus.SUCCEEDED:
-            raise StepError(f"navigation to {label}: {text}")
-        self.arrived = rospy.Time.now()
-
-    def _turn_to(self, yaw: float) -> None:
-        """Turn on the spot (the extra part, to face a table behind)."""
-        where = self.where()
-        if where is None:
-            raise StepError(f"no transform {MAP_FRAME} -> {BASE_FRAME} to turn on the spot")
-        self.navigate(where[0], where[1], yaw, "facing a table")
+        self.navigation.navigate(x, y, yaw, label, passed)
 
     def plan_to(self, x: float, y: float):
-        """move_base's plan from where the robot is to (x, y) on its costmap, as (x, y)
-        points; None when there is none or move_base does not answer in time (the routine
-        then takes the crossing poses)."""
-        goal = PoseStamped()
-        goal.header.frame_id, goal.header.stamp = MAP_FRAME, rospy.Time.now()
-        set_pose(goal.pose, (x, y, 0.0))
-        timeout = float(self.timeouts["plan"])
-        request = {"start": PoseStamped(), "goal": goal, "tolerance": 0.0}
-        try:
-            plan = call_service(PLAN_SERVICE, GetPlan, request, timeout, timeout).plan
-        except ServiceLostError as error:
-            rospy.logwarn("node_a: %s", error)
-            return None
-        return [(p.pose.position.x, p.pose.position.y) for p in plan.poses] or None
+        return self.navigation.plan_to(x, y)
 
     def where(self):
-        try:
-            return from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
-        except TF_ERRORS:
-            return None
+        return self.navigation.where()
 
     def scan_circles(self):
-        self._arrive()
+        self.navigation.arrive()
         try:
             return scan_circles(
-                self.tf, self.walls.distance, self.obstacle_settings, self.scans, self.arrived
+                self.tf,
+                self.walls.distance,
+                self.obstacle_settings,
+                self.scans,
+                self.navigation.arrived,
             )
         except RuntimeError as error:
             raise StepError(f"obstacles detector: {error}") from error
 
     def detect(self, expected_ids: tuple[int, ...] = ()) -> Detections:
-        self._arrive()
+        self.navigation.arrive()
         # Only while Node C serves: a respawned one tucks an arm left in the view first.
         start = float(self.timeouts["start"])
-        if not wait_for_action_server(self.manipulation, start):
+        if not self.manipulation.serving(start):
             raise StepError(f"no {MANIPULATION_ACTION} action server within {start:.0f} s")
         try:
             response = call_service(
@@ -307,39 +244,15 @@ class RosServices:
         return Detections(response, positions, response.message, robot)
 
     def pick(self, target: int, detections: Detections, remembered: tuple[int, ...]) -> None:
-        self._arrive()
-        response = detections.raw
-        goal = ObjectManipulationGoal(modality=True, objects=list(response.objects))
-        goal.header.frame_id = response.header.frame_id or BASE_FRAME
-        goal.obstacles = list(response.obstacles)
-        goal.target_object = next(o for o in response.objects if o.object_id == target)
-        to_frame = inverse(detections.frame_in_map)
-        for tag_id in remembered:
-            (x, y, z), (qx, qy, qz, qw) = transform_pose3d(to_frame, *self.known[tag_id])
-            pose = Pose(position=Point(x, y, z), orientation=Quaternion(qx, qy, qz, qw))
-            if self.catalog[tag_id].is_pickable:
-                goal.objects.append(PickUpObject(object_id=tag_id, object_position=pose))
-            else:
-                goal.obstacles.append(PickUpObstacle(obstacle_id=tag_id, obstacle_position=pose))
-        if remembered:
-            rospy.loginfo("node_a: the planning scene also has ids %s from earlier views",
-                          list(remembered))  # fmt: skip
-        self._manipulate(goal, "pick")
+        self.navigation.arrive()
+        self.manipulation.pick(target, detections, {i: self.known[i] for i in remembered})
 
     def place(self, target: int) -> None:
-        self._arrive()
-        goal = ObjectManipulationGoal(modality=False)
-        goal.target_object.object_id = target
-        self._manipulate(goal, "place")
-
-    def _manipulate(self, goal, what: str) -> None:
-        state, text = self._run(self.manipulation, goal, float(self.timeouts["manipulation"]))
-        result = self.manipulation.get_result()
-        if state != GoalStatus.SUCCEEDED or result is None or not result.is_succeeded:
-            raise StepError(f"{what}: {text or GoalStatus.to_string(state)}")
+        self.navigation.arrive()
+        self.manipulation.place(target)
 
     def detect_tables(self, circles):
-        self._arrive()
+        self.navigation.arrive()
         try:
             return self.tables.detect(circles)
         except TiagoRoutineError as error:
@@ -347,7 +260,7 @@ class RosServices:
 
     def unexplained(self, tags):
         """The head at the pick-up table's centre, one depth frame: its bodies (table_survey)."""
-        self._arrive()
+        self.navigation.arrive()
         (x, y), half, top = self.pick_table
         centre = PointStamped()
         centre.header.frame_id, centre.header.stamp = MAP_FRAME, rospy.Time(0)
@@ -358,9 +271,6 @@ class RosServices:
         except TiagoRoutineError as error:
             raise StepError(str(error)) from error
         return unexplained_bodies(points, (x, y), half, top, tags, self.survey)
-
-    def _run(self, client, goal, timeout: float, until=None) -> tuple[int, str]:
-        return run_goal(client, goal, timeout, float(self.timeouts["start"]), until)
 
 
 def main() -> None:
