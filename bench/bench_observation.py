@@ -27,10 +27,10 @@ from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import LaserScanner
 from sim_bridge.tiago import BASE_JOINTS, LASER_SITE
 from sim_bridge.world import build_world
-from tiago_routine.adapters.delivery_tables_detector import TablesSettings, table_candidates
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.models.occupancy_grid import load_map
 from tiago_routine.models.routine_report import RoutineReport
+from tiago_routine.operations.computer_vision_utils import TablesSettings, table_candidates
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRoutine
 from tiago_routine.operations.routine_services import StepError

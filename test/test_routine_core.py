@@ -11,16 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from tiago_routine.adapters.delivery_tables_detector import (
-    DeliveryTablesDetector,
-    DeliveryTablesError,
-    TablesSettings,
-    assign_colours,
-    colour_fractions,
-    project,
-    table_candidates,
-    tell_colours,
-)
+from tiago_routine.adapters.delivery_tables_detector import DeliveryTablesDetector
 from tiago_routine.models.navigation_models import (
     Heading,
     NavigationStep,
@@ -35,6 +26,15 @@ from tiago_routine.operations.approach_poses import (
     nearest_side,
     pick_approach,
     side_route,
+)
+from tiago_routine.operations.computer_vision_utils import (
+    DeliveryTablesError,
+    TablesSettings,
+    assign_colours,
+    colour_fractions,
+    project,
+    table_candidates,
+    tell_colours,
 )
 from tiago_routine.operations.pickup_delivery_routine import build_tree
 from tiago_routine.operations.routine_settings import RoutineConfig
