@@ -1,11 +1,11 @@
 """move_base's costmap and its sensor feed (costmap_2d's static, obstacle and voxel layers'
 subscriptions): the costmap is made from ``/map``; ``/scan`` marks and clears it always; the
-decimated depth stream marks it while a goal runs (points between ``camera_height_band`` above
-the floor, projected down: the pick-up table's top, which the laser's plane passes under)."""
+decimated depth stream marks it while a goal runs (frames taken with the head still; points
+between ``camera_height_band`` above the floor, projected down: the pick-up table's top,
+which the laser's plane passes under)."""
 
 from __future__ import annotations
 
-import math
 import threading
 
 import numpy as np
@@ -14,7 +14,12 @@ import tf2_ros
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
-from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
+from tiago_routine.adapters.tf_lookup import (
+    TF_ERRORS,
+    camera_steady,
+    lookup,
+    transform_points3d,
+)
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.util.depth_image import binned_camera_matrix, depth_points
@@ -29,10 +34,6 @@ from tiago_routine.util.planar import from_transform, scan_points, transform_poi
 
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)
-# A depth frame counts only if the camera turned less than HEAD_STEADY_ANGLE (rad) on the
-# robot in the HEAD_STEADY_WINDOW (s sim) before it (see CostmapSensors._camera_turning)
-HEAD_STEADY_WINDOW = 0.1
-HEAD_STEADY_ANGLE = 0.005
 
 
 class CostmapSensors:
@@ -94,26 +95,13 @@ class CostmapSensors:
         with self.lock:
             self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
 
-    def _camera_turning(self, frame: str, stamp: rospy.Time) -> bool:
-        """Whether the camera turned on the robot in the HEAD_STEADY_WINDOW before ``stamp``.
-        The head's tf comes from robot_state_publisher, which keeps only the latest joint
-        state: on a loaded machine it skips some, and a pose between two far-apart ones is
-        interpolated; while the head turns that puts the floor above the obstacle band."""
-        try:
-            before, now = (
-                lookup(self.tf_buffer, BASE_FRAME, frame, at, TF_TIMEOUT).transform.rotation
-                for at in (stamp - rospy.Duration(HEAD_STEADY_WINDOW), stamp)
-            )
-        except TF_ERRORS:
-            return True
-        dot = abs(before.x * now.x + before.y * now.y + before.z * now.z + before.w * now.w)
-        return 2.0 * math.acos(min(1.0, dot)) > HEAD_STEADY_ANGLE
-
     def _on_depth(self, depth: Image) -> None:
         if self.costmap is None or self.camera_matrix is None or depth.encoding != "32FC1":
             return
-        if self._camera_turning(depth.header.frame_id, depth.header.stamp):
-            return
+        if not camera_steady(
+            self.tf_buffer, BASE_FRAME, depth.header.frame_id, depth.header.stamp, TF_TIMEOUT
+        ):
+            return  # tf may put a turning head's frame where it was not (tf_lookup)
         try:
             transform = lookup(
                 self.tf_buffer, MAP_FRAME, depth.header.frame_id, depth.header.stamp, TF_TIMEOUT

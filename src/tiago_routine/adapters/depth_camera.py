@@ -4,14 +4,16 @@ topic subscribed only for the wait: the bridge renders only what someone listens
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image
 
-from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup, transform_points3d
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup, transform_points3d
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.util.depth_image import depth_points
-from tiago_routine.util.names import DEPTH_INFO_TOPIC, DEPTH_TOPIC
+from tiago_routine.util.names import BASE_FRAME, DEPTH_INFO_TOPIC, DEPTH_TOPIC
 
 DEPTH_TIMEOUT = 3.0  # wall s for a depth frame
 
@@ -31,21 +33,28 @@ class DepthCamera:
 
     def points(self, frame: str, stride: int, max_range: float) -> np.ndarray:
         """A fresh frame's points (every ``stride``-th pixel, nearer than ``max_range``) in
-        ``frame``, through tf at the frame's stamp."""
+        ``frame``, through tf at the frame's stamp; frames taken while the camera moved on the
+        robot are passed over (tf_lookup.camera_steady)."""
         if self._info is None:
             raise DepthCameraError(f"no {DEPTH_INFO_TOPIC}")
-        try:
-            image = rospy.wait_for_message(DEPTH_TOPIC, Image, DEPTH_TIMEOUT)
-        except rospy.ROSException as error:
-            raise DepthCameraError(f"no {DEPTH_TOPIC} within {DEPTH_TIMEOUT} s") from error
+        deadline = time.monotonic() + DEPTH_TIMEOUT
+        while True:
+            left = deadline - time.monotonic()
+            try:
+                image = rospy.wait_for_message(DEPTH_TOPIC, Image, max(left, 0.01))
+            except rospy.ROSException as error:
+                raise DepthCameraError(
+                    f"no {DEPTH_TOPIC} with the camera still within {DEPTH_TIMEOUT} s"
+                ) from error
+            stamp, source = image.header.stamp, image.header.frame_id
+            if camera_steady(self.tf_buffer, BASE_FRAME, source, stamp, 1.0):
+                break
         if image.encoding != "32FC1":
             raise DepthCameraError(f"{DEPTH_TOPIC} is {image.encoding}, not 32FC1")
         try:
-            transform = lookup(
-                self.tf_buffer, frame, image.header.frame_id, image.header.stamp, 1.0
-            ).transform
+            transform = lookup(self.tf_buffer, frame, source, stamp, 1.0).transform
         except TF_ERRORS as error:
-            raise DepthCameraError(f"no {frame} -> {image.header.frame_id}: {error}") from error
+            raise DepthCameraError(f"no {frame} -> {source}: {error}") from error
         depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
         camera = np.reshape(self._info.K, (3, 3))
         return transform_points3d(transform, depth_points(depth, camera, stride, max_range))

@@ -19,7 +19,7 @@ import rospy
 import tf2_ros
 from scipy.spatial.transform import Rotation
 
-from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup
 from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
 from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
@@ -134,37 +134,47 @@ class ObjectsDetector:
         self, arrays: list, arrived: threading.Event, wanted: int
     ) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
         """Up to ``wanted`` frames in base_footprint, from images taken after now (the head
-        has stopped), bounded in sim and wall time."""
+        has stopped) with the camera still on the robot, bounded in sim and wall time; the
+        frames' count received counts every fresh one."""
         begun = rospy.Time.now()
         start = begun + rospy.Duration(self.settings.settle)
         deadline_sim = start + rospy.Duration(self.settings.timeout)
         deadline_wall = time.monotonic() + self.settings.wall_timeout
-
-        def fresh() -> list:
-            return [a for a in list(arrays) if a.header.stamp >= start]
-
+        frames, stamp, looked = [], None, 0
+        fresh: list = []
         while (
-            len(fresh()) < wanted
+            len(frames) < wanted
             and rospy.Time.now() < deadline_sim
             and time.monotonic() < deadline_wall
             and not rospy.is_shutdown()
         ):
             if rospy.Time.now() < begun:  # no frame would be fresh until sim time caught up
                 raise SimRestartedError("sim time moved back: the simulator restarted")
-            arrived.wait(0.05)
-            arrived.clear()
-        taken = fresh()[:wanted]
-        frames, stamp = [], None
-        for array in taken:
-            frame = self._to_base(array)
-            if frame is not None:
-                frames.append(frame)
-                stamp = array.header.stamp
-        return frames, stamp, len(taken)
+            fresh = [a for a in list(arrays) if a.header.stamp >= start]
+            for array in fresh[looked:]:
+                looked += 1
+                frame = self._to_base(array)
+                if frame is not None:
+                    frames.append(frame)
+                    stamp = array.header.stamp
+                if len(frames) >= wanted:
+                    break
+            else:
+                arrived.wait(0.05)
+                arrived.clear()
+        return frames, stamp, len(fresh)
 
     def _to_base(self, array: AprilTagDetectionArray) -> list[TagObservation] | None:
         """The frame's tags in base_footprint, with tf at the image's stamp (None if tf has
-        no transform for that instant)."""
+        no transform for that instant, or puts the camera moving then: tf_lookup)."""
+        if not camera_steady(
+            self.tf, BASE_FRAME, array.header.frame_id, array.header.stamp, TF_TIMEOUT
+        ):
+            rospy.logwarn_throttle(
+                5.0, "ObjectsDetector: the camera was moving at %.3f; frame skipped",
+                array.header.stamp.to_sec(),
+            )  # fmt: skip
+            return None
         try:
             transform = lookup(
                 self.tf, BASE_FRAME, array.header.frame_id, array.header.stamp, TF_TIMEOUT

@@ -1,8 +1,15 @@
 """tf2 lookups that wait in wall time: with sim time running many times faster than real time
-(or stopped), a sim-time timeout is either far too short or never ends."""
+(or stopped), a sim-time timeout is either far too short or never ends.
+
+``camera_steady`` guards a frame taken by a camera that moves on the robot: the head's tf comes
+from robot_state_publisher, which keeps only the latest joint state, so on a loaded machine it
+skips some, and tf interpolates between two far-apart ones. While the head turns that puts an
+image's pose partway between them (centimetres off at a metre); a frame counts only if the
+camera stood still on the robot for a moment before it."""
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -33,3 +40,23 @@ def transform_points3d(transform, points: np.ndarray) -> np.ndarray:
     """(N, 3) ``points`` through a geometry_msgs/Transform (source frame into target)."""
     t, q = transform.translation, transform.rotation
     return Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
+
+
+STEADY_WINDOW = 0.1  # s (sim) before a frame's stamp the camera must have stood still ...
+STEADY_ANGLE = 0.005  # rad: ... turning less than this on the robot
+
+
+def camera_steady(
+    buffer: tf2_ros.Buffer, base: str, camera: str, stamp: rospy.Time, wall_timeout: float
+) -> bool:
+    """Whether ``camera`` turned less than STEADY_ANGLE in ``base`` over the STEADY_WINDOW
+    before ``stamp`` (False also when tf has no transform for either instant)."""
+    try:
+        before, now = (
+            lookup(buffer, base, camera, at, wall_timeout).transform.rotation
+            for at in (stamp - rospy.Duration(STEADY_WINDOW), stamp)
+        )
+    except TF_ERRORS:
+        return False
+    dot = abs(before.x * now.x + before.y * now.y + before.z * now.z + before.w * now.w)
+    return 2.0 * math.acos(min(1.0, dot)) <= STEADY_ANGLE
