@@ -103,3 +103,28 @@ def test_the_rules_catch_each_kind_of_break() -> None:
         broken_rule("tiago_routine.operations.grasps", "tiago_routine.models.planning_scene")
         is None
     )
+
+
+def test_every_first_party_import_resolves() -> None:
+    """Each ``from <first-party module> import name`` anywhere in the project finds the name
+    (a module split must move its users' imports too; ruff checks one file at a time)."""
+    import importlib
+
+    first_party = ("tiago_routine", "sim_bridge", "test_support")
+    missing = []
+    for path in sorted(ROOT.glob("**/*.py")):
+        if any(part.startswith(".") for part in path.relative_to(ROOT).parts):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.ImportFrom) and node.level == 0 and node.module):
+                continue
+            if node.module.split(".")[0] not in first_party:
+                continue
+            module = importlib.import_module(node.module)
+            for alias in node.names:
+                if not hasattr(module, alias.name):
+                    try:
+                        importlib.import_module(f"{node.module}.{alias.name}")
+                    except ImportError:
+                        missing.append(f"{path.relative_to(ROOT)}: {node.module}.{alias.name}")
+    assert not missing, "imports of names that do not exist:\n" + "\n".join(missing)

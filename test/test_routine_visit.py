@@ -28,6 +28,7 @@ from tiago_routine.operations.approach_poses import (
 from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRoutine
 from tiago_routine.operations.routine_services import Detections, StepError
 from tiago_routine.operations.routine_settings import RoutineConfig
+from tiago_routine.operations.table_crossing import waypoint
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
 
@@ -411,10 +412,9 @@ def test_a_crossing_pose_counts_as_passed_only_with_the_way_on_clear_of_the_tabl
     """The south-east crossing on the way to the south side (a routine run: passed early
     coming south, the robot cut the table's corner and was blocked, 20 s of recoveries)."""
     table = ROUTINE.table
-    routine = PickupDeliveryRoutine(Lab(), ROUTINE, CATALOG, True)
     cx, cy = corner_pose(table, "southeast", lambda x, y: 10.0)
     south = pick_approach(table, table.x, table.y, lambda x, y: 10.0, "south")
-    passed = routine._waypoint(cx, cy, (south.x, south.y))
+    passed = waypoint(ROUTINE, cx, cy, (south.x, south.y))
     west = math.pi
     # Coming south down the east side: not while heading south (the turn west would cut the
     # corner), once turned at the crossing; from the east, 0.2 m short already.
@@ -426,7 +426,7 @@ def test_a_crossing_pose_counts_as_passed_only_with_the_way_on_clear_of_the_tabl
     dx, dy = corner_pose(table, "southeast", lambda x, y: 0.0)
     inward = (dx - 0.2, dy + 0.2)
     assert table_distance(table, inward, (south.x, south.y)) < table.wall_clearance
-    assert not routine._waypoint(dx, dy, (south.x, south.y))(*inward, west)
+    assert not waypoint(ROUTINE, dx, dy, (south.x, south.y))(*inward, west)
 
 
 def test_a_failed_pick_is_retried_after_a_new_detection():

@@ -23,7 +23,7 @@ from sim_bridge.routine_report import judge, obstacle_positions, true_poses
 from sim_bridge.scenario import load_room, load_scenario
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.human_order import HumanOrder
-from tiago_routine.operations.objects_manipulator import FINGER_LINKS
+from tiago_routine.operations.manipulation_planner import FINGER_LINKS
 from tiago_routine.srv import GetContacts, GetModelState
 
 TABLE_TOLERANCE = 0.05  # m between a detected delivery table and the true one

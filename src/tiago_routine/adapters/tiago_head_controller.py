@@ -29,10 +29,10 @@ from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectory
 from tiago_routine.operations.head_pointing import (
     AIM_TOLERANCE_RAD,
     PAN,
-    PARENT_FRAME,
     TILT,
     HeadPointing,
 )
+from tiago_routine.util.names import TORSO_FRAME
 from tiago_routine.util.paths import config_file
 
 ACTION = "/head_controller/follow_joint_trajectory"
@@ -137,10 +137,10 @@ class TiagoHeadController:
         if self._tf is None:
             raise HeadControllerError("look_at needs a tf buffer")
         try:
-            local = self._tf.transform(point, PARENT_FRAME, rospy.Duration(1.0))
+            local = self._tf.transform(point, TORSO_FRAME, rospy.Duration(1.0))
         except TF_ERRORS as error:
             raise HeadControllerError(
-                f"cannot express the target in {PARENT_FRAME}: {error}"
+                f"cannot express the target in {TORSO_FRAME}: {error}"
             ) from error
         pan, tilt = self._head_pointing().look_at(
             np.array([local.point.x, local.point.y, local.point.z]), tolerance

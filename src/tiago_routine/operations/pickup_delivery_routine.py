@@ -13,7 +13,6 @@ Nothing here talks to ROS: ``RoutineServices`` does (nodes/node_a.py).
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from collections.abc import Callable
@@ -29,37 +28,30 @@ from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.models.routine_report import ObjectReport, RoutineReport
 from tiago_routine.operations.approach_poses import (
     PICK_SHIFT,
-    SIDES,
     Approach,
-    corner_pose,
     delivery_approaches,
     pick_approach,
     pick_approaches,
     pick_sides,
-    side_route,
-    table_distance,
 )
 from tiago_routine.operations.delivery_tables_observation import (
     DeliveryTablesObservation,
     TablesNotFoundError,
 )
 from tiago_routine.operations.routine_services import (
-    CrossingError,
     Detections,
     Passed,
     RoutineServices,
     StepError,
 )
 from tiago_routine.operations.routine_settings import RoutineConfig
+from tiago_routine.operations.table_crossing import TableCrossing, waypoint
 from tiago_routine.operations.table_knowledge import TableKnowledge
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.planar import near_pose
 from tiago_routine.util.tree import Tree
 
 CONE_MERGE = 0.15  # m: obstacle circles nearer than this are one
-PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (the local
-# planner drives on curving below 0.7; beyond, it stops to turn on the spot)
-AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
 # m: a robot this far along the edge from an object's pick-up pose (at the survey pose) picks
 # from where it stands (the default scene's blue hexagon, 0.27 m left of the survey pose:
 # picked; the shift cost 7 s); after a failed pick the robot moves in line (PICK_SHIFT)
@@ -107,7 +99,7 @@ class PickupDeliveryRoutine:
         self.catalog = catalog
         self.extra_points = extra_points
         self.clock = clock
-        self.side = ""  # the pick-up table's side the robot is at ("" before the table)
+        self.crossing = TableCrossing(services, config, self._navigate)
         self.known = TableKnowledge(config.table, catalog, config.first_side)
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         # The survey's detection while the robot stands where it made it and nothing was
@@ -151,8 +143,10 @@ class PickupDeliveryRoutine:
         if step.kind is PoseKind.CROSSING:
             yaw = step.yaw if step.heading is Heading.FIXED else heading_towards(step, following)
             with self._phase("navigation"):
-                self._navigate(step.x, step.y, yaw, step.label, self._waypoint(step.x, step.y))
-            self.side = self.config.first_side
+                self._navigate(
+                    step.x, step.y, yaw, step.label, waypoint(self.config, step.x, step.y)
+                )
+            self.crossing.side = self.config.first_side
             return True
         if step.kind is PoseKind.PICKUP:
             return self._pickup(step)
@@ -186,12 +180,12 @@ class PickupDeliveryRoutine:
                     with self._phase("detection"):
                         detections = self.services.detect(
                             self.known.neighbourhood(
-                                step.target, self.side, self.config.pick_view_radius
+                                step.target, self.crossing.side, self.config.pick_view_radius
                             )
                         )
                 else:
                     self._status(step, "detected by the survey from here")
-                self.known.remember(detections.positions, self.side)
+                self.known.remember(detections.positions, self.crossing.side)
                 if step.target not in detections.positions:
                     entry.reason = f"not seen at its pick-up pose: {detections.message}"
                     continue
@@ -226,28 +220,6 @@ class PickupDeliveryRoutine:
             self.report.legs.append({**leg, "passed": passed is not None})
         self.at = None if passed else (x, y, yaw)
 
-    def _waypoint(self, x: float, y: float, towards: tuple[float, float] | None = None) -> Passed:
-        """When the waypoint (x, y) counts as passed: within ``pass_radius`` of it and, when
-        the next pose ``towards`` is known, heading for it (within PASS_HEADING) with the
-        straight way there clear of the pick-up table by the navigation's lethal radius.
-        The crossing poses are there because move_base's map has no table: passed early
-        where the way turns, the robot turned on while the next goal was planned, cut the
-        table's corner and was blocked there (20 s of recoveries)."""
-        table = self.config.table
-
-        def passed(rx: float, ry: float, ryaw: float) -> bool:
-            if math.hypot(rx - x, ry - y) > self.config.pass_radius:
-                return False
-            if towards is None:
-                return True
-            bearing = math.atan2(towards[1] - ry, towards[0] - rx)
-            return (
-                abs(math.remainder(bearing - ryaw, math.tau)) <= PASS_HEADING
-                and table_distance(table, (rx, ry), towards) >= table.wall_clearance
-            )
-
-        return passed
-
     def _reach_pick_pose(
         self, step: NavigationStep, sides: list[str], reach: float = REACH_SHIFT
     ) -> None:
@@ -263,7 +235,7 @@ class PickupDeliveryRoutine:
                 self.services.wall_clearance,
                 side=side,
             )
-            if self.side == side and self._within_reach(approaches[0], reach):
+            if self.crossing.side == side and self._within_reach(approaches[0], reach):
                 return
             self._status(step, f"to the pick-up pose ({side} side)")
             for approach in approaches:
@@ -285,9 +257,8 @@ class PickupDeliveryRoutine:
         (``TableKnowledge.survey_order``) after each look, until ``target``'s tag is seen."""
         tried: set[str] = set()
         while target not in self.known.seen:
-            side = next(
-                (s for s in self.known.survey_order(target, self.side) if s not in tried), None
-            )
+            order = self.known.survey_order(target, self.crossing.side)
+            side = next((s for s in order if s not in tried), None)
             if side is None:
                 raise StepError(f"{entry.name}'s tag was not seen from any side of the table")
             tried.add(side)
@@ -328,45 +299,8 @@ class PickupDeliveryRoutine:
         return self.known.unseen([o.id for o in self.report.objects if not o.picked])
 
     def _go_to_side(self, side: str, pose: Approach, label: str) -> None:
-        """Round the table's corners from the current side to ``side`` (the other way round
-        if a crossing pose cannot be reached: a gap beside a wall can be too narrow for the
-        marks the sensors left), then to ``pose``."""
-        start = self.side or self.config.first_side
         with self._phase("navigation"):
-            if not (start == AWAY and self._clear_way(pose)):
-                try:
-                    self._cross(side_route(start, side), pose)
-                except CrossingError as error:
-                    self.services.status(f"{error}; round the table's other end")
-                    self._cross(side_route(start, side, other_way=True), pose)
-            self._navigate(pose.x, pose.y, pose.yaw, label)
-            self.side = side
-
-    def _clear_way(self, pose: Approach) -> bool:
-        """Whether the navigation's plan to ``pose`` keeps the navigation's clearance from
-        the pick-up table (which its map does not have): then the crossing poses are not
-        needed. From the delivery half the plan through the north passage comes down to the
-        north side with the table ahead; the crossing on the way cost a stop and two turns
-        (~4 s a return)."""
-        points = self.services.plan_to(pose.x, pose.y)
-        if not points:
-            return False
-        table = self.config.table
-        return all(
-            table_distance(table, a, b) >= table.wall_clearance
-            for a, b in itertools.pairwise(points)
-        )
-
-    def _cross(self, corners: list[str], towards: Approach) -> None:
-        points = [corner_pose(self.config.table, c, self.services.wall_clearance) for c in corners]
-        for k, (cx, cy) in enumerate(points):
-            nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
-            yaw = math.atan2(ny - cy, nx - cx)
-            try:
-                passed = self._waypoint(cx, cy, (nx, ny))
-                self._navigate(cx, cy, yaw, f"crossing {corners[k]}", passed)
-            except StepError as error:
-                raise CrossingError(str(error)) from error
+            self.crossing.go_to_side(side, pose, label)
 
     # --- extra part --------------------------------------------------------------------------
     def _observe(self) -> None:
@@ -374,7 +308,7 @@ class PickupDeliveryRoutine:
         the tables' colours told; the circles its scans saw are kept for the delivery poses."""
         self.services.status("extra part: looking for the delivery tables")
         with self._phase("observation"):
-            self._leave_table(self.config.observation[0][:2])
+            self.crossing.leave(self.config.observation[0][:2], self.at and self.at[:2])
             observation = DeliveryTablesObservation(self.services, self.config, self._navigate)
             try:
                 found = observation.run()
@@ -388,33 +322,6 @@ class PickupDeliveryRoutine:
             "extra part: "
             + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
         )
-
-    def _leave_table(self, towards: tuple[float, float]) -> None:
-        """From a side of the pick-up table towards the delivery half (``towards``): past the
-        first corner of the cheaper way round (to it, then the planner's route on with the
-        table marked), or of the other if it cannot be reached (move_base plans the rest;
-        with neither corner it plans it all). Bench seed 8 left the west side by the
-        north-west corner for the observation spot south-east: round the table's north and
-        a cone, blocked there, 25.6 s for the leg."""
-        if self.side in SIDES and self.side != AWAY:
-            table = self.config.table
-            corners = [side_route(self.side, AWAY, other_way)[0] for other_way in (False, True)]
-            poses = {c: corner_pose(table, c, self.services.wall_clearance) for c in corners}
-            here = self.at[:2] if self.at else (table.x, table.y)
-            # from ``towards`` to both corners at once: the planner's costs are symmetric
-            onward = self.services.route_costs(
-                towards, [poses[c] for c in corners], [self._pick_table_disc()]
-            )
-            cost = {c: math.dist(here, poses[c]) + o for c, o in zip(corners, onward, strict=True)}
-            for corner in sorted(corners, key=cost.get):
-                cx, cy = poses[corner]
-                try:
-                    passed = self._waypoint(cx, cy, towards)
-                    self._navigate(cx, cy, 0.0, f"crossing {corner}", passed)
-                    break
-                except StepError as error:
-                    self.services.status(f"{error}; leaving the table another way")
-        self.side = AWAY
 
     # --- delivery ----------------------------------------------------------------------------
     def _deliver(self, step: NavigationStep) -> bool:
@@ -443,12 +350,14 @@ class PickupDeliveryRoutine:
         poses = delivery_approaches(
             centre, self.config.delivery_stand_off, others, self.services.wall_clearance
         )
-        blocking = [*others, (*centre, self.config.table_radius), self._pick_table_disc()]
+        blocking = [*others, (*centre, self.config.table_radius), self.crossing.table_disc()]
         poses = self._by_route(step, poses, blocking)[: self.config.delivery_attempts]
         self._status(step, f"to the {step.colour} table")
         reasons = []
         with self._phase("navigation"):
-            self._leave_table((poses[0].x, poses[0].y) if poses else centre)
+            self.crossing.leave(
+                (poses[0].x, poses[0].y) if poses else centre, self.at and self.at[:2]
+            )
             for pose in poses:
                 try:
                     self._navigate(pose.x, pose.y, pose.yaw, step.label)
@@ -501,10 +410,6 @@ class PickupDeliveryRoutine:
         side = pick_sides(table, x, y)[0]
         pose = pick_approaches(table, x, y, self.services.wall_clearance, side=side)[0]
         return pose.x, pose.y
-
-    def _pick_table_disc(self) -> tuple[float, float, float]:
-        table = self.config.table
-        return table.x, table.y, table.half
 
     # --- helpers -----------------------------------------------------------------------------
     def _entry(self, tag_id: int) -> ObjectReport:
