@@ -86,7 +86,11 @@ localization:
   sigma: 0.05  # likelihood field width
   min_inlier_fraction: 0.35  # below: "lost" (the fit is not trusted)
   inlier_distance: 0.1
-  rate_divisor: 1  # use every scan
+  # A scan is fitted only once odometry has moved this far (m) or turned this much (rad) since
+  # the last fit (amcl's update_min_d, update_min_a): standing still, nothing changes but CPU
+  # time; driving at 1 m/s every 10 Hz scan is still fitted.
+  update_min_d: 0.02
+  update_min_a: 0.02
   transform_tolerance: 0.1  # map->odom stamped this far ahead (as amcl)
 
 navigation_server:

@@ -624,3 +624,16 @@ def test_a_3d_pose_goes_through_a_planar_frame_and_back():
     back, back_q = transform_pose3d(inverse(frame), position, quaternion)
     assert np.allclose(back, (0.66, 0.0, 0.8))
     assert Rotation.from_quat(back_q).approx_equal(tag)
+
+
+def test_localization_fits_a_scan_only_once_odometry_moved_or_turned_enough():
+    from tiago_routine.operations.scan_matcher import ScanMatcherSettings, moved_enough
+
+    settings = ScanMatcherSettings.from_config(load_navigation_config())
+    assert settings.update_min_d == 0.02 and settings.update_min_a == 0.02
+    last = (1.0, 2.0, math.pi - 0.005)
+    assert moved_enough(None, last, settings)  # no fit yet
+    assert not moved_enough(last, (1.01, 2.01, math.pi - 0.005), settings)  # standing, noise
+    assert moved_enough(last, (1.02, 2.0, math.pi - 0.005), settings)
+    assert moved_enough(last, (1.0, 2.0, -math.pi + 0.02), settings)  # across the wrap
+    assert not moved_enough(last, (1.0, 2.0, -math.pi + 0.005), settings)

@@ -23,7 +23,7 @@ from std_msgs.msg import String
 
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
-from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings
+from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings, moved_enough
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, ODOM_FRAME, SCAN_TOPIC
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.planar import (
@@ -59,6 +59,7 @@ class Localization:
         self.map_to_odom: tuple | None = None
         self.pending_initial: tuple | None = tuple(float(v) for v in initial)
         self.laser_in_base: tuple | None = None
+        self.fitted_at: tuple | None = None  # odom -> base_footprint at the last fit
         self.matcher: ScanMatcher | None = None
         self.last_sent = rospy.Time(0)
         self.last_scan: rospy.Time | None = None
@@ -113,6 +114,11 @@ class Localization:
         odom_to_base = self._lookup(ODOM_FRAME, BASE_FRAME, scan.header.stamp)
         if odom_to_base is None:
             return
+        if self.pending_initial is None and not moved_enough(
+            self.fitted_at, odom_to_base, self.settings
+        ):
+            return
+        self.fitted_at = odom_to_base
         points = transform_points(
             self.laser_in_base,
             self.matcher.beam_points(scan.ranges, scan.angle_min, scan.angle_increment),

@@ -26,6 +26,8 @@ DISTANCE_CAP = 0.5  # m: the field saturates here (far-off beams pull no harder)
 @dataclass
 class ScanMatcherSettings:
     beams: int = 120
+    update_min_d: float = 0.0  # m of odometry between fits (amcl's name)
+    update_min_a: float = 0.0  # rad of odometry between fits
     max_range: float = 8.0
     sigma: float = 0.05
     min_inlier_fraction: float = 0.35
@@ -35,6 +37,20 @@ class ScanMatcherSettings:
     def from_config(cls, config: dict) -> ScanMatcherSettings:
         local = config["localization"]
         return cls(**{k: type(v)(local[k]) for k, v in vars(cls()).items() if k in local})
+
+
+def moved_enough(
+    since: tuple[float, float, float] | None,
+    now: tuple[float, float, float],
+    settings: ScanMatcherSettings,
+) -> bool:
+    """Whether odometry moved or turned enough between two poses (x, y, yaw) for a new fit
+    (always without an earlier fit)."""
+    if since is None:
+        return True
+    turned = abs(math.remainder(now[2] - since[2], math.tau))
+    moved = math.hypot(now[0] - since[0], now[1] - since[1])
+    return moved >= settings.update_min_d or turned >= settings.update_min_a
 
 
 @dataclass
