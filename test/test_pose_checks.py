@@ -20,6 +20,9 @@ YAW_90 = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
         ((0.0, 0.0, 0.0), (math.sin(0.1), 0.0, 0.0, math.cos(0.1)), {}, ""),  # 3-D: fine
         ((1e308, 0.0, 0.0), YAW_90, {"max_distance": 5.0}, "1e+308 m from the origin"),
         ((3.0, 4.0, 0.0), YAW_90, {"max_distance": 5.0}, ""),
+        ((6.8, -3.3, 1e308), YAW_90, {"planar": True}, "z 1e+308 m: a base goal lies on"),
+        ((6.8, -3.3, 0.3), YAW_90, {"planar": True}, ""),
+        ((6.8, -3.3, 1e308), YAW_90, {}, ""),  # 3-D and no bound: fine
     ],
 )
 def test_pose_problem(position, quaternion, kwargs, problem):

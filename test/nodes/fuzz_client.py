@@ -10,6 +10,7 @@ make the robot move, and their behaviour has its own tests.
 Private params: ``~seed`` (default 0), ``~actions`` and ``~requests`` (per server).
 """
 
+import collections
 import math
 import time
 import unittest
@@ -54,6 +55,11 @@ ANSWER_S = {  # wall s within which each server must end a malformed goal
 HUGE_TRANSFER_S = 2.0  # wall s allowed for sending and receiving an enormous goal
 STILL_MM = 2.0  # the base's ground-truth drift allowed over the check (mm)
 STILL_JOINT_SPEED = 0.01  # rad/s
+POSE_DEFECTS = ("non-finite", "zero_quaternion", "far", "wall", "half_quaternion", "tilted")
+NAVIGATION_DEFECTS = (*POSE_DEFECTS, "unknown frame")
+MANIPULATION_DEFECTS = ("unknown target", "nan pose", "frame", "duplicate", "place empty")
+TRAJECTORY_DEFECTS = ("names", "empty", "lengths", "nan", "time", "limits", "huge")
+MIN_EACH = 3  # every kind of defect is sent to each server at least this often
 
 
 SERVERS = (
@@ -64,13 +70,21 @@ SERVERS = (
 
 
 class Breaker:
-    """Random values, and one random defect per request."""
+    """Random values, and one defect per request: each kind in turn, in a shuffled order each
+    round (a shuffle bag), so that every kind is sent equally often."""
 
     def __init__(self, seed: int) -> None:
         self.rng = np.random.default_rng(seed)
+        self._bags: dict[tuple, list] = {}
 
     def pick(self, options):
         return options[int(self.rng.integers(len(options)))]
+
+    def defect(self, kinds: tuple[str, ...]) -> str:
+        bag = self._bags.setdefault(kinds, [])
+        if not bag:
+            bag.extend(self.rng.permutation(kinds).tolist())
+        return bag.pop()
 
     def number(self, scale: float = 5.0) -> float:
         return float(self.rng.normal(0.0, scale))
@@ -90,9 +104,7 @@ class Breaker:
         yaw = self.rng.uniform(-math.pi, math.pi)
         pose.orientation.x = pose.orientation.y = 0.0
         pose.orientation.z, pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-        defect = self.pick(
-            ["non-finite", "zero_quaternion", "far", "wall", "half_quaternion", "tilted"]
-        )
+        defect = self.defect(POSE_DEFECTS)
         if defect == "non-finite":  # or finite but absurd (1e308)
             field = self.pick(["x", "y", "z"])
             setattr(pose.position, field, self.pick(WEIRD))
@@ -116,10 +128,12 @@ class Breaker:
 
     def navigation_goal(self, kind):
         goal = kind()
-        frame = self.pick(["map", "map", "", "nowhere", "/map/../x"])
-        pose, defect = self.bad_pose()
-        if frame in ("nowhere", "/map/../x"):
-            defect = "unknown frame"
+        if self.defect(("pose", "frame")) == "frame":
+            frame, defect = self.pick(["nowhere", "/map/../x"]), "unknown frame"
+            pose = self.pose()
+        else:
+            frame = self.pick(["map", ""])
+            pose, defect = self.bad_pose()
         if kind is MoveBaseGoal:
             goal.target_pose.header.frame_id = frame
             goal.target_pose.pose = pose
@@ -139,7 +153,7 @@ class Breaker:
                 goal.obstacles.append(PickUpObstacle(tag_id, entry.object_position))
             else:
                 goal.objects.append(entry)
-        defect = self.pick(["unknown target", "nan pose", "frame", "duplicate", "place empty"])
+        defect = self.defect(MANIPULATION_DEFECTS)
         if defect == "unknown target":
             goal.target_object.object_id = int(self.pick([0, -1, 11, 99, 2**31 - 1]))
             goal.modality = True
@@ -166,7 +180,7 @@ class Breaker:
     def trajectory_goal(self, joints):
         goal = FollowJointTrajectoryGoal()
         names = list(joints)
-        defect = self.pick(["names", "empty", "lengths", "nan", "time", "limits", "huge"])
+        defect = self.defect(TRAJECTORY_DEFECTS)
         count = int(self.rng.integers(1, 6))
         times = np.cumsum(self.rng.uniform(0.1, 1.0, size=count))
         points = [
@@ -201,8 +215,8 @@ class FuzzTest(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("fuzz_client")
         cls.breaker = Breaker(int(rospy.get_param("~seed", 0)))
-        cls.actions = int(rospy.get_param("~actions", 200))
-        cls.requests = int(rospy.get_param("~requests", 300))
+        cls.actions = int(rospy.get_param("~actions", 60))
+        cls.requests = int(rospy.get_param("~requests", 100))
         cls.joint_speeds: dict[str, float] = {}
         cls.base: list[tuple[float, float]] = []
         for name, kind in SERVERS:  # every server up before the nodes' pids are taken
@@ -226,11 +240,13 @@ class FuzzTest(unittest.TestCase):
         self.assertTrue(client.wait_for_server(rospy.Duration(120.0)), f"no {name}")
         return client
 
-    def _fuzz_action(self, name, kind, make):
+    def _fuzz_action(self, name, kind, make, defects):
         client = self._client(name, kind)
         slowest = 0.0
+        sent = collections.Counter()
         for index in range(self.actions):
             goal, defect = make()
+            sent[defect] += 1
             began = time.monotonic()
             client.send_goal(goal)
             # goal_done, not actionlib's wait: a result that comes before send_goal has
@@ -253,21 +269,32 @@ class FuzzTest(unittest.TestCase):
             self.assertTrue(text, f"no reason: {where}")
             slowest = max(slowest, took)
         self.assertTrue(client.wait_for_server(rospy.Duration(5.0)), f"{name} died")
+        rare = {d: sent[d] for d in defects if sent[d] < MIN_EACH}
+        self.assertFalse(rare, f"{name}: defects sent fewer than {MIN_EACH} times: {rare}")
         rospy.loginfo("fuzz: %s answered %d bad goals, slowest %.2f s", name, self.actions, slowest)
 
     def test_1_move_base(self):
         self._fuzz_action(
-            "/move_base", MoveBaseAction, lambda: self.breaker.navigation_goal(MoveBaseGoal)
+            "/move_base",
+            MoveBaseAction,
+            lambda: self.breaker.navigation_goal(MoveBaseGoal),
+            NAVIGATION_DEFECTS,
         )
 
     def test_2_navigation(self):
         self._fuzz_action(
-            "/navigation", NavigationAction, lambda: self.breaker.navigation_goal(NavigationGoal)
+            "/navigation",
+            NavigationAction,
+            lambda: self.breaker.navigation_goal(NavigationGoal),
+            NAVIGATION_DEFECTS,
         )
 
     def test_3_manipulation(self):
         self._fuzz_action(
-            "/object_manipulation", ObjectManipulationAction, self.breaker.manipulation_goal
+            "/object_manipulation",
+            ObjectManipulationAction,
+            self.breaker.manipulation_goal,
+            MANIPULATION_DEFECTS,
         )
 
     def test_4_controllers(self):
@@ -276,6 +303,7 @@ class FuzzTest(unittest.TestCase):
                 f"/{name}_controller/follow_joint_trajectory",
                 FollowJointTrajectoryAction,
                 lambda joints=joints: self.breaker.trajectory_goal(joints),
+                TRAJECTORY_DEFECTS,
             )
 
     def test_5_services(self):

@@ -11,6 +11,7 @@ from tiago_routine.util.names import MAP_FRAME
 NAVIGATION_FRAMES = ("", MAP_FRAME)  # "" is taken as the map, as move_base does
 UNIT_TOLERANCE = 0.01  # |q| may differ from 1 by this
 MAX_GOAL_TILT_DEG = 1.0  # a base goal turns about z only (as move_base)
+MAX_GOAL_HEIGHT = 1.0  # m: a base goal lies on the floor (move_base drops z; 1e308 is a bug)
 
 
 def pose_problem(
@@ -28,6 +29,8 @@ def pose_problem(
     norm = math.sqrt(x * x + y * y + z * z + w * w)
     if abs(norm - 1.0) > UNIT_TOLERANCE:
         return f"orientation is not a unit quaternion (norm {norm:.3f})"
+    if planar and abs(position[2]) > MAX_GOAL_HEIGHT:
+        return f"position z {position[2]:.3g} m: a base goal lies on the floor"
     if planar:
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, 1 - 2 * (x * x + y * y)))))
         if tilt > MAX_GOAL_TILT_DEG:
