@@ -6,8 +6,8 @@ ENV := source tools/env.sh &&
 NET := tools/private_net.sh
 PYTEST_ARGS ?=
 # make test runs on JOBS workers (pytest-xdist), each taking the next test as it finishes one.
-# One by default: on two cores, two workers (JOBS=2, ~12.5 min instead of ~16) still make a
-# physical outcome fail now and then (docs/testing.md)
+# One by default: the suite is CPU-bound, and on two cores two workers take as long as one
+# (docs/testing.md); JOBS=N on a machine with more cores
 JOBS ?= 1
 PARALLEL := -n $(JOBS) --dist load --maxschedchunk 1
 
