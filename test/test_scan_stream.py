@@ -1,4 +1,4 @@
-"""ScanStream's wait for fresh scans, fed by hand (no master)."""
+"""The scan buffer's wait for fresh scans, fed by hand (no master)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,7 @@ import pytest
 import rospy
 from sensor_msgs.msg import LaserScan
 
-from tiago_routine.adapters import scan_obstacles
-from tiago_routine.adapters.scan_obstacles import ScanStream
+from tiago_routine.adapters.scan_obstacles import ScanBuffer
 
 
 def scan(stamp: float) -> LaserScan:
@@ -18,11 +17,8 @@ def scan(stamp: float) -> LaserScan:
     return message
 
 
-def stream(keep: int) -> ScanStream:
-    fed = ScanStream.__new__(ScanStream)  # no subscription: scans come through _on_scan
-    fed._scans = scan_obstacles.deque(maxlen=keep)
-    fed._arrived = threading.Condition()
-    return fed
+def stream(keep: int) -> ScanBuffer:
+    return ScanBuffer(keep)
 
 
 def stamps(scans) -> list[float]:
@@ -32,25 +28,24 @@ def stamps(scans) -> list[float]:
 def test_only_scans_stamped_since_the_request_count_and_the_wait_ends_when_enough_came():
     fed = stream(keep=3)
     for t in (1.0, 1.1, 1.2):
-        fed._on_scan(scan(t))
-    feeder = threading.Timer(0.05, lambda: [fed._on_scan(scan(t)) for t in (1.3, 1.4)])
+        fed.add(scan(t))
+    feeder = threading.Timer(0.05, lambda: [fed.add(scan(t)) for t in (1.3, 1.4)])
     feeder.start()
     assert stamps(fed.next_scans(3, rospy.Time.from_sec(1.15))) == [1.2, 1.3, 1.4]
     feeder.join()
 
 
-def test_no_fresh_scans_raise_with_the_topic(monkeypatch):
-    monkeypatch.setattr(scan_obstacles, "SCAN_TIMEOUT", 0.05)
+def test_no_fresh_scans_raise_with_the_topic():
     fed = stream(keep=2)
-    fed._on_scan(scan(1.0))
-    with pytest.raises(RuntimeError, match="/scan"):
-        fed.next_scans(2, rospy.Time.from_sec(0.5))
+    fed.add(scan(1.0))
+    with pytest.raises(RuntimeError, match=r"/scan within 0\.05 s"):
+        fed.next_scans(2, rospy.Time.from_sec(0.5), timeout=0.05)
 
 
 def test_scans_from_before_a_sim_restart_are_dropped():
     fed = stream(keep=3)
     for t in (50.0, 50.1):
-        fed._on_scan(scan(t))
-    fed._on_scan(scan(0.2))  # sim time started again
-    fed._on_scan(scan(0.3))
+        fed.add(scan(t))
+    fed.add(scan(0.2))  # sim time started again
+    fed.add(scan(0.3))
     assert stamps(fed.next_scans(2, rospy.Time.from_sec(0.1))) == [0.2, 0.3]

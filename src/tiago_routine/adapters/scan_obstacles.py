@@ -20,16 +20,15 @@ from tiago_routine.util.planar import from_transform, scan_points, transform_poi
 SCAN_TIMEOUT = 5.0  # s (wall) per scan
 
 
-class ScanStream:
-    """``/scan`` through one subscription for the node's life: a wait for fresh scans pays no
-    connection (a subscription per detection paid it after every navigation goal)."""
+class ScanBuffer:
+    """The last ``keep`` scans, and a wait for fresh ones (tf2's Buffer to ScanStream's
+    listener: fed by hand, it needs no master)."""
 
     def __init__(self, keep: int) -> None:
         self._scans: deque[LaserScan] = deque(maxlen=keep)
         self._arrived = threading.Condition()
-        self._subscriber = rospy.Subscriber(SCAN_TOPIC, LaserScan, self._on_scan, queue_size=1)
 
-    def _on_scan(self, scan: LaserScan) -> None:
+    def add(self, scan: LaserScan) -> None:
         with self._arrived:
             if self._scans and scan.header.stamp < self._scans[-1].header.stamp:
                 self._scans.clear()  # sim time moved back (a restart): the rest are stale
@@ -47,14 +46,24 @@ class ScanStream:
                 if len(fresh) >= count:
                     return fresh[:count]
                 if not self._arrived.wait(timeout):
-                    raise RuntimeError(f"no /scan within {timeout} s")
+                    raise RuntimeError(f"no {SCAN_TOPIC} within {timeout} s")
+
+
+class ScanStream(ScanBuffer):
+    """A ScanBuffer fed by ``/scan`` through one subscription for the node's life: a wait for
+    fresh scans pays no connection (a subscription per detection paid it after every
+    navigation goal)."""
+
+    def __init__(self, keep: int) -> None:
+        super().__init__(keep)
+        self._subscriber = rospy.Subscriber(SCAN_TOPIC, LaserScan, self.add, queue_size=1)
 
 
 def scan_circles(
     tf_buffer,
     wall_distance,
     settings: ObstaclesSettings,
-    stream: ScanStream,
+    stream: ScanBuffer,
     arrived: rospy.Time | None = None,
 ) -> list[Circle]:
     """The movable obstacles in the next ``settings.scans`` scans (map frame), merged; the
