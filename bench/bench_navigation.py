@@ -70,7 +70,7 @@ def main() -> None:
         from tiago_routine.adapters.tf_lookup import lookup
         from tiago_routine.msg import NavigationAction, NavigationGoal
         from tiago_routine.srv import GetContacts, GetModelState
-        from tiago_routine.util.planar import from_transform
+        from tiago_routine.util.conversions import from_transform
 
         rospy.init_node("bench_navigation", anonymous=True, disable_signals=True)
         rospy.wait_for_message("/localization/status", String, timeout=60.0)

@@ -28,7 +28,7 @@ from tiago_routine.msg import (
     ObjectManipulationGoal,
 )
 from tiago_routine.srv import DetectedObjects
-from tiago_routine.util.planar import set_pose
+from tiago_routine.util.conversions import set_pose
 
 BRIDGE = "/sim_bridge"
 START_S = 60.0  # wall s for a (re)started server

@@ -26,7 +26,8 @@ from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
-from tiago_routine.util.planar import from_transform, scan_points, transform_points
+from tiago_routine.util.conversions import from_transform
+from tiago_routine.util.planar import scan_points, transform_points
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
 SERVICE_TIMEOUT = 5.0  # wall s

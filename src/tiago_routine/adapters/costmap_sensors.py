@@ -14,14 +14,10 @@ import tf2_ros
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import CameraInfo, Image, LaserScan
 
-from tiago_routine.adapters.tf_lookup import (
-    TF_ERRORS,
-    camera_steady,
-    lookup,
-    transform_points3d,
-)
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
+from tiago_routine.util.conversions import from_transform, transform_points3d
 from tiago_routine.util.depth_image import binned_camera_matrix, depth_points
 from tiago_routine.util.names import (
     BASE_FRAME,
@@ -30,7 +26,7 @@ from tiago_routine.util.names import (
     MAP_FRAME,
     SCAN_TOPIC,
 )
-from tiago_routine.util.planar import from_transform, scan_points, transform_points
+from tiago_routine.util.planar import scan_points, transform_points
 
 SELF_FILTER = 0.1  # m beyond the robot's radius: camera points this near are the robot itself
 TF_TIMEOUT = 0.3  # s (wall)

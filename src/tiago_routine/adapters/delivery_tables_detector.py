@@ -34,8 +34,8 @@ from tiago_routine.operations.computer_vision_utils import (
     tell_colours,
 )
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.conversions import from_transform
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, RGB_INFO_TOPIC, RGB_TOPIC
-from tiago_routine.util.planar import from_transform
 
 SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
 

@@ -10,8 +10,9 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import CameraInfo, Image
 
-from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup, transform_points3d
+from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup
 from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.util.conversions import transform_points3d
 from tiago_routine.util.depth_image import depth_points
 from tiago_routine.util.names import BASE_FRAME, DEPTH_INFO_TOPIC, DEPTH_TOPIC
 

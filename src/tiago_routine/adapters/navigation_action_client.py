@@ -24,8 +24,8 @@ from tiago_routine.adapters.ros_clients import (
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.msg import NavigationAction, NavigationGoal
 from tiago_routine.operations.routine_services import Passed, StepError
+from tiago_routine.util.conversions import from_transform, set_pose
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME
-from tiago_routine.util.planar import from_transform, set_pose
 
 NAVIGATION_ACTION = "/navigation"
 PLAN_SERVICE = "/move_base/make_plan"  # move_base's plans, asked without driving them

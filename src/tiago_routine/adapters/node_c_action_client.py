@@ -9,7 +9,7 @@ from __future__ import annotations
 import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
-from geometry_msgs.msg import Point, Pose, Quaternion
+from geometry_msgs.msg import Pose
 
 from tiago_routine.adapters.ros_clients import run_goal, wait_for_action_server
 from tiago_routine.models.object_catalog import ObjectCatalog
@@ -20,6 +20,7 @@ from tiago_routine.msg import (
     PickUpObstacle,
 )
 from tiago_routine.operations.routine_services import Detections, StepError
+from tiago_routine.util.conversions import set_pose3d
 from tiago_routine.util.names import BASE_FRAME
 from tiago_routine.util.planar import inverse, transform_pose3d
 
@@ -53,8 +54,8 @@ class NodeCActionClient:
         goal.target_object = next(o for o in response.objects if o.object_id == target)
         to_frame = inverse(detections.frame_in_map)
         for tag_id, in_map in remembered.items():
-            (x, y, z), (qx, qy, qz, qw) = transform_pose3d(to_frame, *in_map)
-            pose = Pose(position=Point(x, y, z), orientation=Quaternion(qx, qy, qz, qw))
+            pose = Pose()
+            set_pose3d(pose, *transform_pose3d(to_frame, *in_map))
             if self.catalog[tag_id].is_pickable:
                 goal.objects.append(PickUpObject(object_id=tag_id, object_position=pose))
             else:

@@ -25,6 +25,7 @@ from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
+from tiago_routine.util.conversions import rotation_translation
 from tiago_routine.util.names import BASE_FRAME
 
 TF_TIMEOUT = 1.0  # wall s for the transform at an image's stamp
@@ -189,9 +190,7 @@ class ObjectsDetector:
                 error,
             )
             return None
-        t, q = transform.transform.translation, transform.transform.rotation
-        rotation = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
-        translation = np.array([t.x, t.y, t.z])
+        rotation, translation = rotation_translation(transform.transform)
         observations = []
         for detection in array.detections:
             p = detection.pose.pose.pose.position

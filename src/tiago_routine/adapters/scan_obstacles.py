@@ -14,8 +14,9 @@ from sensor_msgs.msg import LaserScan
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
 from tiago_routine.util.circle import Circle
+from tiago_routine.util.conversions import from_transform
 from tiago_routine.util.names import MAP_FRAME, SCAN_TOPIC
-from tiago_routine.util.planar import from_transform, scan_points, transform_points
+from tiago_routine.util.planar import scan_points, transform_points
 
 SCAN_TIMEOUT = 5.0  # s (wall) per scan
 

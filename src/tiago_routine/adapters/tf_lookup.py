@@ -12,10 +12,8 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
 import rospy
 import tf2_ros
-from scipy.spatial.transform import Rotation
 
 TF_ERRORS = (tf2_ros.LookupException, tf2_ros.ExtrapolationException, tf2_ros.ConnectivityException)
 POLL_S = 0.005
@@ -34,12 +32,6 @@ def lookup(
             if time.monotonic() >= deadline or rospy.is_shutdown():
                 raise
             time.sleep(POLL_S)
-
-
-def transform_points3d(transform, points: np.ndarray) -> np.ndarray:
-    """(N, 3) ``points`` through a geometry_msgs/Transform (source frame into target)."""
-    t, q = transform.translation, transform.rotation
-    return Rotation.from_quat([q.x, q.y, q.z, q.w]).apply(points) + np.array([t.x, t.y, t.z])
 
 
 STEADY_WINDOW = 0.1  # s (sim) before a frame's stamp the camera must have stood still ...

@@ -24,16 +24,10 @@ from std_msgs.msg import String
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings, moved_enough
+from tiago_routine.util.conversions import from_transform, set_pose, yaw_of
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, ODOM_FRAME, SCAN_TOPIC
 from tiago_routine.util.navigation_config import load_navigation_config
-from tiago_routine.util.planar import (
-    compose,
-    from_transform,
-    inverse,
-    set_pose,
-    transform_points,
-    yaw_of,
-)
+from tiago_routine.util.planar import compose, inverse, transform_points
 
 TF_RATE = 20.0  # Hz (sim): map -> odom is re-sent between scans
 TF_TIMEOUT = 0.3  # s (wall)

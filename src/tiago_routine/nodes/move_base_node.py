@@ -55,6 +55,7 @@ from tiago_routine.operations.local_planner import (
     recovery_kind,
     wrap,
 )
+from tiago_routine.util.conversions import from_transform, set_pose, yaw_of
 from tiago_routine.util.names import (
     BASE_FRAME,
     CMD_VEL_TOPIC,
@@ -62,12 +63,7 @@ from tiago_routine.util.names import (
     ODOM_FRAME,
 )
 from tiago_routine.util.navigation_config import load_navigation_config
-from tiago_routine.util.planar import (
-    compose,
-    from_transform,
-    set_pose,
-    yaw_of,
-)
+from tiago_routine.util.planar import compose
 from tiago_routine.util.pose_checks import navigation_goal_problem
 
 FRESH_POSE_TIMEOUT = 3.0  # s (wall) waiting for a pose stamped after the settling

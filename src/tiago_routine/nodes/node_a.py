@@ -59,10 +59,11 @@ from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.operations.table_survey import SurveySettings, unexplained_bodies
 from tiago_routine.srv import DetectedObjects, Objs
+from tiago_routine.util.conversions import from_transform, pose_of
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME
 from tiago_routine.util.navigation_config import load_navigation_config
 from tiago_routine.util.paths import config_file
-from tiago_routine.util.planar import from_transform, transform_pose3d
+from tiago_routine.util.planar import transform_pose3d
 
 HUMAN_SERVICE = "/human_objects_srv"
 DETECTION_SERVICE = "/detected_objects"
@@ -236,10 +237,7 @@ class RosServices:
             entries = [(o.object_id, o.object_position) for o in response.objects]
             entries += [(o.obstacle_id, o.obstacle_position) for o in response.obstacles]
             for tag_id, pose in entries:
-                p, q = pose.position, pose.orientation
-                self.known[int(tag_id)] = transform_pose3d(
-                    robot, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
-                )
+                self.known[int(tag_id)] = transform_pose3d(robot, *pose_of(pose))
                 positions[int(tag_id)] = self.known[int(tag_id)][0][:2]
         return Detections(response, positions, response.message, robot)
 

@@ -28,16 +28,14 @@ from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import PickUpObject, PickUpObstacle
 from tiago_routine.operations.object_poses import ObjectPose
 from tiago_routine.srv import DetectedObjects, DetectedObjectsRequest, DetectedObjectsResponse
+from tiago_routine.util.conversions import set_pose3d
 
 SERVICE = "/detected_objects"
 
 
 def pose_message(pose: ObjectPose) -> Pose:
     message = Pose()
-    message.position.x, message.position.y, message.position.z = (float(v) for v in pose.position)
-    x, y, z, w = pose.quaternion_xyzw
-    message.orientation.x, message.orientation.y = float(x), float(y)
-    message.orientation.z, message.orientation.w = float(z), float(w)
+    set_pose3d(message, pose.position, pose.quaternion_xyzw)
     return message
 
 

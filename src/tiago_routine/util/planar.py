@@ -1,4 +1,5 @@
-"""Planar poses (x, y, yaw) and their conversions to and from ROS messages and tf2 lookups."""
+"""Planar poses (x, y, yaw): composition, inversion, points and scans through them. The
+conversions to and from messages are util.conversions."""
 
 from __future__ import annotations
 
@@ -48,26 +49,6 @@ def scan_points(ranges, angle_min: float, angle_increment: float) -> np.ndarray:
     ranges = np.asarray(ranges, float)
     angles = angle_min + angle_increment * np.arange(len(ranges))
     return np.column_stack([ranges * np.cos(angles), ranges * np.sin(angles)])
-
-
-def yaw_of(q) -> float:
-    """Yaw of a geometry_msgs Quaternion (x, y, z, w attributes)."""
-    return math.atan2(2 * (q.w * q.z + q.x * q.y), 1 - 2 * (q.y * q.y + q.z * q.z))
-
-
-def from_transform(transform) -> tuple[float, float, float]:
-    """(x, y, yaw) of a geometry_msgs TransformStamped."""
-    t = transform.transform.translation
-    return (t.x, t.y, yaw_of(transform.transform.rotation))
-
-
-def set_pose(pose_message, xy_yaw: tuple) -> None:
-    """Fill a geometry_msgs Pose (position and a yaw-only orientation)."""
-    pose_message.position.x, pose_message.position.y = float(xy_yaw[0]), float(xy_yaw[1])
-    pose_message.position.z = 0.0
-    pose_message.orientation.x = pose_message.orientation.y = 0.0
-    pose_message.orientation.z = math.sin(xy_yaw[2] / 2)
-    pose_message.orientation.w = math.cos(xy_yaw[2] / 2)
 
 
 SAME_HEADING = 0.01  # rad: two poses this near in yaw face the same way
