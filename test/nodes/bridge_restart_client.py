@@ -37,6 +37,12 @@ GOAL_S = 200.0  # wall s for a navigation goal
 FAR = (4.0, 0.0, 0.0)  # east along the corridor: driving there when the bridge dies
 NEAR = (1.0, 0.0, 0.0)  # after the restart (the robot is back at the start)
 XY_TOLERANCE = 0.10  # m: localization had to follow the world's reset
+UNDER_WAY = 0.5  # m driven towards FAR when the bridge is killed
+
+
+def position(odometry: Odometry) -> tuple[float, float]:
+    p = odometry.pose.pose.position
+    return p.x, p.y
 
 
 def navigation_goal(x: float, y: float, yaw: float) -> NavigationGoal:
@@ -76,7 +82,16 @@ class BridgeRestartTest(unittest.TestCase):
         while "moving" not in statuses:
             self.assertLess(time.monotonic(), deadline, f"never moved: {statuses}")
             time.sleep(0.05)
-        time.sleep(2.0)  # under way
+        # Under way, by distance (sim time runs at what the machine gives: a wall-time wait
+        # found the robot arrived on a fast day), well short of the goal.
+        odometry: list = []
+        watch = rospy.Subscriber(
+            "/mobile_base_controller/odom", Odometry, odometry.append, queue_size=100
+        )
+        while not odometry or math.dist(position(odometry[0]), position(odometry[-1])) < UNDER_WAY:
+            self.assertLess(time.monotonic(), deadline, "the robot never got under way")
+            time.sleep(0.01)
+        watch.unregister()
         rosnode.kill_nodes([BRIDGE])
         killed_at = time.monotonic()
         driving.join(ENDED_S + START_S)
