@@ -747,7 +747,7 @@ def test_a_grasp_that_closes_on_nothing_fails_and_leaves_nothing_attached(simula
     assert manipulator.held is None and not sim.data.eq_active.any()
     assert np.linalg.norm(sim.model_pose("red_cube")[0] - resting) < 0.01
     # The arm backed out the way it came: home again, out of the camera's view.
-    assert np.abs(manipulator._current() - config.home).max() < 0.05
+    assert np.abs(manipulator.runner.current() - config.home).max() < 0.05
 
 
 def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simulation, xml):
@@ -786,7 +786,7 @@ def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simu
     assert np.linalg.norm(position - resting) < 0.01  # on the table where it stood, upright
     assert abs(1 - 2 * (quaternion[1] ** 2 + quaternion[2] ** 2)) > math.cos(math.radians(3))
     assert "backing out: lifting" in statuses
-    assert np.abs(manipulator._current() - config.home).max() < 0.05
+    assert np.abs(manipulator.runner.current() - config.home).max() < 0.05
 
 
 @pytest.mark.parametrize(
@@ -838,10 +838,10 @@ def test_a_restarted_node_c_backs_an_arm_left_above_the_table_out_the_way_it_cam
     assert len(route) == die_at + 1
     statuses = []
     restarted = ObjectsManipulator(xml, catalog, config, DirectArm(sim), statuses.append)
-    assert np.abs(restarted._current() - config.home).max() > 0.5
+    assert np.abs(restarted.runner.current() - config.home).max() > 0.5
     restarted.route = route
     assert "backed out the way it came" in restarted.tuck()
-    assert np.abs(restarted._current() - config.home).max() < 0.05
+    assert np.abs(restarted.runner.current() - config.home).max() < 0.05
     assert restarted.route == [] and restarted.tuck() == "the arm is home"
     assert not any("tucking" in s for s in statuses), statuses  # no plan: the route
     for body, position in resting.items():
@@ -860,11 +860,11 @@ def test_a_restarted_node_c_off_its_recorded_route_plans_the_arm_home(simulation
     _teleport(sim, 9.0, -1.0, 180)  # the big room, nothing within the arm's reach
     manipulator = ObjectsManipulator(xml, load_catalog(), config, DirectArm(sim))
     out = config.home + np.array([0.1, 0.6, 0.5, 0.0, -0.6, 0.0, 0.0, 0.0])
-    manipulator._run(Motion("out", np.array([config.home, out])), record=False)
+    manipulator.runner.run(Motion("out", np.array([config.home, out])), record=False)
     stale = Motion("elsewhere", np.array([config.home, config.home - 0.4]))
     manipulator.route = [stale]
     assert "tucked" in manipulator.tuck()
-    assert np.abs(manipulator._current() - config.home).max() < 0.05
+    assert np.abs(manipulator.runner.current() - config.home).max() < 0.05
     assert manipulator.route == []
     assert not sim.contacts, sim.contacts
 
@@ -885,9 +885,9 @@ def test_the_moves_to_the_safe_poses_and_home_run_within_the_transit_limits(simu
     for transit in (False, True):
         manipulator.figures = Figures()
         for path in ([config.home, out], [out, config.home]):
-            manipulator._run(Motion("m", np.array(path), transit=transit), record=False)
+            manipulator.runner.run(Motion("m", np.array(path), transit=transit), record=False)
         durations[transit] = manipulator.figures.arm_time
-        assert np.abs(manipulator._current() - config.home).max() < 0.05
+        assert np.abs(manipulator.runner.current() - config.home).max() < 0.05
     assert durations[True] < 0.85 * durations[False], durations
     assert not sim.contacts, sim.contacts
     motion = Motion("m", np.array([config.home, out]), transit=True)

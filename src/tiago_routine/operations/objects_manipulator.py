@@ -11,8 +11,9 @@ still hold it after the lift.
 Place: safe_place -> above the table's centre -> linear descent until the object is just above
 the top -> open -> detach -> linear retreat -> home.
 
-The motions are planned by a ``ManipulationPlanner`` (operations.manipulation_planner); the
-robot is reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives in
+The motions are planned by a ``ManipulationPlanner`` (operations.manipulation_planner) and run
+by a ``MotionRunner`` (operations.motion_runner, which keeps the route from home); the robot is
+reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives in
 adapters.arm_controller), so this sequence is testable against the simulator without a
 master. Its settings live in operations.manipulation_settings.
 """
@@ -24,7 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from tiago_routine.errors import Preempted, TiagoRoutineError
+from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
 from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
 from tiago_routine.operations.arm_interface import ArmInterface, ManipulationError
@@ -54,15 +55,11 @@ from tiago_routine.operations.manipulation_settings import Figures, Manipulation
 from tiago_routine.operations.motion_planning import (
     MotionPlanningError,
 )
-from tiago_routine.operations.trajectory_timing import time_parameterize
+from tiago_routine.operations.motion_runner import HOME_TOLERANCE, MotionRunner
 from tiago_routine.util.names import MAP_FRAME
 
 FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still count as within
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
-# s: the shortest finger move commanded; longer ones take their travel at the description's
-# finger speed (0.05 m/s: 0.9 s fully open to closed)
-GRIPPER_MIN_TIME = 0.3
-HOME_TOLERANCE = 0.05  # rad or m: a restarted Node C leaves an arm this near home alone
 ON_ROUTE_TOLERANCE = 0.05  # rad or m: an arm this near a recorded motion's path is on it
 
 
@@ -85,12 +82,10 @@ class ObjectsManipulator:
         self.feedback = feedback
         self._held: Held | None = None
         self.on_held = on_held
-        self._route: list[Motion] = []
-        self.on_route = on_route
-        self._running: Motion | None = None  # a motion _run left running
         self._opened = config.gripper_open  # the opening a pick's first motion opened to
         self.planner = ManipulationPlanner(robot_xml, config, seed)
         self.figures = Figures()
+        self.runner = MotionRunner(arm, config, self.planner, feedback, self._timed, on_route)
 
     @property
     def held(self) -> Held | None:
@@ -104,17 +99,16 @@ class ObjectsManipulator:
     @property
     def route(self) -> list[Motion]:
         """The motions run since the arm last left home: the way back for a restarted Node C."""
-        return self._route
+        return self.runner.route
 
     @route.setter
     def route(self, route: list[Motion]) -> None:
-        self._route = list(route)
-        self.on_route(self._route)
+        self.runner.route = route
 
     def resume(self, held: Held) -> str:
         """Go on holding ``held`` (recorded by a Node C that was restarted) if the fingers
         still close on it; otherwise release it. Returns what was decided, for the log."""
-        fingers = self._gripper(self.config.gripper_closed)
+        fingers = self.runner.gripper(self.config.gripper_closed)
         if np.all(np.abs(fingers - held.finger) <= self.config.width_tolerance):
             self.held = held
             return f"still holding {held.spec.name}: fingers at {np.round(fingers, 4).tolist()} m"
@@ -134,17 +128,17 @@ class ObjectsManipulator:
         objects, not known yet) and then a plan home against the pick-up table the laser sees.
         Returns what was done, for the log."""
         c = self.config
-        current = self._current()
+        current = self.runner.current()
         offset = float(np.abs(current - c.home).max())
         if offset <= HOME_TOLERANCE:
             self.route = []
             return "the arm is home"
-        self._gripper(c.gripper_open)
+        self.runner.gripper(c.gripper_open)
         moved = f"the arm was {offset:.2f} rad from home"
         steps = way_back(self.route, current, ON_ROUTE_TOLERANCE)
         for step in steps or []:
             if len(step.waypoints) > 1:
-                self._run(step, record=False)
+                self.runner.run(step, record=False)
         if steps is not None and not self.route:  # the route started at home: back there
             return f"{moved}: backed out the way it came ({len(steps)} motions)"
         scene = PlanningScene()
@@ -152,73 +146,20 @@ class ObjectsManipulator:
         if column is not None:
             scene.add(table_slab(column, c.table_top, c.table_size, c.scene, self._table_yaw()))
         planner = self.planner.planner(scene, c.gripper_open)
-        start = self._current()
+        start = self.runner.current()
         position, rotation = planner.arm.forward(start)
         if position[2] < c.safe_pick[2]:
             up = Pose(np.array([position[0], position[1], c.safe_pick[2]]), rotation)
             try:
-                self._run(self.planner.line(planner, start, up, "tucking: up", frozenset()))
+                self.runner.run(self.planner.line(planner, start, up, "tucking: up", frozenset()))
             except TiagoRoutineError as error:  # beneath the table top, say: plan from here
                 self.feedback(f"tucking: not straight up ({error})")
-        self._run(
+        self.runner.run(
             self.planner.plan(
-                planner, self._current(), c.home, "tucking: moving home", transit=False
+                planner, self.runner.current(), c.home, "tucking: moving home", transit=False
             )
         )
         return f"{moved}: tucked"
-
-    # --- execution helpers -------------------------------------------------------------------
-    def _check_preempt(self) -> None:
-        if self.arm.preempted():
-            raise Preempted("preempted by the client")
-
-    def _run(self, motion: Motion, record: bool = True, wait: bool = True) -> None:
-        """Time and execute ``motion``; with ``record`` it joins the route first (a Node C
-        killed during it finds the way back), and an arm home ends the route. Without
-        ``wait`` it runs on until ``_finish``."""
-        self._check_preempt()
-        self.feedback(motion.status)
-        planner = self.planner
-        velocity, acceleration = (
-            planner.transit_limits
-            if motion.transit
-            else (planner.max_velocity, planner.max_acceleration)
-        )
-        trajectory = time_parameterize(
-            motion.waypoints,
-            velocity,
-            acceleration,
-            self.config.sample_period,
-            stop_at_waypoints=not motion.dense,
-        )
-        if len(trajectory.times) < 2:
-            return  # already there (controllers refuse a trajectory without points)
-        if record:
-            self.route = [*self.route, motion]
-        self.figures.arm_time += trajectory.duration
-        self._running = motion
-        try:
-            self.arm.execute(self.config.joints, trajectory, wait=False)
-        except Preempted:
-            raise
-        except TiagoRoutineError as error:
-            raise ManipulationError(f"{motion.status}: {error}") from error
-        if wait:
-            self._finish()
-
-    def _finish(self) -> None:
-        """Until the motion ``_run`` left running has ended (a preemption stops it)."""
-        motion, self._running = self._running, None
-        if motion is None:
-            return
-        try:
-            self.arm.wait_execution()
-        except Preempted:
-            raise
-        except TiagoRoutineError as error:
-            raise ManipulationError(f"{motion.status}: {error}") from error
-        if np.abs(motion.waypoints[-1] - self.config.home).max() <= HOME_TOLERANCE:
-            self.route = []
 
     def _table_yaw(self) -> float | None:
         """The pick-up table's yaw in the base frame (the map's less the robot's heading, from
@@ -228,8 +169,8 @@ class ObjectsManipulator:
             return None
         return math.remainder(self.config.table_yaw - heading, math.tau)
 
-    def _current(self) -> np.ndarray:
-        return np.asarray(self.arm.joint_positions(self.config.joints), float)
+    def _timed(self, seconds: float) -> None:
+        self.figures.arm_time += seconds
 
     def _new_figures(self) -> None:
         """A pick's or a place's figures, the planner's times among them."""
@@ -269,18 +210,18 @@ class ObjectsManipulator:
             scene.add(obj)
         for obj in self._unexplained(scene, detections):
             scene.add(obj)
-        start = self._current()
+        start = self.runner.current()
         reasons = []
         first: Motion | None = None  # to the safe pose: it runs while the rest is planned
         try:
             fingers = self.planner.fingers
             for grasp in grasp_candidates(spec, target.pose, fingers, self.config.grasp):
-                self._check_preempt()
+                self.runner.check_preempt()
                 try:
                     if first is None:
                         first = self.planner.to_safe_pick(scene, grasp, start)
                         self._open_gripper(grasp)
-                        self._run(first, wait=False)
+                        self.runner.run(first, wait=False)
                     safe = first.waypoints[-1]
                     motions = self.planner.pick_motions(scene, spec, grasp, safe, start)
                 except (IkError, MotionPlanningError) as error:
@@ -289,21 +230,13 @@ class ObjectsManipulator:
                 self.figures.grasp = grasp.name
                 return self._execute_pick(spec, grasp, [first, *motions])
         except BaseException:
-            self._stop_running()
+            self.runner.stop_running()
             raise
         if first is not None:  # back from the safe pose, where no grasp could be planned from
             self._execute_pick(spec, None, [first])
         raise ManipulationError(
             f"no grasp of {spec.name} can be planned: " + " | ".join(reasons[:4])
         )
-
-    def _stop_running(self) -> None:
-        """After a failure elsewhere: the motion left running ends (or stops, preempted)
-        before the error goes on; its own failure is only reported."""
-        try:
-            self._finish()
-        except TiagoRoutineError as error:
-            self.feedback(f"stopping the arm: {error}")
 
     def _unexplained(
         self, scene: PlanningScene, detections: list[Detection]
@@ -318,7 +251,7 @@ class ObjectsManipulator:
             self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
             return []
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
-        robot, q = self.planner.robot, self._current()
+        robot, q = self.planner.robot, self.runner.current()
         robot.set_fixed(
             dict(zip(c.finger_joints, self.arm.joint_positions(c.finger_joints), strict=True))
         )
@@ -334,17 +267,6 @@ class ObjectsManipulator:
             self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
         return boxes
 
-    def _gripper(
-        self, position: float, wait: bool = True, fingers: np.ndarray | None = None
-    ) -> np.ndarray | None:
-        """Fingers to ``position`` at their speed (a fixed 1-1.5 s a move before), from
-        ``fingers`` when the caller has just read them."""
-        if fingers is None:
-            fingers = self.arm.joint_positions(self.config.finger_joints)
-        travel = float(np.max(np.abs(fingers - position)))
-        duration = max(GRIPPER_MIN_TIME, travel / self.planner.finger_speed)
-        return self.arm.move_gripper(position, duration, wait)
-
     def _open_gripper(self, grasp: Grasp) -> None:
         """To ``grasp``'s opening: fingers that only open towards it stay inside the model
         the first motion was planned with, so they open on the way (``wait_gripper`` after
@@ -354,7 +276,7 @@ class ObjectsManipulator:
         self.feedback("opening the gripper")
         fingers = self.arm.joint_positions(c.finger_joints)
         wait = not np.all(fingers <= self._opened + FINGER_SLACK)
-        self._gripper(self._opened, wait, fingers)
+        self.runner.gripper(self._opened, wait, fingers)
 
     def _execute_pick(self, spec: ObjectSpec, grasp: Grasp | None, motions: list[Motion]):
         """Run the pick's motions (the first already running); a failure backs the arm out
@@ -365,7 +287,7 @@ class ObjectsManipulator:
         executed: list[Motion] = []
         try:
             executed.append(motions[0])
-            self._finish()
+            self.runner.finish()
             self.arm.wait_gripper()
             if grasp is not None:
                 return self._pick_motions(spec, grasp, motions, executed)
@@ -383,16 +305,16 @@ class ObjectsManipulator:
         name = object_name(spec)
         opening = self.planner.opening(grasp)
         if opening != self._opened:  # another grasp's than the one the first motion opened to
-            self._gripper(opening)
+            self.runner.gripper(opening)
         for motion in motions[1:GRASP_AFTER]:
             executed.append(motion)
-            self._run(motion)
-        self._check_preempt()
+            self.runner.run(motion)
+        self.runner.check_preempt()
         self.feedback("grasping")
-        fingers = self._gripper(c.gripper_closed)
+        fingers = self.runner.gripper(c.gripper_closed)
         expected = grasp.width / 2
         if np.any(np.abs(fingers - expected) > c.width_tolerance):
-            self._gripper(c.gripper_open)
+            self.runner.gripper(c.gripper_open)
             raise ManipulationError(
                 f"grasp of {spec.name} failed: fingers at {np.round(fingers, 4).tolist()} m, "
                 f"expected about {expected:.4f} (the object is not between them)"
@@ -402,7 +324,7 @@ class ObjectsManipulator:
         self.held = Held(spec, grasp.object_in_tool, grasp.name, expected)
         try:
             executed.append(motions[GRASP_AFTER])
-            self._run(motions[GRASP_AFTER])  # lifting
+            self.runner.run(motions[GRASP_AFTER])  # lifting
             # Still commanded closed: with nothing between them the fingers have closed (closing
             # them again, 1.7 s, eased the squeeze: only then did an unwelded object slip).
             fingers = self.arm.joint_positions(c.finger_joints)
@@ -414,7 +336,7 @@ class ObjectsManipulator:
                 )
             for motion in motions[4:]:
                 executed.append(motion)
-                self._run(motion)
+                self.runner.run(motion)
         except ManipulationError:
             raise  # still held: _execute_pick carries it back
         except BaseException:
@@ -431,13 +353,13 @@ class ObjectsManipulator:
         raised."""
         if not executed:
             return
-        steps = way_back(executed, self._current(), np.inf)
+        steps = way_back(executed, self.runner.current(), np.inf)
         try:
             for index, step in zip(reversed(range(len(executed))), steps, strict=True):
                 if index < GRASP_AFTER:
                     self.release_held()
                 if len(step.waypoints) > 1:
-                    self._run(step, record=False)
+                    self.runner.run(step, record=False)
         except TiagoRoutineError as error:
             self.feedback(f"could not back out: {error}")
 
@@ -450,7 +372,7 @@ class ObjectsManipulator:
         try:
             self.arm.detach(name)
         finally:
-            self._gripper(self.config.gripper_open)
+            self.runner.gripper(self.config.gripper_open)
 
     # --- place -------------------------------------------------------------------------------
     def place(self) -> None:
@@ -473,7 +395,7 @@ class ObjectsManipulator:
             for name, seen in zip(names, circles, strict=True)
         }
         circle, table = circles[0], tables[DELIVERY_TABLE]
-        start = self._current()
+        start = self.runner.current()
         finger = float(np.mean(self.arm.joint_positions(c.finger_joints)))
         scene = PlanningScene(dict(tables))
         for obj in laser_obstacles(points, c.scene, list(tables.values())):
@@ -488,11 +410,11 @@ class ObjectsManipulator:
             to_safe = self.planner.plan(planner, start, safe, "moving to the safe place pose")
         except (IkError, MotionPlanningError) as error:
             raise ManipulationError(f"cannot reach the safe place pose: {error}") from error
-        self._run(to_safe, wait=False)  # while the rest is planned
+        self.runner.run(to_safe, wait=False)  # while the rest is planned
         try:
             self._place_from(to_safe, safe, start, planner, tables, circle, table)
         except BaseException:
-            self._stop_running()
+            self.runner.stop_running()
             raise
 
     def _place_from(self, to_safe: Motion, safe, start, planner, tables, circle, table) -> None:
@@ -505,7 +427,7 @@ class ObjectsManipulator:
             c.delivery_height, c.grasp,
         )  # fmt: skip
         for above, release in candidates:
-            self._check_preempt()
+            self.runner.check_preempt()
             try:
                 to_above, lower, retreat, home = self.planner.place_motions(
                     planner, tables, table, spec, self.held.object_in_tool, safe, start,
@@ -514,23 +436,23 @@ class ObjectsManipulator:
             except (IkError, MotionPlanningError) as error:
                 reasons.append(str(error))
                 continue
-            self._finish()
+            self.runner.finish()
             for motion in (to_above, lower):
-                self._run(motion)
+                self.runner.run(motion)
             self.feedback("releasing")
-            self._gripper(c.gripper_open)
+            self.runner.gripper(c.gripper_open)
             self.arm.detach(name)
             self.held = None
-            self._run(retreat)
+            self.runner.run(retreat)
             # Closing on the way home keeps the fingers inside the open model; the next pick
             # then opens them on its way to the safe pose.
-            self._gripper(c.gripper_closed, wait=False)
-            self._run(home)
+            self.runner.gripper(c.gripper_closed, wait=False)
+            self.runner.run(home)
             self.arm.wait_gripper()
             self.feedback(f"placed {spec.name}")
             return
-        self._finish()
-        self._run(to_safe.reversed())  # home again, holding it
+        self.runner.finish()
+        self.runner.run(to_safe.reversed())  # home again, holding it
         raise ManipulationError(
             f"no place pose for {spec.name} on the table at ({circle.x:.2f}, {circle.y:.2f}) "
             "can be planned: " + " | ".join(reasons[:3])
