@@ -26,7 +26,7 @@ from tiago_routine.operations.approach_poses import (
     table_distance,
 )
 from tiago_routine.operations.pickup_delivery_routine import PickupDeliveryRoutine
-from tiago_routine.operations.routine_services import Detections, StepError
+from tiago_routine.operations.routine_services import Detections, ServerLostError, StepError
 from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.table_crossing import waypoint
 from tiago_routine.util.circle import Circle
@@ -61,6 +61,7 @@ class Lab:
         self.tables = dict(tables or TABLES)
         self.objects = dict(OBJECTS)
         self.fail_picks = dict(fail_picks or {})
+        self.lost_places = 0
         self.blocked = list(blocked)
         self.pose = (0.0, 0.0, 0.0)
         self.route: list[tuple[float, float]] = [(0.0, 0.0)]  # where the robot went
@@ -138,7 +139,9 @@ class Lab:
     def pick(self, target, detections, remembered):
         self._stopped()
         self.clock += 30.0
-        assert target in detections.positions and self.held is None
+        assert target in detections.positions
+        if self.held is not None:  # as Node C answers
+            raise StepError(f"already holding {self.held}; place it first")
         assert not set(remembered) & set(detections.positions)
         self.remembered[target] = set(remembered)
         self.pick_poses[target] = self.pose
@@ -152,6 +155,9 @@ class Lab:
         self._stopped()
         self.clock += 20.0
         assert self.held == target
+        if self.lost_places > 0:  # Node C dies mid-place; respawned, it still holds it
+            self.lost_places -= 1
+            raise ServerLostError("place: the /object_manipulation action server went away")
         x, y, yaw = self.pose
         reach = ROUTINE.delivery_stand_off
         ahead = (x + reach * math.cos(yaw), y + reach * math.sin(yaw))
@@ -435,6 +441,19 @@ def test_a_failed_pick_is_retried_after_a_new_detection():
     assert report.delivered == 3
     red = next(o for o in report.objects if o.id == 3)
     assert red.pick_attempts == 2 and red.reason == ""
+
+
+def test_a_place_cut_short_by_node_c_dying_is_placed_again_and_only_once():
+    lab = Lab()
+    lab.lost_places = 1
+    report = run(lab)
+    assert report.delivered == 3 and len(lab.placed) == 3
+    assert any("went away; placing again" in s for s in lab.statuses)
+    lab = Lab()
+    lab.lost_places = 2  # gone again: reported, not retried for ever
+    report = run(lab)
+    first = report.objects[0]
+    assert not first.delivered and "went away" in first.reason
 
 
 def test_an_object_that_cannot_be_picked_is_reported_and_the_routine_goes_on():

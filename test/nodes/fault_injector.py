@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Test node: injects faults into a running routine when Node A's status says it is at a given
-step. ``~faults``: a list of {status: regex, delay: wall s, kill: node} or {status, delay,
-camera_outage: sim s}; each fires once, at the first status that matches (in order: a fault
+step. ``~faults``: a list of {status: regex, delay: sim s, kill: node} or {status, delay,
+camera_outage: sim s} (sim s: the fault lands at the same point of the routine however fast
+the machine runs it); each fires once, at the first status that matches (in order: a fault
 waits for the ones before it). Every fault it injects is logged and kept in ``~injected``
 (a parameter the test reads at the end)."""
 
 import re
 import threading
-import time
 
 import rosnode
 import rospy
@@ -31,7 +31,7 @@ class FaultInjector:
         threading.Thread(target=self.inject, args=(fault, message.data), daemon=True).start()
 
     def inject(self, fault: dict, status: str) -> None:
-        time.sleep(float(fault.get("delay", 0.0)))
+        rospy.sleep(float(fault.get("delay", 0.0)))
         if "kill" in fault:
             rosnode.kill_nodes([fault["kill"]])
             what = f"killed {fault['kill']}"

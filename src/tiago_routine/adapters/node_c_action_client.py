@@ -11,7 +11,7 @@ import rospy
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Pose
 
-from tiago_routine.adapters.ros_clients import run_goal, wait_for_action_server
+from tiago_routine.adapters.ros_clients import SERVER_LOST, run_goal, wait_for_action_server
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import (
     ObjectManipulationAction,
@@ -19,7 +19,7 @@ from tiago_routine.msg import (
     PickUpObject,
     PickUpObstacle,
 )
-from tiago_routine.operations.routine_services import Detections, StepError
+from tiago_routine.operations.routine_services import Detections, ServerLostError, StepError
 from tiago_routine.util.conversions import set_pose3d
 from tiago_routine.util.names import BASE_FRAME
 from tiago_routine.util.planar import inverse, transform_pose3d
@@ -79,5 +79,7 @@ class NodeCActionClient:
             float(self.timeouts["start"]),
         )
         result = self.client.get_result()
+        if SERVER_LOST in text:
+            raise ServerLostError(f"{what}: {text}")
         if state != GoalStatus.SUCCEEDED or result is None or not result.is_succeeded:
             raise StepError(f"{what}: {text or GoalStatus.to_string(state)}")

@@ -15,6 +15,7 @@ from tiago_routine.errors import SimRestartedError
 from tiago_routine.util.calls import CallTimeoutError, call_with_timeout
 
 SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it died
+SERVER_LOST = "action server went away mid-goal"  # the reason run_goal gives for it
 POLL_S = 0.5  # s between checks while a goal runs (sim s; wall s if sim time stops)
 WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
 RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
@@ -102,7 +103,7 @@ def wait_goal(client, timeout: float, until: Callable[[], bool] | None = None) -
                 lost_since = lost_since or time.monotonic()
                 if time.monotonic() - lost_since > SERVER_LOST_S:
                     client.stop_tracking_goal()
-                    return GoalStatus.ABORTED, f"the {name} action server went away mid-goal"
+                    return GoalStatus.ABORTED, f"the {name} {SERVER_LOST}"
             else:
                 lost_since = None
     except SimRestartedError as error:

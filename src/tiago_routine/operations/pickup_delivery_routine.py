@@ -42,6 +42,7 @@ from tiago_routine.operations.routine_services import (
     Detections,
     Passed,
     RoutineServices,
+    ServerLostError,
     StepError,
 )
 from tiago_routine.operations.routine_settings import RoutineConfig
@@ -371,7 +372,7 @@ class PickupDeliveryRoutine:
         self._status(step, "placing")
         try:
             with self._phase("place"):
-                self.services.place(step.target)
+                self._place(step)
         except StepError as error:
             entry.reason = f"place: {error}"
             self.services.status(f"{entry.name} not delivered: {entry.reason}")
@@ -379,6 +380,15 @@ class PickupDeliveryRoutine:
         entry.delivered, entry.table, entry.reason = True, centre, ""
         self.services.status(f"{entry.name} delivered to the {step.colour} table")
         return True
+
+    def _place(self, step: NavigationStep) -> None:
+        """Node C's place, once more if Node C went away mid-place: respawned, it still holds
+        the object (it resumes what it recorded) and places it from where the arm stopped."""
+        try:
+            self.services.place(step.target)
+        except ServerLostError as error:
+            self._status(step, f"{error}; placing again")
+            self.services.place(step.target)
 
     def _by_route(
         self, step: NavigationStep, poses: list[Approach], obstacles: list

@@ -19,6 +19,10 @@ class CrossingError(StepError):
     """A crossing pose round the pick-up table could not be reached."""
 
 
+class ServerLostError(StepError):
+    """A server went away mid-goal (its node died; the launch respawns it)."""
+
+
 @dataclass
 class Detections:
     """Node B's answer: ``raw`` goes to Node C as it is; ``positions`` are map (x, y) by id;
