@@ -12,9 +12,8 @@ no rotation), aborting with the reason after ``recovery.max_recoveries``; blocke
 the costmap now has in collision, it aborts at once. A cancel stops the base at once; a new
 goal replaces the active one without a stop (as move_base's: the base drives on at its speed,
 ramping from it to the new plan's), so a caller can pass through a waypoint. The plan is
-published on ``~plan`` (nav_msgs/Path) for inspection; ``~make_plan`` (nav_msgs/GetPlan)
-answers with a plan on the current costmap without driving it, as move_base's; its users'
-topics (``/move_base_simple/goal``, the costmaps) live in adapters.move_base_topics.
+published on ``~plan`` (nav_msgs/Path) for inspection; its users' topics and services
+(``/move_base_simple/goal``, the costmaps, ``~make_plan``) live in adapters.move_base_topics.
 """
 
 from __future__ import annotations
@@ -26,18 +25,17 @@ import actionlib
 import numpy as np
 import rospy
 import tf2_ros
-from geometry_msgs.msg import PoseStamped, Twist
+from geometry_msgs.msg import Twist
 from move_base_msgs.msg import (
     MoveBaseAction,
     MoveBaseFeedback,
     MoveBaseResult,
 )
 from nav_msgs.msg import Path
-from nav_msgs.srv import GetPlan, GetPlanResponse
 
 from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
 from tiago_routine.adapters.costmap_sensors import CostmapSensors
-from tiago_routine.adapters.move_base_topics import MoveBaseTopics
+from tiago_routine.adapters.move_base_topics import MoveBaseTopics, path_message
 from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
 from tiago_routine.operations.drive_supervisor import Arrival, DriveSettings, DriveSupervisor
@@ -75,17 +73,6 @@ HANDOVER_S = 0.5  # s (sim): a goal replacing another this soon ramps from the b
 MAX_POSE_AGE = 0.3
 
 
-def _path_message(path: np.ndarray) -> Path:
-    message = Path()
-    message.header.frame_id, message.header.stamp = MAP_FRAME, rospy.Time.now()
-    for x, y in path:
-        pose = PoseStamped()
-        pose.header = message.header
-        set_pose(pose.pose, (x, y, 0.0))
-        message.poses.append(pose)
-    return message
-
-
 class MoveBase:
     def __init__(self) -> None:
         config = load_navigation_config()
@@ -112,7 +99,6 @@ class MoveBase:
         self.server.register_preempt_callback(self._on_preempt)
         self.server.start()
         keep_status_through_clock_jumps(self.server)
-        rospy.Service("~make_plan", GetPlan, self.on_make_plan)
         self.topics = MoveBaseTopics(
             lambda: self.costmap,
             self._robot_xy,
@@ -120,6 +106,7 @@ class MoveBase:
             MAP_FRAME,
             float(config["costmap"]["publish_rate"]),
             float(config["costmap"]["local_window"]),
+            self.cost_scale,
         )
 
     # --- the robot's pose ----------------------------------------------------------------------
@@ -128,8 +115,8 @@ class MoveBase:
         return self.sensors.costmap
 
     def _robot_xy(self) -> tuple[float, float] | None:
-        pose = self._pose(BASE_FRAME, rospy.Time(0))
-        return None if pose is None else (pose[0], pose[1])
+        located = self._robot_pose()
+        return None if located is None else located[0][:2]
 
     def _robot_pose(self) -> tuple[tuple, float] | None:
         """map -> base_footprint for control, and its age (sim s): the latest odometry through
@@ -171,47 +158,8 @@ class MoveBase:
                 self.costmap, current, path, self.cost_scale, self.replan_hysteresis
             ):
                 return None
-        self.plan_pub.publish(_path_message(path))
+        self.plan_pub.publish(path_message(path, MAP_FRAME))
         return path
-
-    def on_make_plan(self, request) -> GetPlanResponse:
-        """As move_base's ``~make_plan``: a plan on the current costmap without driving it;
-        from ``start`` (the robot's pose when its frame is empty), empty when there is none
-        (the reason is logged). ``tolerance`` is not used: the goal itself is planned to."""
-        response = GetPlanResponse()
-        response.plan.header.frame_id, response.plan.header.stamp = MAP_FRAME, rospy.Time.now()
-        goal = request.goal
-        if goal.header.frame_id != MAP_FRAME or request.start.header.frame_id not in (
-            "",
-            MAP_FRAME,
-        ):
-            rospy.logwarn("move_base: make_plan: start and goal must be in %s", MAP_FRAME)
-            return response
-        if request.start.header.frame_id:
-            start = (request.start.pose.position.x, request.start.pose.position.y)
-        else:
-            located = self._robot_pose()
-            if located is None:
-                rospy.logwarn("move_base: make_plan: no robot pose")
-                return response
-            start = located[0][:2]
-        if self.costmap is None:
-            rospy.logwarn("move_base: make_plan: no map received on /map")
-            return response
-        try:
-            with self.lock:
-                self.costmap.update()
-                path = plan(
-                    self.costmap,
-                    start,
-                    (goal.pose.position.x, goal.pose.position.y),
-                    self.cost_scale,
-                )
-        except PlanningError as error:
-            rospy.logwarn("move_base: make_plan: %s", error)
-            return response
-        response.plan = _path_message(path)
-        return response
 
     def execute(self, goal) -> None:
         target = goal.target_pose

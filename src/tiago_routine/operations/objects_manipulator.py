@@ -12,7 +12,8 @@ Place: safe_place -> above the table's centre -> linear descent until the object
 the top -> open -> detach -> linear retreat -> home.
 
 The motions are planned by a ``ManipulationPlanner`` (operations.manipulation_planner) and run
-by a ``MotionRunner`` (operations.motion_runner, which keeps the route from home); the robot is
+by a ``MotionRunner`` (operations.motion_runner, which keeps the route from home), on the
+scene ``SensedScene`` builds from the sensors (operations.sensed_scene); the robot is
 reached through an ``ArmInterface`` (operations.arm_interface; the ROS side lives in
 adapters.arm_controller), so this sequence is testable against the simulator without a
 master. Its settings live in operations.manipulation_settings.
@@ -20,14 +21,13 @@ master. Its settings live in operations.manipulation_settings.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 
 import numpy as np
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec
-from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.models.planning_scene import PlanningScene
 from tiago_routine.operations.arm_interface import ArmInterface, ManipulationError
 from tiago_routine.operations.arm_route import Held, Motion, way_back
 from tiago_routine.operations.grasps import (
@@ -40,23 +40,18 @@ from tiago_routine.operations.inverse_kinematics import IkError
 from tiago_routine.operations.manipulation_planner import CARRYING_LINK, ManipulationPlanner
 from tiago_routine.operations.manipulation_scene import (
     DELIVERY_TABLE,
-    PICK_TABLE,
     Detection,
     delivery_scene,
-    depth_occupancy,
     find_delivery_tables,
-    find_table_column,
     laser_obstacles,
     object_name,
-    pick_scene,
-    table_slab,
 )
 from tiago_routine.operations.manipulation_settings import Figures, ManipulationConfig
 from tiago_routine.operations.motion_planning import (
     MotionPlanningError,
 )
 from tiago_routine.operations.motion_runner import HOME_TOLERANCE, MotionRunner
-from tiago_routine.util.names import MAP_FRAME
+from tiago_routine.operations.sensed_scene import SensedScene
 
 FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still count as within
 GRASP_AFTER = 3  # a pick's motions before the grasp: to the safe pose, above, approaching
@@ -86,6 +81,9 @@ class ObjectsManipulator:
         self.planner = ManipulationPlanner(robot_xml, config, seed)
         self.figures = Figures()
         self.runner = MotionRunner(arm, config, self.planner, feedback, self._timed, on_route)
+        self.sensed = SensedScene(
+            arm, catalog, config, self.planner.robot, self.runner.current, feedback
+        )
 
     @property
     def held(self) -> Held | None:
@@ -141,11 +139,7 @@ class ObjectsManipulator:
                 self.runner.run(step, record=False)
         if steps is not None and not self.route:  # the route started at home: back there
             return f"{moved}: backed out the way it came ({len(steps)} motions)"
-        scene = PlanningScene()
-        column = find_table_column(self.arm.scan_points(), c.column_size, c.scene)
-        if column is not None:
-            scene.add(table_slab(column, c.table_top, c.table_size, c.scene, self._table_yaw()))
-        planner = self.planner.planner(scene, c.gripper_open)
+        planner = self.planner.planner(self.sensed.table_only(), c.gripper_open)
         start = self.runner.current()
         position, rotation = planner.arm.forward(start)
         if position[2] < c.safe_pick[2]:
@@ -160,14 +154,6 @@ class ObjectsManipulator:
             )
         )
         return f"{moved}: tucked"
-
-    def _table_yaw(self) -> float | None:
-        """The pick-up table's yaw in the base frame (the map's less the robot's heading, from
-        localization), None without the map."""
-        heading = self.arm.heading_in(MAP_FRAME)
-        if heading is None:
-            return None
-        return math.remainder(self.config.table_yaw - heading, math.tau)
 
     def _timed(self, seconds: float) -> None:
         self.figures.arm_time += seconds
@@ -194,22 +180,8 @@ class ObjectsManipulator:
             raise ManipulationError(f"id {target_id} is not a pickable object")
         spec = self.catalog[target_id]
         target = by_id[target_id]
-        c = self.config
         self.feedback("planning")
-        scene = PlanningScene()
-        points = self.arm.scan_points()
-        column = find_table_column(points, c.column_size, c.scene)
-        if column is None:
-            self.feedback("the table's column is not in the scan: the slab covers the detections")
-        table_yaw = self._table_yaw()
-        if column is not None and table_yaw is None:
-            self.feedback("no heading in the map: the table's slab is the disc round its column")
-        for obj in pick_scene(detections, self.catalog, c.scene, column, c.table_size, table_yaw):
-            scene.add(obj)
-        for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
-            scene.add(obj)
-        for obj in self._unexplained(scene, detections):
-            scene.add(obj)
+        scene, self.figures.depth_cells = self.sensed.for_pick(detections)
         start = self.runner.current()
         reasons = []
         first: Motion | None = None  # to the safe pose: it runs while the rest is planned
@@ -237,35 +209,6 @@ class ObjectsManipulator:
         raise ManipulationError(
             f"no grasp of {spec.name} can be planned: " + " | ".join(reasons[:4])
         )
-
-    def _unexplained(
-        self, scene: PlanningScene, detections: list[Detection]
-    ) -> list[CollisionObject]:
-        """What the depth camera sees on the table that no detection explains (a tag Node B
-        missed), as boxes; none, with a warning, when there is no depth frame."""
-        c = self.config
-        settings = c.scene
-        try:
-            points = self.arm.depth_points(settings.depth_stride, settings.depth_range)
-        except TiagoRoutineError as error:
-            self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
-            return []
-        detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
-        robot, q = self.planner.robot, self.runner.current()
-        robot.set_fixed(
-            dict(zip(c.finger_joints, self.arm.joint_positions(c.finger_joints), strict=True))
-        )
-        boxes = depth_occupancy(
-            points,
-            scene.objects[PICK_TABLE],
-            detected,
-            settings,
-            own=lambda cloud: robot.own_points(q, cloud, settings.depth_self_padding),
-        )
-        self.figures.depth_cells = len(boxes)
-        if boxes:
-            self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
-        return boxes
 
     def _open_gripper(self, grasp: Grasp) -> None:
         """To ``grasp``'s opening: fingers that only open towards it stay inside the model
