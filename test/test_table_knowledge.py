@@ -27,7 +27,7 @@ def test_a_body_as_high_as_the_target_draws_the_survey_to_its_side():
     assert known.survey_order(CUBE, "north")[:2] == ["south", "west"]
     assert known.survey_order(HEXAGON, "north")[:2] == ["west", "south"]
     assert known.survey_order(TRIANGLE, "north")[:2] == ["south", "west"]  # hinted: clockwise
-    assert known.is_(TRIANGLE, 0.03) and not known.is_(CUBE, 0.03)
+    assert known.looks_like(TRIANGLE, 0.03) and not known.looks_like(CUBE, 0.03)
 
 
 def test_bodies_are_kept_across_looks_until_a_tag_or_a_pick_explains_them():

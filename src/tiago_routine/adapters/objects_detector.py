@@ -135,8 +135,8 @@ class ObjectsDetector:
         self, arrays: list, arrived: threading.Event, wanted: int
     ) -> tuple[list[list[TagObservation]], rospy.Time | None, int]:
         """Up to ``wanted`` frames in base_footprint, from images taken after now (the head
-        has stopped) with the camera still on the robot, bounded in sim and wall time; the
-        frames' count received counts every fresh one."""
+        has stopped) with the camera still on the robot, bounded in sim and wall time, and the
+        number of fresh frames received (those skipped included)."""
         begun = rospy.Time.now()
         start = begun + rospy.Duration(self.settings.settle)
         deadline_sim = start + rospy.Duration(self.settings.timeout)

@@ -67,14 +67,16 @@ class TableKnowledge:
         clockwise = [SIDES[(start + k) % len(SIDES)] for k in range(len(SIDES))]
         hinted = {nearest_side(self.table, x, y) for x, y, _ in self.untagged}
         likely = {
-            nearest_side(self.table, x, y) for x, y, h in self.untagged if self.is_(target, h)
+            nearest_side(self.table, x, y)
+            for x, y, h in self.untagged
+            if self.looks_like(target, h)
         }
         return sorted(
             clockwise,
             key=lambda s: (s in self.surveyed, s not in likely, s not in hinted),
         )
 
-    def is_(self, tag_id: int, height: float) -> bool:
+    def looks_like(self, tag_id: int, height: float) -> bool:
         """Whether a body ``height`` high is more likely ``tag_id``'s than any other shape's
         in the catalogue."""
         heights = {spec.height for spec in self.catalog.specs}
