@@ -19,6 +19,9 @@ costmap:
   cost_scale: 4.0  # path cost = length * (1 + cost_scale * cost), cost in [0, 1)
   laser_obstacle_range: 4.0  # marks from laser points nearer than this
   laser_clear_range: 5.0  # rays clear the obstacle layer up to their hit (or this)
+  # s (sim) between the scans that mark the costmap while no goal drives (every scan marks
+  # while one does)
+  idle_scan_period: 0.5
   camera_height_band: [0.05, 1.5]  # depth points between these heights are obstacles
   camera_range: 2.5
   # every camera_stride-th pixel in each direction of the decimated depth stream (the Xtion's

@@ -25,7 +25,7 @@
        and robot_state_publisher turning /joint_states into the links' tf (as on TIAGo). -->
   <param name="robot_description" command="$(find tiago_routine)/scripts/tiago_urdf"/>
   <node pkg="robot_state_publisher" type="robot_state_publisher" name="robot_state_publisher">
-    <param name="publish_frequency" value="50.0"/>
+    <param name="publish_frequency" value="25.0"/>
   </node>
   <node pkg="tiago_routine" type="sim_bridge" name="sim_bridge" output="screen"
         required="$(eval not respawn)" respawn="$(arg respawn)">

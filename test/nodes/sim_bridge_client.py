@@ -418,13 +418,20 @@ class SimBridgeTest(unittest.TestCase):
         self.move("torso", ["torso_lift_joint"], [0.25])
         self.move("arm", ARM, UNFOLD)
         self.move("head", ["head_1_joint", "head_2_joint"], [0.4, -0.5])
-        latest = []
-        subscriber = rospy.Subscriber("/joint_states", JointState, latest.append, queue_size=1)
+        states = {}
+        subscriber = rospy.Subscriber(
+            "/joint_states", JointState, lambda s: states.setdefault(s.header.stamp, s)
+        )
         rospy.sleep(0.3)
         self.pause()
         try:
             time.sleep(0.5)  # wall: the last joint state and its tf arrive
-            state = latest[-1]
+            # robot_state_publisher publishes at its publish_frequency, not every joint state:
+            # compare at the last instant it published
+            published = self.tf_buffer.lookup_transform(
+                "base_footprint", "torso_lift_link", rospy.Time(0)
+            )
+            state = states[published.header.stamp]
             data = mujoco.MjData(model)
             for name, position in zip(state.name, state.position, strict=True):
                 data.qpos[model.jnt_qposadr[model.joint(name).id]] = position

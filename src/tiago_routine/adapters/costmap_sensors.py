@@ -1,6 +1,8 @@
 """move_base's costmap and its sensor feed (costmap_2d's static, obstacle and voxel layers'
-subscriptions): the costmap is made from ``/map``; ``/scan`` marks and clears it always; the
-decimated depth stream marks it while a goal runs (frames taken with the head still; points
+subscriptions): the costmap is made from ``/map``; ``/scan`` marks and clears it, every scan
+while the base drives and one every ``idle_scan_period`` otherwise (a still robot's scans mark
+the same cells: ray clearing is most of this node's time at rest); the decimated depth stream
+marks it while the base drives (frames taken with the head still; points
 between ``camera_height_band`` above the floor, projected down: the pick-up table's top,
 which the laser's plane passes under)."""
 
@@ -41,6 +43,9 @@ class CostmapSensors:
         self.height_band = tuple(costmap["camera_height_band"])
         self.camera_range = float(costmap["camera_range"])
         self.camera_stride = int(costmap["camera_stride"])
+        self.idle_scan_period = float(costmap["idle_scan_period"])
+        self._last_scan_marked: rospy.Time | None = None
+        self._driving = False
         self.tf_buffer = tf_buffer
         self.lock = threading.Lock()
         self.costmap: Costmap | None = None
@@ -50,9 +55,11 @@ class CostmapSensors:
         rospy.Subscriber(SCAN_TOPIC, LaserScan, self._on_scan, queue_size=1)
         rospy.Subscriber(DECIMATED_DEPTH_INFO_TOPIC, CameraInfo, self._on_info)
 
-    def camera(self, on: bool) -> None:
-        """Mark from the depth stream (while a goal runs), or stop (its frames then cost the
-        simulator and this node nothing)."""
+    def driving(self, on: bool) -> None:
+        """While a goal drives the base: every scan marks, and the depth stream; otherwise
+        scans at the idle period and no depth frames (they then cost the simulator and this
+        node nothing)."""
+        self._driving = on
         if on and self._depth_sub is None:
             self._depth_sub = rospy.Subscriber(
                 DECIMATED_DEPTH_TOPIC, Image, self._on_depth, queue_size=1, buff_size=2**22
@@ -81,6 +88,8 @@ class CostmapSensors:
     def _on_scan(self, scan: LaserScan) -> None:
         if self.costmap is None:
             return
+        if not self._driving and self._marked_within_idle_period(scan.header.stamp):
+            return
         laser = self.pose(scan.header.frame_id, scan.header.stamp)
         if laser is None:
             return
@@ -90,6 +99,11 @@ class CostmapSensors:
         points = transform_points(laser, scan_points(ranges, scan.angle_min, scan.angle_increment))
         with self.lock:
             self.costmap.mark_laser(laser[:2], points[~no_hit], misses=points[no_hit])
+        self._last_scan_marked = scan.header.stamp
+
+    def _marked_within_idle_period(self, stamp: rospy.Time) -> bool:
+        last = self._last_scan_marked  # a clock that went back (a reset) counts as long ago
+        return last is not None and last <= stamp < last + rospy.Duration(self.idle_scan_period)
 
     def _on_depth(self, depth: Image) -> None:
         if self.costmap is None or self.camera_matrix is None or depth.encoding != "32FC1":

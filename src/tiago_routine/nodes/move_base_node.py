@@ -206,7 +206,7 @@ class MoveBase:
             math.degrees(goal_pose[2]),
             len(path),
         )
-        self.sensors.camera(True)
+        self.sensors.driving(True)
         replaced = False
         try:
             replaced = self._drive(goal_pose, path)
@@ -215,7 +215,7 @@ class MoveBase:
         finally:
             if not replaced:
                 self._stop()
-                self.sensors.camera(False)
+                self.sensors.driving(False)
 
     def _drive(self, goal_pose: tuple, path: np.ndarray) -> bool:
         """Follow ``path`` to ``goal_pose`` and end the goal, as the DriveSupervisor's rules
