@@ -118,7 +118,15 @@ class Simulation:
         self._finger_friction = self.model.geom_friction[self._finger_geoms, 0].copy()
         # Ground truth for tests: every contact between a robot geom and the world or an object.
         self._robot_geom = (self.model.geom_contype & CONTACT_ROBOT) != 0
+        self._contact_names = [self._contact_name(g) for g in range(self.model.ngeom)]
         self.contacts: dict[tuple[str, str], ContactRecord] = {}
+        # Each controller's joints as index arrays into ctrl, qpos and qvel (a physics step
+        # reads and writes them all at once).
+        tables = (self._servo, self._qpos, self._dof)
+        self._controller_index = {
+            name: tuple(np.array([table[j] for j in spec.joints]) for table in tables)
+            for name, spec in self.controllers.items()
+        }
 
     def _all_joints(self) -> list[str]:
         return [
@@ -151,14 +159,13 @@ class Simulation:
                         self._judge(name, handle)
 
     def _log_contacts(self) -> None:
-        geom1 = self.data.contact.geom1[: self.data.ncon]
-        geom2 = self.data.contact.geom2[: self.data.ncon]
+        contact = self.data.contact
+        geom1, geom2 = contact.geom1[: self.data.ncon], contact.geom2[: self.data.ncon]
         robot1, robot2 = self._robot_geom[geom1], self._robot_geom[geom2]
-        for index in np.flatnonzero(robot1 != robot2):
-            if self.data.contact.dist[index] > 0.0:  # within margin, not touching
-                continue
+        # robot against the rest, touching (not merely within the contact margin)
+        for index in np.flatnonzero((robot1 != robot2) & (contact.dist[: self.data.ncon] <= 0.0)):
             ours, theirs = (geom1, geom2) if robot1[index] else (geom2, geom1)
-            key = (self._contact_name(ours[index]), self._contact_name(theirs[index]))
+            key = (self._contact_names[ours[index]], self._contact_names[theirs[index]])
             record = self.contacts.get(key)
             if record is None:
                 self.contacts[key] = ContactRecord(self.time, self.time, 1)
@@ -179,18 +186,17 @@ class Simulation:
 
     def _apply_trajectory(self, handle: TrajectoryHandle) -> None:
         desired, _ = handle.trajectory.desired(self.time + self.model.opt.timestep)
-        for joint, value in zip(handle.trajectory.spec.joints, desired, strict=True):
-            self.data.ctrl[self._servo[joint]] = value
+        self.data.ctrl[self._controller_index[handle.controller][0]] = desired
         handle.desired = desired
 
     def _judge(self, name: str, handle: TrajectoryHandle) -> None:
-        joints = handle.trajectory.spec.joints
-        handle.actual = np.array([self.data.qpos[self._qpos[j]] for j in joints])
-        handle.velocity = np.array([self.data.qvel[self._dof[j]] for j in joints])
+        _, qpos, dof = self._controller_index[name]
+        handle.actual = self.data.qpos[qpos]
+        handle.velocity = self.data.qvel[dof]
         outcome = handle.trajectory.check(self.time, handle.actual, handle.velocity)
         if outcome is not None:
             if not outcome.ok:
-                self._hold(joints)
+                self._hold(handle.trajectory.spec.joints)
             self._active[name] = None
             handle.finish(outcome)
 

@@ -9,6 +9,7 @@ stall after the trajectory's end as success.
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -123,15 +124,14 @@ def validate_trajectory(
     return None
 
 
-def _hermite(p0, v0, p1, v1, duration, s):
-    """Cubic Hermite position and velocity at fraction s of a segment."""
-    h00, h10 = 2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s
-    h01, h11 = -2 * s**3 + 3 * s**2, s**3 - s**2
-    position = h00 * p0 + h10 * duration * v0 + h01 * p1 + h11 * duration * v1
-    dh00, dh10 = 6 * s**2 - 6 * s, 3 * s**2 - 4 * s + 1
-    dh01, dh11 = -6 * s**2 + 6 * s, 3 * s**2 - 2 * s
-    velocity = (dh00 * p0 + dh01 * p1) / duration + dh10 * v0 + dh11 * v1
-    return position, velocity
+def _hermite_coefficients(times: np.ndarray, positions: np.ndarray, velocities: np.ndarray):
+    """Each segment's cubic Hermite spline as polynomial coefficients in its fraction s
+    ((K, 4, J): the terms in 1, s, s**2, s**3), so that a physics step evaluates it with one
+    product instead of rebuilding the Hermite basis joint by joint."""
+    durations = np.diff(times)[:, None]
+    p0, p1 = positions[:-1], positions[1:]
+    m0, m1 = velocities[:-1] * durations, velocities[1:] * durations
+    return np.stack([p0, m0, -3 * p0 - 2 * m0 + 3 * p1 - m1, 2 * p0 + m0 - 2 * p1 + m1], axis=1)
 
 
 @dataclass
@@ -147,6 +147,13 @@ class ActiveTrajectory:
     goal_tolerance: np.ndarray
     goal_time_tolerance: float
     _stalled_since: float | None = field(default=None, repr=False)
+    _coefficients: np.ndarray = field(init=False, repr=False)
+    _knot_times: list = field(init=False, repr=False)
+    _last: tuple = field(default=(None, None), init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        self._coefficients = _hermite_coefficients(self.times, self.positions, self.velocities)
+        self._knot_times = self.times.tolist()
 
     @classmethod
     def start(
@@ -194,23 +201,29 @@ class ActiveTrajectory:
         return self.start_time + float(self.times[-1])
 
     def desired(self, now: float) -> tuple[np.ndarray, np.ndarray]:
-        """Desired positions and velocities at sim time ``now``."""
+        """Desired positions and velocities at sim time ``now`` (the controller asks twice a
+        physics step for the same instant: before it, to command, and after it, to check)."""
+        if self._last[0] == now:
+            return self._last[1]
         t = now - self.start_time
-        if t >= self.times[-1]:
-            return self.positions[-1].copy(), np.zeros(self.positions.shape[1])
-        k = max(int(np.searchsorted(self.times, t, side="right")) - 1, 0)
-        duration = self.times[k + 1] - self.times[k]
-        if duration <= 0.0:
-            return self.positions[k + 1].copy(), self.velocities[k + 1].copy()
-        s = (t - self.times[k]) / duration
-        return _hermite(
-            self.positions[k],
-            self.velocities[k],
-            self.positions[k + 1],
-            self.velocities[k + 1],
-            duration,
-            s,
-        )
+        knots = self._knot_times
+        if t >= knots[-1]:
+            result = self.positions[-1].copy(), np.zeros(self.positions.shape[1])
+        else:
+            k = max(bisect.bisect_right(knots, t) - 1, 0)
+            duration = knots[k + 1] - knots[k]
+            if duration <= 0.0:
+                result = self.positions[k + 1].copy(), self.velocities[k + 1].copy()
+            else:
+                s = (t - knots[k]) / duration
+                terms = self._coefficients[k]
+                result = (
+                    np.array((1.0, s, s * s, s * s * s)) @ terms,
+                    np.array((0.0, 1.0 / duration, 2.0 * s / duration, 3.0 * s * s / duration))
+                    @ terms,
+                )
+        self._last = (now, result)
+        return result
 
     def check(self, now: float, actual: np.ndarray, speed: np.ndarray) -> Outcome | None:
         """None while running; the Outcome once the trajectory has succeeded or failed."""
