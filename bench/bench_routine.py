@@ -1,7 +1,8 @@
 """The whole routine over seeds: success (all three delivered upright on the table of their
 colour, ground truth), routine time in sim and wall seconds, achieved real-time factor, the
 peak memory of the whole stack (the sum of every process's resident set, sampled each second),
-the furthest an obstacle was pushed and the runs where the robot touched something.
+the furthest an obstacle was pushed, the runs where the robot touched something, and the CPU
+seconds of each process (bench/cpu_by_process.py).
 
 Each run is ``make run``'s: pickup_delivery_routine.launch plus sim_bridge.routine_report, on
 its own master.  python bench/bench_routine.py --seeds 10   (0 = the default scene)"""
@@ -18,6 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from cpu_by_process import CpuSampler
 from ros_launch import free_port, report
 
 from sim_bridge.scenario import load_scenario
@@ -57,6 +59,7 @@ def run_one(seed: int | None, extra: bool) -> dict:
         robot = load_scenario(seed=seed).robot
         start = str([robot.x, robot.y, robot.yaw])
     began = time.monotonic()
+    cpu = CpuSampler()
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), "tiago_routine", "pickup_delivery_routine.launch",
          f"seed:={'' if seed is None else seed}", f"extra_points_flag:={str(extra).lower()}",
@@ -76,6 +79,7 @@ def run_one(seed: int | None, extra: bool) -> dict:
     peak = 0
     while reporter.poll() is None:
         peak = max(peak, tree_rss(launch.pid) + tree_rss(reporter.pid))
+        cpu.sample()
         time.sleep(1.0)
     wall = time.monotonic() - began
     launch.terminate()
@@ -93,6 +97,7 @@ def run_one(seed: int | None, extra: bool) -> dict:
         "objects": [(o["name"], o["correct"], o["reason"]) for o in data.get("objects", [])],
         "obstacle_pushed_max_mm": max(data.get("obstacles_moved_mm", {}).values(), default=0.0),
         "robot_contacts": [f"{c['robot']}-{c['other']}" for c in data.get("robot_contacts", [])],
+        "cpu_s_by_process": cpu.by_name(),
         "output": str(out),
     }
 

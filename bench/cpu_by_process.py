@@ -74,6 +74,7 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--period", type=float, default=1.0, help="s between samples")
     parser.add_argument("--json", help="write the figures here too")
+    parser.add_argument("--quiet", action="store_true", help="print one line, not every process")
     parser.add_argument("command", nargs=argparse.REMAINDER)
     args = parser.parse_args()
     command = args.command[1:] if args.command[:1] == ["--"] else args.command
@@ -92,7 +93,11 @@ def main() -> int:
         "cpu_s": round(sum(totals.values()), 1),
         "by_process": totals,
     }
-    print(json.dumps(figures, indent=1))
+    if args.quiet:
+        top = ", ".join(f"{name} {seconds:.0f}" for name, seconds in list(totals.items())[:6])
+        print(f"[cpu] {figures['cpu_s']:.0f} CPU s in {wall:.0f} s wall: {top} ...")
+    else:
+        print(json.dumps(figures, indent=1))
     if args.json:
         Path(args.json).write_text(json.dumps(figures, indent=1) + "\n")
     return proc.returncode

@@ -3,7 +3,7 @@
 # Called with tools/env.sh sourced. Pass-through (make run VAR=value): SEED (randomized scene),
 # EXTRA (extra_points_flag, default true), ORDER (a fixed order, e.g. 3,1,2), RTF (real-time
 # factor, default 0), SCENARIO, GUI, RECORD, RESULTS (default results/). Writes report.json and
-# routine.png there; exits 0 only if all three objects stand on the table of their colour.
+# routine.png there (and cpu.json: CPU seconds by process); exits 0 only if all three objects stand on the table of their colour.
 set -euo pipefail
 PORT=${ROS_PORT:-11411}
 export ROS_MASTER_URI="http://localhost:$PORT"
@@ -38,7 +38,9 @@ done
 tail -n +1 -F "$LOG_DIR/routine.log" 2>/dev/null | grep --line-buffered -a '^\[routine' &
 TAIL_PID=$!
 status=0
-python -m sim_bridge.routine_report _scenario:="${SCENARIO:-default}" _seed:="$SEED" \
+# The CPU each process of the machine used meanwhile goes to cpu.json beside the report.
+python "$TIAGO_ROUTINE_ROOT/bench/cpu_by_process.py" --quiet --json "$RESULTS/cpu.json" -- \
+  python -m sim_bridge.routine_report _scenario:="${SCENARIO:-default}" _seed:="$SEED" \
   _output:="$RESULTS" _node_a_report:="$RESULTS/node_a.json" || status=$?
 kill "$TAIL_PID" 2>/dev/null || true
 exit $status
