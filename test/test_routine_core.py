@@ -19,6 +19,7 @@ from tiago_routine.models.navigation_models import (
     heading_towards,
 )
 from tiago_routine.models.object_catalog import load_catalog
+from tiago_routine.models.objects_models import delivery_tables
 from tiago_routine.operations.approach_poses import (
     PickTable,
     corner_pose,
@@ -273,3 +274,13 @@ def test_the_colours_told_by_the_tables_in_view_leave_a_circle_behind_unlooked_a
     with pytest.raises(DeliveryTablesError, match="unsure"):
         tell_colours(circles, offsets, look, COLOURS, 0.5, 1.1)
     assert looked == [12.59, 11.59, 10.59, 11.82]
+
+
+def test_the_default_delivery_tables_are_the_configured_centres_with_the_rooms_radius():
+    config = RoutineConfig.from_config(CONFIG, ROOM)
+    tables = delivery_tables(config.default_tables, config.table_radius)
+    assert sorted(tables) == ["blue", "green", "red"]
+    for colour, table in tables.items():
+        assert table.colour == colour
+        assert table.centre == config.default_tables[colour]
+        assert table.disc == (*config.default_tables[colour], config.table_radius)

@@ -25,6 +25,7 @@ from tiago_routine.models.navigation_models import (
     heading_towards,
 )
 from tiago_routine.models.object_catalog import ObjectCatalog
+from tiago_routine.models.objects_models import DeliveryTable, delivery_tables
 from tiago_routine.models.routine_report import ObjectReport, RoutineReport
 from tiago_routine.operations.approach_poses import (
     PICK_SHIFT,
@@ -108,7 +109,7 @@ class PickupDeliveryRoutine:
         # the same spot cost the default scene's hexagon 3 views, ~5 s)
         self.look: Detections | None = None
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
-        self.tables: dict[str, tuple[float, float]] = {}
+        self.tables: dict[str, DeliveryTable] = {}
         self.report: RoutineReport | None = None
 
     # --- the visit ---------------------------------------------------------------------------
@@ -119,8 +120,8 @@ class PickupDeliveryRoutine:
             spec = self.catalog[tag_id]
             report.objects.append(ObjectReport(tag_id, spec.name, spec.colour, index))
         if not self.extra_points:
-            self.tables = dict(self.config.default_tables)
-            report.tables, report.tables_source = dict(self.tables), "config"
+            self.tables = delivery_tables(self.config.default_tables, self.config.table_radius)
+            report.tables, report.tables_source = dict(self.config.default_tables), "config"
         tree = build_tree(order, self.catalog, self.config, self.extra_points)
         try:
             self._visit(tree, None)
@@ -317,11 +318,12 @@ class PickupDeliveryRoutine:
                 self.report.tables_source = f"extra part failed: {error.last}"
                 raise
             self.obstacles = observation.circles
-        self.tables = {colour: (c.x, c.y) for colour, c in found.items()}
-        self.report.tables, self.report.tables_source = dict(self.tables), "extra part"
+        centres = {colour: (c.x, c.y) for colour, c in found.items()}
+        self.tables = delivery_tables(centres, self.config.table_radius)
+        self.report.tables, self.report.tables_source = centres, "extra part"
         self.services.status(
             "extra part: "
-            + ", ".join(f"{c} at ({x:.2f}, {y:.2f})" for c, (x, y) in self.tables.items())
+            + ", ".join(f"{t.colour} at ({t.x:.2f}, {t.y:.2f})" for t in self.tables.values())
         )
 
     # --- delivery ----------------------------------------------------------------------------
@@ -334,30 +336,26 @@ class PickupDeliveryRoutine:
                 entry.reason = str(error)
                 self.services.status(f"{entry.name} cannot be delivered: {error}")
                 return False
-        centre = self.tables.get(step.colour)
-        if centre is None:
+        table = self.tables.get(step.colour)
+        if table is None:
             entry.reason = f"no {step.colour} delivery table"
             return False
-        others = [
-            (x, y, self.config.table_radius)
-            for c, (x, y) in self.tables.items()
-            if c != step.colour
-        ]
+        others = [t.disc for t in self.tables.values() if t.colour != step.colour]
         others += [
             (c.x, c.y, c.radius)
             for c in self.obstacles
-            if all(math.hypot(c.x - x, c.y - y) > CONE_MERGE for x, y in self.tables.values())
+            if all(math.hypot(c.x - t.x, c.y - t.y) > CONE_MERGE for t in self.tables.values())
         ]  # the cones (and anything else round) the observation's scans saw
         poses = delivery_approaches(
-            centre, self.config.delivery_stand_off, others, self.services.wall_clearance
+            table.centre, self.config.delivery_stand_off, others, self.services.wall_clearance
         )
-        blocking = [*others, (*centre, self.config.table_radius), self.crossing.table_disc()]
+        blocking = [*others, table.disc, self.crossing.table_disc()]
         poses = self._by_route(step, poses, blocking)[: self.config.delivery_attempts]
         self._status(step, f"to the {step.colour} table")
         reasons = []
         with self._phase("navigation"):
             self.crossing.leave(
-                (poses[0].x, poses[0].y) if poses else centre, self.at and self.at[:2]
+                (poses[0].x, poses[0].y) if poses else table.centre, self.at and self.at[:2]
             )
             for pose in poses:
                 try:
@@ -377,7 +375,7 @@ class PickupDeliveryRoutine:
             entry.reason = f"place: {error}"
             self.services.status(f"{entry.name} not delivered: {entry.reason}")
             return False
-        entry.delivered, entry.table, entry.reason = True, centre, ""
+        entry.delivered, entry.table, entry.reason = True, table.centre, ""
         self.services.status(f"{entry.name} delivered to the {step.colour} table")
         return True
 
