@@ -159,13 +159,13 @@ class Simulation:
                         self._judge(name, handle)
 
     def _log_contacts(self) -> None:
-        contact = self.data.contact
-        geom1, geom2 = contact.geom1[: self.data.ncon], contact.geom2[: self.data.ncon]
-        robot1, robot2 = self._robot_geom[geom1], self._robot_geom[geom2]
+        contact = self.data.contact  # this step's contacts (ncon of them)
+        geoms = contact.geom
+        robot = self._robot_geom[geoms]
         # robot against the rest, touching (not merely within the contact margin)
-        for index in np.flatnonzero((robot1 != robot2) & (contact.dist[: self.data.ncon] <= 0.0)):
-            ours, theirs = (geom1, geom2) if robot1[index] else (geom2, geom1)
-            key = (self._contact_names[ours[index]], self._contact_names[theirs[index]])
+        for index in np.flatnonzero((robot[:, 0] != robot[:, 1]) & (contact.dist <= 0.0)):
+            ours, theirs = geoms[index] if robot[index, 0] else geoms[index, ::-1]
+            key = (self._contact_names[ours], self._contact_names[theirs])
             record = self.contacts.get(key)
             if record is None:
                 self.contacts[key] = ContactRecord(self.time, self.time, 1)
