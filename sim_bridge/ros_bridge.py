@@ -28,7 +28,6 @@ import math
 import os
 import threading
 import time
-import warnings
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -42,6 +41,7 @@ from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from tf2_msgs.msg import TFMessage
 
 from sim_bridge.controller_server import ControllerServer
+from sim_bridge.direct_publisher import direct_publisher
 from sim_bridge.pacer import Pacer
 from sim_bridge.render_process import RenderProcess
 from sim_bridge.ros_messages import (
@@ -93,36 +93,6 @@ def _own_the_clock() -> None:
         simtime._clock_sub = None
 
 
-SEND_TIMEOUT_S = 2.0  # wall s a direct publisher waits on one subscriber's full socket
-
-
-class _SendTimeout(rospy.SubscribeListener):
-    """A subscriber whose socket stays full this long is dropped (it reconnects, as rospy's
-    subscribers do), rather than holding up the physics loop that writes to it."""
-
-    def __init__(self) -> None:
-        self.publisher: rospy.Publisher | None = None
-
-    def peer_subscribe(self, topic_name, topic_publish, peer_publish) -> None:
-        for connection in self.publisher.impl.connections if self.publisher else ():
-            if getattr(connection, "socket", None) is not None:
-                connection.socket.settimeout(SEND_TIMEOUT_S)
-
-
-def _direct_publisher(topic: str, message_type) -> rospy.Publisher:
-    """A publisher that writes to each subscriber's socket from the physics loop. rospy's
-    queued publisher hands every message to one thread a subscriber and yields the GIL to it
-    (``time.sleep(0)``): for the small messages published every few physics steps to every
-    node (clock, tf, joint states, odometry) that hand-over costs more than the write."""
-    listener = _SendTimeout()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # rospy warns of a publisher without a queue_size
-        listener.publisher = rospy.Publisher(
-            topic, message_type, subscriber_listener=listener, queue_size=None
-        )
-    return listener.publisher
-
-
 class SimBridge:
     """Wires a Simulation to ROS; ``run`` is the physics loop."""
 
@@ -160,11 +130,11 @@ class SimBridge:
         rospy.set_param("/robot_description_mjcf", robot_description_xml())
 
         _own_the_clock()
-        self.clock_pub = _direct_publisher("/clock", Clock)
-        self.joint_pub = _direct_publisher("/joint_states", JointState)
-        self.tf_pub = _direct_publisher("/tf", TFMessage)
+        self.clock_pub = direct_publisher("/clock", Clock)
+        self.joint_pub = direct_publisher("/joint_states", JointState)
+        self.tf_pub = direct_publisher("/tf", TFMessage)
         self.scan_pub = rospy.Publisher(SCAN_TOPIC, LaserScan, queue_size=5)
-        self.odom_pub = _direct_publisher(ODOM_TOPIC, OdometryMsg)
+        self.odom_pub = direct_publisher(ODOM_TOPIC, OdometryMsg)
         # Ground truth of base_footprint in the map, stamped (gazebo_ros_p3d's role): for tests
         # and benchmarks that compare an estimate with the truth at the same instant.
         self.truth_pub = rospy.Publisher("/sim/base_pose_ground_truth", OdometryMsg, queue_size=5)
