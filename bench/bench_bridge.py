@@ -12,16 +12,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import subprocess
 import sys
 import time
 
+from cpu_by_process import cpu_seconds as process_cpu_seconds
 from ros_launch import launched
 
 BRIDGE_PATTERN = "tiago_routine/.*sim_bridge|scripts/sim_bridge"
 STATE_PUBLISHER_PATTERN = "robot_state_publisher/robot_state_publisher"
-CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 
 
 def pid_of(pattern: str) -> int | None:
@@ -33,14 +32,7 @@ def pid_of(pattern: str) -> int | None:
 
 def cpu_seconds(pid: int | None) -> float:
     """User + system CPU seconds of a process and its waited-for children (0 if none)."""
-    if pid is None:
-        return 0.0
-    try:
-        with open(f"/proc/{pid}/stat") as stat:
-            fields = stat.read().rsplit(")", 1)[1].split()
-    except FileNotFoundError:
-        return 0.0
-    return sum(int(value) for value in fields[11:15]) / CLOCK_TICKS
+    return (process_cpu_seconds(pid, children=True) or 0.0) if pid is not None else 0.0
 
 
 def peak_rss_mb(pid: int) -> float:

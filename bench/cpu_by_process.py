@@ -37,12 +37,15 @@ def process_name(pid: int) -> str | None:
     return Path(words[0]).name
 
 
-def cpu_seconds(pid: int) -> float | None:
+def cpu_seconds(pid: int, children: bool = False) -> float | None:
+    """User + system CPU seconds of a process (and, with ``children``, of the children it
+    waited for); None once it is gone."""
     try:
         fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     except OSError:
         return None
-    return (int(fields[11]) + int(fields[12])) / TICKS  # utime, stime
+    # utime, stime, then cutime, cstime
+    return sum(int(value) for value in fields[11 : 15 if children else 13]) / TICKS
 
 
 class CpuSampler:

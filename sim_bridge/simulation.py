@@ -196,13 +196,14 @@ class Simulation:
         outcome = handle.trajectory.check(self.time, handle.actual, handle.velocity)
         if outcome is not None:
             if not outcome.ok:
-                self._hold(handle.trajectory.spec.joints)
+                self._hold(name)
             self._active[name] = None
             handle.finish(outcome)
 
-    def _hold(self, joints) -> None:
-        for joint in joints:
-            self.data.ctrl[self._servo[joint]] = self.data.qpos[self._qpos[joint]]
+    def _hold(self, controller: str) -> None:
+        """The controller's joints hold where they are."""
+        servo, qpos, _ = self._controller_index[controller]
+        self.data.ctrl[servo] = self.data.qpos[qpos]
 
     # --- controllers ----------------------------------------------------------------------------
     def start_trajectory(
@@ -221,7 +222,7 @@ class Simulation:
         if rejection is not None:
             return rejection
         with self.lock:
-            current = np.array([self.data.qpos[self._qpos[j]] for j in spec.joints])
+            current = self.data.qpos[self._controller_index[controller][1]]
             trajectory = ActiveTrajectory.start(
                 spec,
                 joint_names,
@@ -243,7 +244,7 @@ class Simulation:
             handle = self._active[controller]
             if handle is not None:
                 self._active[controller] = None
-                self._hold(self.controllers[controller].joints)
+                self._hold(controller)
                 handle.finish(PREEMPTED)
 
     # --- state ----------------------------------------------------------------------------------

@@ -45,7 +45,6 @@ class CostmapSensors:
         self.camera_stride = int(costmap["camera_stride"])
         self.idle_scan_period = float(costmap["idle_scan_period"])
         self._last_scan_marked: rospy.Time | None = None
-        self._driving = False
         self.tf_buffer = tf_buffer
         self.lock = threading.Lock()
         self.costmap: Costmap | None = None
@@ -59,7 +58,6 @@ class CostmapSensors:
         """While a goal drives the base: every scan marks, and the depth stream; otherwise
         scans at the idle period and no depth frames (they then cost the simulator and this
         node nothing)."""
-        self._driving = on
         if on and self._depth_sub is None:
             self._depth_sub = rospy.Subscriber(
                 DECIMATED_DEPTH_TOPIC, Image, self._on_depth, queue_size=1, buff_size=2**22
@@ -88,7 +86,8 @@ class CostmapSensors:
     def _on_scan(self, scan: LaserScan) -> None:
         if self.costmap is None:
             return
-        if not self._driving and self._marked_within_idle_period(scan.header.stamp):
+        driving = self._depth_sub is not None  # subscribed while a goal drives (``driving``)
+        if not driving and self._marked_within_idle_period(scan.header.stamp):
             return
         laser = self.pose(scan.header.frame_id, scan.header.stamp)
         if laser is None:
