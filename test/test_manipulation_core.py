@@ -234,7 +234,8 @@ def test_clearance_counts_a_near_miss_and_names_the_gap(xml):
     clearance exceeds the gap, reported with the gap."""
     free = ArmModel(PlanningScene().compile(xml), JOINTS, TOOL, OPEN)
     tool = np.array([0.6, 0.0, 0.95])
-    q = solve_ik(free, tool, down(0.0), [HOME], IkSettings(), np.random.default_rng(0))
+    exact = IkSettings(position_tolerance=1e-5, orientation_tolerance=1e-5)  # square on the block
+    q = solve_ik(free, tool, down(0.0), [HOME], exact, np.random.default_rng(0))
     centre = tool + np.array([0.0, 0.0, -0.2])
     scene = PlanningScene()
     scene.add(CollisionObject("block", "box", (0.03, 0.03, 0.03), tuple(centre)))
@@ -247,7 +248,7 @@ def test_clearance_counts_a_near_miss_and_names_the_gap(xml):
     near = ArmModel(scene.compile(xml, 0.003), JOINTS, TOOL, OPEN).collisions(q)
     assert near and all(c.second == "block" or c.first == "block" for c in near)
     assert max(c.depth for c in near) == pytest.approx(-0.002, abs=0.0005)
-    assert "2.0 mm from" in str(near[0])
+    assert "2.0 mm from" in str(max(near, key=lambda c: c.depth))  # the nearest
 
 
 def test_planner_refuses_an_invalid_goal_with_the_reason(xml):

@@ -125,13 +125,21 @@ class ArmController:
         return transform_points(laser, points)
 
     def heading_in(self, frame: str) -> float | None:
-        """The base's yaw in ``frame`` (the map: localization's); None without the transform."""
+        """The base's yaw in ``frame`` (the map: localization's); None without the transform:
+        at once when tf has no such frame (nothing publishes it: no localization runs), after
+        HEADING_TIMEOUT when it has one that lags."""
         try:
-            return from_transform(
-                lookup(self.tf_buffer, frame, self.base_frame, rospy.Time(0), HEADING_TIMEOUT)
-            )[2]
-        except TF_ERRORS:
+            transform = self.tf_buffer.lookup_transform(frame, self.base_frame, rospy.Time(0))
+        except tf2_ros.LookupException:
             return None
+        except TF_ERRORS:
+            try:
+                transform = lookup(
+                    self.tf_buffer, frame, self.base_frame, rospy.Time(0), HEADING_TIMEOUT
+                )
+            except TF_ERRORS:
+                return None
+        return from_transform(transform)[2]
 
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
         """A fresh depth frame's points in the base frame."""

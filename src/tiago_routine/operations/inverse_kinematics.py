@@ -16,6 +16,7 @@ from tiago_routine.util.settings import from_section
 
 ORIENTATION_WEIGHT = 0.2  # m of position error worth one radian of orientation error
 DLS_DAMPING = 1e-3  # damped least squares' lambda (m): keeps steps bounded near singularities
+SOLVER_TOLERANCE = 1e-6  # least squares' relative step and cost change that end a seed
 
 
 class IkError(TiagoRoutineError):
@@ -111,6 +112,16 @@ def solve_ik(
         jac[3:] *= ORIENTATION_WEIGHT
         return jac
 
+    def close_enough(intermediate_result) -> None:
+        """Stops the solver at a quarter of the tolerances (as ``refine`` does): converging
+        near the joint limits, it would take its every evaluation to reach 1e-6 m."""
+        error = intermediate_result.fun
+        if (
+            np.linalg.norm(error[:3]) <= settings.position_tolerance / 4
+            and np.linalg.norm(error[3:]) <= ORIENTATION_WEIGHT * settings.orientation_tolerance / 4
+        ):
+            raise StopIteration
+
     candidates = [np.clip(np.asarray(s, float), lower, upper) for s in seeds]
     while len(candidates) < max(settings.seeds, len(seeds)):
         candidates.append(rng.uniform(lower, upper))
@@ -123,8 +134,10 @@ def solve_ik(
             bounds=(lower, upper),
             method="trf",
             max_nfev=settings.max_iterations,
-            xtol=1e-10,
-            ftol=1e-10,
+            # a cost that stalls (an unreachable pose, a local minimum) ends the seed early
+            xtol=SOLVER_TOLERANCE,
+            ftol=SOLVER_TOLERANCE,
+            callback=close_enough,
         )
         q = result.x
         error = pose_error(arm, q, position, target.as_matrix())
