@@ -113,6 +113,15 @@ def test_ik_solves_random_reachable_poses_within_2_mm_and_1_degree(arm):
     assert solved >= 99, f"{solved} of {tried} solved"
 
 
+def test_the_reach_bound_holds_every_pose_and_refuses_a_far_one_at_once(arm):
+    rng = np.random.default_rng(2)
+    for _ in range(300):
+        assert arm.beyond_reach(arm.forward(rng.uniform(arm.lower, arm.upper))[0]) <= 1e-9
+    with pytest.raises(IkError, match="mm beyond the arm's reach"):
+        solve_ik(arm, np.array([1.6, 0.0, 0.8]), down(0.0), [HOME], IkSettings(), rng)
+    assert arm.beyond_reach(np.array([0.6, 0.0, 0.95])) < 0  # the safe pose's neighbourhood
+
+
 def test_ik_rejects_colliding_solutions_and_says_so(xml):
     scene = PlanningScene()
     scene.add(CollisionObject("wall", "box", (0.02, 0.5, 0.5), (0.55, 0.0, 1.0)))

@@ -134,7 +134,7 @@ def test_bodies_at_rest_sleep_until_moved_and_the_robot_never(world):
     assert data.tree_awake[robot], "the robot fell asleep"
     asleep = [n for n, tree in trees.items() if not data.tree_awake[tree]]
     assert sorted(asleep) == sorted(trees), f"awake at rest: {set(trees) - set(asleep)}"
-    name, tree = next(iter(trees.items()))
+    name = next(iter(trees))
     address = model.joint(f"{name}_joint").qposadr[0]
     data.qpos[address + 2] += 0.05  # lifted: it must fall back onto the table
     settle(model, data, 1.0)

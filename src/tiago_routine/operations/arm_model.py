@@ -4,6 +4,7 @@ description (ranges, and velocities from the joints' user data). No ROS."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import mujoco
@@ -67,6 +68,7 @@ class ArmModel:
         ]
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
+        self._reach: tuple[np.ndarray, float] | None = None  # see beyond_reach
         self.set_fixed(fixed or {})
 
     def velocity_limit(self, joint: str) -> float:
@@ -106,6 +108,26 @@ class ArmModel:
             centre, half = self.model.geom_aabb[geom, :3], self.model.geom_aabb[geom, 3:]
             own |= np.all(np.abs(local - centre) <= half + padding, axis=1)
         return own
+
+    def beyond_reach(self, position: np.ndarray) -> float:
+        """How far (m) ``position`` lies outside a ball the tool cannot leave: round the first
+        rotary joint's anchor with the prismatic joints mid-travel, of radius the rotary
+        chain's length (anchor to anchor to the tool frame, fixed on the links) plus their
+        half-travel. Negative inside; an IK that must fail can say so at once."""
+        if self._reach is None:
+            q = (self.lower + self.upper) / 2
+            self._set(q)
+            rotary = [
+                self.model.joint(j).id
+                for j, prismatic in zip(self.joints, self.prismatic, strict=True)
+                if not prismatic
+            ]
+            points = [*self.data.xanchor[rotary], self.data.xpos[self.tool]]
+            length = sum(float(np.linalg.norm(b - a)) for a, b in itertools.pairwise(points))
+            travel = float(np.sum((self.upper - self.lower)[self.prismatic])) / 2
+            self._reach = (points[0].copy(), length + travel)
+        centre, radius = self._reach
+        return float(np.linalg.norm(np.asarray(position, float) - centre)) - radius
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """(6, n): the tool's linear then angular velocity per joint velocity."""

@@ -98,6 +98,11 @@ def solve_ik(
 
     Raises IkError with the best pose error and the collisions met."""
     position = np.asarray(position, float)
+    if (gap := arm.beyond_reach(position)) > 0:
+        raise IkError(
+            f"the tool at {np.round(position, 3).tolist()} is {gap * 1000:.0f} mm beyond the "
+            "arm's reach"
+        )
     target = Rotation.from_matrix(np.asarray(rotation, float))
     lower = arm.lower if lower is None else lower
     upper = arm.upper if upper is None else upper
