@@ -14,6 +14,7 @@ from scipy.spatial.transform import Rotation
 
 ARM_TORSO = ("torso_lift_joint", *(f"arm_{i}_joint" for i in range(1, 8)))
 FINGERS = ("gripper_right_finger_joint", "gripper_left_finger_joint")
+CONVERGED = 1e-5  # solve_ik's residual norm that ends a start: 1 um (weighted x 10), 0.01 mrad
 
 
 def set_joints(model, data, values: dict[str, float], hold: bool = True) -> None:
@@ -64,15 +65,38 @@ def solve_ik(
         rot_error = Rotation.from_matrix(target_rot.T @ rot).as_rotvec()
         return np.concatenate([(pos - target_pos) * 10.0, rot_error])
 
+    dofs = [model.joint(n).dofadr[0] for n in ARM_TORSO]
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+
+    def jacobian(q):
+        """Exact for the position; for the rotation at small errors (the angular velocity's
+        Jacobian in the target's frame)."""
+        residual(q)
+        mujoco.mj_comPos(model, scratch)
+        mujoco.mj_jacBody(model, scratch, jacp, jacr, model.body(body).id)
+        return np.vstack([jacp[:, dofs] * 10.0, target_rot.T @ jacr[:, dofs]])
+
+    def converged(intermediate_result) -> None:
+        if np.linalg.norm(intermediate_result.fun) < CONVERGED:
+            raise StopIteration
+
     rng = np.random.default_rng(rng_seed)
     starts = [np.clip([seed[n] for n in ARM_TORSO], low, high)]
     starts += [rng.uniform(low, high) for _ in range(restarts)]
     best = None
     for start in starts:
-        solution = least_squares(residual, start, bounds=(low, high), xtol=1e-10, ftol=1e-10)
+        solution = least_squares(
+            residual,
+            start,
+            jac=jacobian,
+            bounds=(low, high),
+            xtol=1e-10,
+            ftol=1e-10,
+            callback=converged,
+        )
         if best is None or solution.cost < best.cost:
             best = solution
-        if np.linalg.norm(solution.fun) < 1e-4:
+        if np.linalg.norm(solution.fun) < CONVERGED:
             break
     if np.linalg.norm(best.fun) > 1e-3:
         raise RuntimeError(f"IK did not converge: residual {np.linalg.norm(best.fun):.4f}")

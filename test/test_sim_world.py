@@ -320,7 +320,14 @@ def test_attach_keeps_the_relative_pose_and_detach_releases(world):
     gripper = data.body("gripper_link")
     offset = gripper.xmat.reshape(3, 3).T @ (data.body(name).xpos - gripper.xpos)
     world.attach(data, name)
-    raised = dict(near, torso_lift_joint=near["torso_lift_joint"] + 0.05)
+    raised = solve_ik(
+        model,
+        data,
+        "gripper_grasping_frame",
+        cube + np.array([0.0, 0.0, 0.20]),
+        pointing_down(-math.pi / 2),
+        near,
+    )
     step_toward(model, data, raised, 1.0)
     settle(model, data, 0.5)
     moved = gripper.xmat.reshape(3, 3).T @ (data.body(name).xpos - gripper.xpos)
