@@ -307,28 +307,19 @@ def test_attach_keeps_the_relative_pose_and_detach_releases(world):
     set_base(model, data, 7.52, -1.96, -math.pi / 2)
     home = {n: data.qpos[model.joint(n).qposadr[0]] for n in ARM_TORSO}
     cube = data.body(name).xpos.copy()
-    near = solve_ik(
-        model,
-        data,
-        "gripper_grasping_frame",
-        cube + np.array([0.0, 0.0, 0.15]),
-        pointing_down(-math.pi / 2),
-        home,
-    )
+
+    def above_cube(height: float, seed: dict) -> dict:
+        target = cube + np.array([0.0, 0.0, height])
+        down = pointing_down(-math.pi / 2)
+        return solve_ik(model, data, "gripper_grasping_frame", target, down, seed)
+
+    near = above_cube(0.15, home)
     set_joints(model, data, near)
     settle(model, data, 0.2)
     gripper = data.body("gripper_link")
     offset = gripper.xmat.reshape(3, 3).T @ (data.body(name).xpos - gripper.xpos)
     world.attach(data, name)
-    raised = solve_ik(
-        model,
-        data,
-        "gripper_grasping_frame",
-        cube + np.array([0.0, 0.0, 0.20]),
-        pointing_down(-math.pi / 2),
-        near,
-    )
-    step_toward(model, data, raised, 1.0)
+    step_toward(model, data, above_cube(0.20, near), 1.0)
     settle(model, data, 0.5)
     moved = gripper.xmat.reshape(3, 3).T @ (data.body(name).xpos - gripper.xpos)
     assert np.linalg.norm(moved - offset) < 0.003
