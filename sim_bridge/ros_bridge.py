@@ -41,7 +41,6 @@ from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from tf2_msgs.msg import TFMessage
 
 from sim_bridge.controller_server import ControllerServer
-from sim_bridge.direct_publisher import direct_publisher
 from sim_bridge.pacer import Pacer
 from sim_bridge.render_process import RenderProcess
 from sim_bridge.ros_messages import (
@@ -56,6 +55,7 @@ from sim_bridge.sim_services import SimServices
 from sim_bridge.simulation import Simulation
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.world import build_world
+from tiago_routine.adapters.direct_publisher import direct_publisher
 from tiago_routine.msg import (
     ModelStates,
 )

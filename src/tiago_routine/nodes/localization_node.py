@@ -20,7 +20,9 @@ from geometry_msgs.msg import PoseWithCovarianceStamped, TransformStamped
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import String
+from tf2_msgs.msg import TFMessage
 
+from tiago_routine.adapters.direct_publisher import direct_publisher
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.models.occupancy_grid import grid_from_message
 from tiago_routine.operations.scan_matcher import ScanMatcher, ScanMatcherSettings, moved_enough
@@ -46,7 +48,8 @@ class Localization:
         self.tolerance = rospy.Duration(float(config["transform_tolerance"]))
         self.tf_buffer = tf2_ros.Buffer()
         self.tf_listener = tf2_ros.TransformListener(self.tf_buffer)
-        self.broadcaster = tf2_ros.TransformBroadcaster()
+        # tf2_ros's TransformBroadcaster queues: a thread and a GIL hand-over a /tf reader
+        self.tf_pub = direct_publisher("/tf", TFMessage)
         self.pose_pub = rospy.Publisher("/amcl_pose", PoseWithCovarianceStamped, queue_size=2)
         self.status_pub = rospy.Publisher("~status", String, queue_size=1, latch=True)
         self.lock = threading.Lock()
@@ -168,7 +171,7 @@ class Localization:
         transform.transform.translation.x, transform.transform.translation.y = x, y
         transform.transform.rotation.z = float(np.sin(yaw / 2))
         transform.transform.rotation.w = float(np.cos(yaw / 2))
-        self.broadcaster.sendTransform(transform)
+        self.tf_pub.publish(TFMessage(transforms=[transform]))
 
 
 def main() -> None:

@@ -35,6 +35,7 @@ from nav_msgs.msg import Path
 
 from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
 from tiago_routine.adapters.costmap_sensors import CostmapSensors
+from tiago_routine.adapters.direct_publisher import direct_publisher
 from tiago_routine.adapters.move_base_topics import MoveBaseTopics, path_message
 from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.operations.costmap import Costmap, CostmapSettings
@@ -90,7 +91,9 @@ class MoveBase:
         self.sensors = CostmapSensors(config, self.costmap_settings, self.tf_buffer)
         self.lock = self.sensors.lock
         self.handover: tuple[tuple[float, float], rospy.Time] | None = None  # (v, w), when
-        self.cmd_pub = rospy.Publisher(CMD_VEL_TOPIC, Twist, queue_size=1)
+        # Written from the control loop itself: the bridge's physics waits for each command
+        # while the base drives (~base_sync), and a queued publisher's thread hop delays it.
+        self.cmd_pub = direct_publisher(CMD_VEL_TOPIC, Twist)
         self.plan_pub = rospy.Publisher("~plan", Path, queue_size=1, latch=True)
         self.server = actionlib.SimpleActionServer(
             "/move_base", MoveBaseAction, execute_cb=self.execute, auto_start=False

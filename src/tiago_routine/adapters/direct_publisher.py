@@ -1,5 +1,6 @@
-"""Publishers that write to their subscribers' sockets from the caller's thread (the bridge's
-physics loop), for the small messages published every few physics steps to every node."""
+"""Publishers that write to their subscribers' sockets from the caller's thread, for small
+messages published at a high rate to every node: the bridge's clock, tf, joint states and
+odometry from its physics loop, localization's map -> odom from its timer."""
 
 from __future__ import annotations
 
@@ -12,7 +13,7 @@ SEND_TIMEOUT_S = 2.0  # wall s a direct publisher waits on one subscriber's full
 
 class _SendTimeout(rospy.SubscribeListener):
     """A subscriber whose socket stays full this long is dropped (it reconnects, as rospy's
-    subscribers do), rather than holding up the physics loop that writes to it."""
+    subscribers do), rather than holding up the loop that writes to it."""
 
     def __init__(self) -> None:
         self.publisher: rospy.Publisher | None = None
@@ -24,10 +25,10 @@ class _SendTimeout(rospy.SubscribeListener):
 
 
 def direct_publisher(topic: str, message_type) -> rospy.Publisher:
-    """A publisher that writes to each subscriber's socket from the physics loop. rospy's
+    """A publisher that writes to each subscriber's socket from the caller's thread. rospy's
     queued publisher hands every message to one thread a subscriber and yields the GIL to it
-    (``time.sleep(0)``): for the small messages published every few physics steps to every
-    node (clock, tf, joint states, odometry) that hand-over costs more than the write."""
+    (``time.sleep(0)``): for small messages published many times a second to every node that
+    hand-over costs more than the write."""
     listener = _SendTimeout()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # rospy warns of a publisher without a queue_size
