@@ -68,12 +68,15 @@ def solve_ik(
     dofs = [model.joint(n).dofadr[0] for n in ARM_TORSO]
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
 
+    body_id = model.body(body).id
+
     def jacobian(q):
         """Exact for the position; for the rotation at small errors (the angular velocity's
         Jacobian in the target's frame)."""
-        residual(q)
+        scratch.qpos[addresses] = q
+        mujoco.mj_kinematics(model, scratch)
         mujoco.mj_comPos(model, scratch)
-        mujoco.mj_jacBody(model, scratch, jacp, jacr, model.body(body).id)
+        mujoco.mj_jacBody(model, scratch, jacp, jacr, body_id)
         return np.vstack([jacp[:, dofs] * 10.0, target_rot.T @ jacr[:, dofs]])
 
     def converged(intermediate_result) -> None:

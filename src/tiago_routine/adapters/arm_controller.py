@@ -128,18 +128,20 @@ class ArmController:
         """The base's yaw in ``frame`` (the map: localization's); None without the transform:
         at once when tf has no such frame (nothing publishes it: no localization runs), after
         HEADING_TIMEOUT when it has one that lags."""
+        latest = rospy.Time(0)
         try:
-            transform = self.tf_buffer.lookup_transform(frame, self.base_frame, rospy.Time(0))
+            transform = self.tf_buffer.lookup_transform(frame, self.base_frame, latest)
+            return from_transform(transform)[2]
         except tf2_ros.LookupException:
             return None
         except TF_ERRORS:
-            try:
-                transform = lookup(
-                    self.tf_buffer, frame, self.base_frame, rospy.Time(0), HEADING_TIMEOUT
-                )
-            except TF_ERRORS:
-                return None
-        return from_transform(transform)[2]
+            pass  # the frame exists and lags: wait for it
+        try:
+            return from_transform(
+                lookup(self.tf_buffer, frame, self.base_frame, latest, HEADING_TIMEOUT)
+            )[2]
+        except TF_ERRORS:
+            return None
 
     def depth_points(self, stride: int, max_range: float) -> np.ndarray:
         """A fresh depth frame's points in the base frame."""

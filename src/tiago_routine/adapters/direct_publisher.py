@@ -1,6 +1,7 @@
 """Publishers that write to their subscribers' sockets from the caller's thread, for small
 messages published at a high rate to every node: the bridge's clock, tf, joint states and
-odometry from its physics loop, localization's map -> odom from its timer."""
+odometry from its physics loop, localization's map -> odom from its timer, move_base's cmd_vel
+from its control loop."""
 
 from __future__ import annotations
 
