@@ -6,9 +6,9 @@ ENV := source tools/env.sh &&
 NET := tools/private_net.sh
 PYTEST_ARGS ?=
 # make test runs on JOBS workers (pytest-xdist), each taking the next test as it finishes one.
-# One by default: the suite is CPU-bound, and on two cores two workers take as long as one
-# (docs/testing.md); JOBS=N on a machine with more cores
-JOBS ?= 1
+# Two by default: one rostest's stack keeps about one and a half cores busy, so a second worker
+# fills the rest of a two-core machine (docs/testing.md); JOBS=N on a machine with more cores
+JOBS ?= 2
 PARALLEL := -n $(JOBS) --dist load --maxschedchunk 1
 
 .PHONY: help setup test test-routines unit rostest lint run bench clean

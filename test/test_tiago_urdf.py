@@ -12,6 +12,7 @@ from scipy.spatial.transform import Rotation
 
 from sim_bridge.tiago import robot_description_xml
 from sim_bridge.tiago_urdf import ROOT_LINK, urdf_xml
+from sim_bridge.urdf_cache import cached_urdf_xml, source_key
 from tiago_routine.util.paths import config_file
 
 POSITION_TOLERANCE_M = 1e-3
@@ -120,3 +121,14 @@ def test_collision_primitives_cover_every_colliding_geom(urdf, model):
             continue
         expected += 3 if model.geom_type[geom] == mujoco.mjtGeom.mjGEOM_CAPSULE else 1
     assert len(urdf.findall("link/collision")) == expected
+
+
+def test_the_launch_files_urdf_comes_from_the_cache_once_written(tmp_path, monkeypatch):
+    assert cached_urdf_xml(tmp_path) == urdf_xml()
+    (kept,) = tmp_path.glob("tiago-*.urdf")
+    assert source_key() in kept.name
+    kept.write_text("<robot name='kept'/>")
+    assert cached_urdf_xml(tmp_path) == "<robot name='kept'/>"  # read, not rebuilt
+    monkeypatch.setattr("importlib.metadata.version", lambda _name: "0.0.0")
+    assert source_key() not in kept.name  # another MuJoCo: another key, a fresh URDF
+    assert cached_urdf_xml(tmp_path) == urdf_xml()
