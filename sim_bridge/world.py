@@ -84,12 +84,6 @@ class World:
 
     def detach(self, data: mujoco.MjData, body: str) -> None:
         data.eq_active[self.model.equality(self.welds[body]).id] = 0
-        # A body held still counts down to sleep while the weld keeps it awake; released, it
-        # would fall asleep where it hangs. Its countdown restarts, as MuJoCo's own wake does
-        # (an awake tree's value is minus its steps to go; a sleeping one's links its island).
-        tree = self.model.body_treeid[self.model.body(body).id]
-        if data.tree_asleep[tree] < 0:
-            data.tree_asleep[tree] = -(1 + mujoco.mjMINAWAKE)
 
     def tag_in_view(
         self,
@@ -313,10 +307,6 @@ def _add_assets_and_options(spec: mujoco.MjSpec) -> None:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
-    # Bodies at rest sleep (MuJoCo's islands, as ODE's auto-disable in Gazebo): the objects and
-    # obstacles on the tables cost nothing until the robot touches them, a weld holds them or
-    # they are moved; the robot, having actuators, never sleeps.
-    spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.global_.offwidth, spec.visual.global_.offheight = OFFSCREEN_SIZE
     spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
     spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]

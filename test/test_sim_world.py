@@ -126,22 +126,6 @@ def test_objects_settle_and_stay_within_a_millimetre(world):
         assert data.body(name).xpos[2] > TABLE_TOP, f"{name} fell off the table"
 
 
-def test_bodies_at_rest_sleep_until_moved_and_the_robot_never(world):
-    model, data = world.model, world.make_data()
-    settle(model, data, 1.0)
-    robot = model.body_treeid[model.body("base_footprint").id]
-    trees = {n: model.body_treeid[model.body(n).id] for n in world.object_bodies.values()}
-    assert data.tree_awake[robot], "the robot fell asleep"
-    asleep = [n for n, tree in trees.items() if not data.tree_awake[tree]]
-    assert sorted(asleep) == sorted(trees), f"awake at rest: {set(trees) - set(asleep)}"
-    name = next(iter(trees))
-    address = model.joint(f"{name}_joint").qposadr[0]
-    data.qpos[address + 2] += 0.05  # lifted: it must fall back onto the table
-    settle(model, data, 1.0)
-    assert data.body(name).xpos[2] == pytest.approx(data.qpos[address + 2], abs=1e-9)
-    assert TABLE_TOP < data.body(name).xpos[2] < TABLE_TOP + 0.05, "a moved body stayed put"
-
-
 @pytest.mark.parametrize(
     ("pose", "must_see"),
     [((7.55, -2.0, -90.0), {3, 4}), ((8.10, -2.0, -90.0), {1}), ((7.72, -4.0, 90.0), {2})],

@@ -172,8 +172,10 @@ class ManipulationPlanner:
         to_above = self.plan(planner, safe, above_q, "moving above the delivery table")
         # Touching down is the point of the descent.
         lower = self.line(planner, above_q, release, "lowering", frozenset({table.name}))
+        # Released, the object drops to the table and settles where it lands: it is padded as
+        # every object of the scene is, so the way home keeps that much more from it.
         placed = PlanningScene(dict(tables))
-        placed.add(collision_object(spec, release.compose(object_in_tool), 0.0))
+        placed.add(collision_object(spec, release.compose(object_in_tool), c.scene.padding))
         open_planner = self.planner(placed, c.gripper_open)
         back = release.moved(-c.grasp.approach_distance * release.rotation[:, 0])
         retreat = self.line(
