@@ -67,7 +67,6 @@ def solve_ik(
 
     dofs = [model.joint(n).dofadr[0] for n in ARM_TORSO]
     jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
-
     body_id = model.body(body).id
 
     def jacobian(q):

@@ -124,11 +124,12 @@ def test_collision_primitives_cover_every_colliding_geom(urdf, model):
 
 
 def test_the_launch_files_urdf_comes_from_the_cache_once_written(tmp_path, monkeypatch):
-    assert cached_urdf_xml(tmp_path) == urdf_xml()
+    built = urdf_xml()
+    assert cached_urdf_xml(tmp_path) == built
     (kept,) = tmp_path.glob("tiago-*.urdf")
     assert source_key() in kept.name
     kept.write_text("<robot name='kept'/>")
     assert cached_urdf_xml(tmp_path) == "<robot name='kept'/>"  # read, not rebuilt
     monkeypatch.setattr("importlib.metadata.version", lambda _name: "0.0.0")
     assert source_key() not in kept.name  # another MuJoCo: another key, a fresh URDF
-    assert cached_urdf_xml(tmp_path) == urdf_xml()
+    assert cached_urdf_xml(tmp_path) == built
