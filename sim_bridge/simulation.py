@@ -26,7 +26,7 @@ from sim_bridge.trajectory import (
     TrajectoryPoint,
     validate_trajectory,
 )
-from sim_bridge.world import ATTACH_LINK, World
+from sim_bridge.world import ATTACH_LINK, ROBOT_CONTACT_SENSOR, World
 from tiago_routine.util.paths import config_file
 
 PREEMPTED = Outcome(code=1, message="preempted")  # not a control_msgs code: the caller's word
@@ -119,6 +119,13 @@ class Simulation:
         # Ground truth for tests: every contact between a robot geom and the world or an object.
         self._robot_geom = (self.model.geom_contype & CONTACT_ROBOT) != 0
         self._contact_names = [self._contact_name(g) for g in range(self.model.ngeom)]
+        # The physics step's own views of data's arrays: each ``data.qpos`` makes a new one.
+        self._qpos_array, self._qvel_array = self.data.qpos, self.data.qvel
+        self._ctrl_array = self.data.ctrl
+        self._base_qpos = [int(self._qpos[j]) for j in BASE_JOINTS]
+        self._base_dof = [int(self._dof[j]) for j in BASE_JOINTS]
+        sensor = self.model.sensor(ROBOT_CONTACT_SENSOR).adr[0]
+        self._robot_contacts = self.data.sensordata[sensor : sensor + 1]  # a view, read per step
         self.contacts: dict[tuple[str, str], ContactRecord] = {}
         # Each controller's joints as index arrays into ctrl, qpos and qvel (a physics step
         # reads and writes them all at once).
@@ -148,9 +155,9 @@ class Simulation:
                 self._apply_base(dt)
                 for handle in self._active.values():
                     if handle is not None:
-                        self._apply_trajectory(handle)
+                        self._apply_trajectory(handle, dt)
                 mujoco.mj_step(self.model, self.data)
-                if self.data.ncon:
+                if self._robot_contacts[0]:
                     self._log_contacts()
                 linear, angular = self.base_velocity()
                 self.odometry.integrate(linear, angular, dt)
@@ -179,20 +186,19 @@ class Simulation:
 
     def _apply_base(self, dt: float) -> None:
         linear, angular = self.drive.update(self.time + dt, dt)
-        yaw = self.data.qpos[self._qpos["base_yaw_joint"]]
-        targets = (linear * math.cos(yaw), linear * math.sin(yaw), angular)
-        for actuator, target in zip(self._base_servo, targets, strict=True):
-            self.data.ctrl[actuator] = target
+        yaw = self._qpos_array[self._base_qpos[2]]
+        ctrl, (x, y, turn) = self._ctrl_array, self._base_servo
+        ctrl[x], ctrl[y], ctrl[turn] = linear * math.cos(yaw), linear * math.sin(yaw), angular
 
-    def _apply_trajectory(self, handle: TrajectoryHandle) -> None:
-        desired, _ = handle.trajectory.desired(self.time + self.model.opt.timestep)
-        self.data.ctrl[self._controller_index[handle.controller][0]] = desired
+    def _apply_trajectory(self, handle: TrajectoryHandle, dt: float) -> None:
+        desired, _ = handle.trajectory.desired(self.time + dt)
+        self._ctrl_array[self._controller_index[handle.controller][0]] = desired
         handle.desired = desired
 
     def _judge(self, name: str, handle: TrajectoryHandle) -> None:
         _, qpos, dof = self._controller_index[name]
-        handle.actual = self.data.qpos[qpos]
-        handle.velocity = self.data.qvel[dof]
+        handle.actual = self._qpos_array[qpos]
+        handle.velocity = self._qvel_array[dof]
         outcome = handle.trajectory.check(self.time, handle.actual, handle.velocity)
         if outcome is not None:
             if not outcome.ok:
@@ -262,9 +268,9 @@ class Simulation:
 
     def base_velocity(self) -> tuple[float, float]:
         """Measured forward and angular velocity of the base."""
-        yaw = self.data.qpos[self._qpos["base_yaw_joint"]]
-        vx, vy, wz = (self.data.qvel[self._dof[j]] for j in BASE_JOINTS)
-        return float(vx * math.cos(yaw) + vy * math.sin(yaw)), float(wz)
+        yaw = self._qpos_array[self._base_qpos[2]]
+        vx, vy, wz = self._qvel_array[self._base_dof].tolist()
+        return vx * math.cos(yaw) + vy * math.sin(yaw), wz
 
     def scan(self) -> np.ndarray:
         with self.lock:

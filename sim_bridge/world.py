@@ -34,6 +34,7 @@ from tiago_routine.util.paths import config_file
 GEOM = mujoco.mjtGeom
 TIMESTEP = 0.002  # s
 ATTACH_LINK = "gripper_link"
+ROBOT_CONTACT_SENSOR = "robot_contacts"
 # Off-screen buffer large enough for the top view (the camera needs only 640x480).
 OFFSCREEN_SIZE = (1920, 1080)
 # Contact of the objects with the table and each other.
@@ -342,6 +343,20 @@ def _add_assets_and_options(spec: mujoco.MjSpec) -> None:
         light.type = mujoco.mjtLightType.mjLIGHT_DIRECTIONAL
 
 
+def _add_robot_contact_sensor(spec: mujoco.MjSpec) -> None:
+    """MuJoCo counts the contacts of the robot's subtree at every step, so the contact log's
+    Python runs only on the steps where the robot touches something (objects resting on the
+    tables are in contact at every step)."""
+    sensor = spec.add_sensor(
+        name=ROBOT_CONTACT_SENSOR,
+        type=mujoco.mjtSensor.mjSENS_CONTACT,
+        objtype=mujoco.mjtObj.mjOBJ_XBODY,  # the body's subtree
+        objname="base_footprint",
+    )
+    sensor.intprm[0] = 1  # data: found (the number of matching contacts)
+    sensor.intprm[2] = 1  # one slot
+
+
 def _start_keyframe(spec: mujoco.MjSpec, model: mujoco.MjModel, scenario: Scenario) -> None:
     """Add keyframe ``start``: the robot at its pose in the start configuration, servos holding."""
     poses = yaml.safe_load(config_file("robot_poses.yaml").read_text())
@@ -379,6 +394,7 @@ def build_spec(
     _add_furniture(spec, scenario, room)
     bodies, welds = _add_objects(spec, scenario, catalog, room)
     tiago.add_tiago(spec, spec.worldbody)
+    _add_robot_contact_sensor(spec)
     return spec, bodies, welds
 
 
