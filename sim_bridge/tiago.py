@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
-from scipy.spatial.transform import Rotation
+from transforms3d.euler import euler2quat
 
 from sim_bridge.constants import (
     COLLISION_GROUP,
@@ -50,8 +50,7 @@ BASE_JOINTS = ("base_x_joint", "base_y_joint", "base_yaw_joint")
 
 def quat_from_rpy(roll: float, pitch: float, yaw: float) -> list[float]:
     """MuJoCo (w, x, y, z) quaternion of R = Rz(yaw) Ry(pitch) Rx(roll), angles in radians."""
-    x, y, z, w = Rotation.from_euler("xyz", [roll, pitch, yaw]).as_quat()
-    return [w, x, y, z]
+    return [float(v) for v in euler2quat(roll, pitch, yaw, "sxyz")]
 
 
 # Base velocity servos on (x, y, yaw): gain N/(m/s) or N m/(rad/s), and force limits.

@@ -21,7 +21,6 @@ from collections.abc import Callable
 import numpy as np
 import rospy
 from geometry_msgs.msg import PointStamped
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image
 
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
@@ -34,7 +33,7 @@ from tiago_routine.operations.computer_vision_utils import (
     tell_colours,
 )
 from tiago_routine.util.circle import Circle
-from tiago_routine.util.conversions import from_transform
+from tiago_routine.util.conversions import from_transform, transform_points3d
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, RGB_INFO_TOPIC, RGB_TOPIC
 
 SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
@@ -125,7 +124,7 @@ class DeliveryTablesDetector:
                     f"no transform {MAP_FRAME} -> {image.header.frame_id}: {error}"
                 ) from error
             points = np.array([[table.x, table.y, z] for z in self.settings.sample_heights])
-            camera = _apply(transform, points)
+            camera = transform_points3d(transform.transform, points)
             fractions = colour_fractions(
                 rgb, project(camera, np.reshape(info.K, (3, 3))), self.settings
             )
@@ -169,10 +168,3 @@ class DeliveryTablesDetector:
         if image.encoding not in ("rgb8", "bgr8"):
             raise DeliveryTablesError(f"unsupported image encoding {image.encoding!r}")
         return image, info
-
-
-def _apply(transform, points: np.ndarray) -> np.ndarray:
-    """Points through a geometry_msgs/TransformStamped (target <- source)."""
-    t, q = transform.transform.translation, transform.transform.rotation
-    rotation = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
-    return points @ rotation.T + np.array([t.x, t.y, t.z])

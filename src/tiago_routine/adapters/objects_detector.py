@@ -17,7 +17,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import rospy
 import tf2_ros
-from scipy.spatial.transform import Rotation
 
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup
 from tiago_routine.adapters.tiago_head_controller import TiagoHeadController
@@ -25,7 +24,7 @@ from tiago_routine.errors import SimRestartedError
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import AprilTagDetectionArray
 from tiago_routine.operations.object_poses import ObjectPose, TagObservation, detect_objects
-from tiago_routine.util.conversions import rotation_translation
+from tiago_routine.util.conversions import rotation_matrix, rotation_translation
 from tiago_routine.util.names import BASE_FRAME
 
 TF_TIMEOUT = 1.0  # wall s for the transform at an image's stamp
@@ -195,7 +194,7 @@ class ObjectsDetector:
         for detection in array.detections:
             p = detection.pose.pose.pose.position
             o = detection.pose.pose.pose.orientation
-            tag_rotation = Rotation.from_quat([o.x, o.y, o.z, o.w]).as_matrix()
+            tag_rotation = rotation_matrix((o.x, o.y, o.z, o.w))
             observations.append(
                 TagObservation(
                     int(detection.id[0]),

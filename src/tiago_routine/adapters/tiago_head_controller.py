@@ -12,7 +12,6 @@ from __future__ import annotations
 import threading
 
 import actionlib
-import mujoco
 import numpy as np
 import rospy
 import tf2_geometry_msgs  # noqa: F401 - registers PointStamped with tf2
@@ -26,15 +25,10 @@ from tiago_routine.adapters.ros_clients import wait_for_action_server, wait_for_
 from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
-from tiago_routine.operations.head_pointing import (
-    AIM_TOLERANCE_RAD,
-    PAN,
-    TILT,
-    HeadPointing,
-)
-from tiago_routine.util.names import TORSO_FRAME
+from tiago_routine.util.names import HEAD_JOINTS, TORSO_FRAME
 from tiago_routine.util.paths import config_file
 
+PAN, TILT = HEAD_JOINTS
 ACTION = "/head_controller/follow_joint_trajectory"
 JOINT_STATES = "/joint_states"
 # rad/s used to time a move (the joints allow 3.0). At 1.0, with the detector's 0.5 s settle,
@@ -130,10 +124,10 @@ class TiagoHeadController:
         return self._latest
 
     def look_at(
-        self, point: PointStamped, timeout: float = 10.0, tolerance: float = AIM_TOLERANCE_RAD
+        self, point: PointStamped, timeout: float = 10.0, tolerance: float | None = None
     ) -> tuple[float, float]:
-        """Point the camera at ``point`` (any tf frame), aiming within ``tolerance`` (rad);
-        returns the pan and tilt used."""
+        """Point the camera at ``point`` (any tf frame), aiming within ``tolerance`` (rad;
+        default HeadPointing's); returns the pan and tilt used."""
         if self._tf is None:
             raise HeadControllerError("look_at needs a tf buffer")
         try:
@@ -148,8 +142,14 @@ class TiagoHeadController:
         self.move(pan, tilt, timeout)
         return pan, tilt
 
-    def _head_pointing(self) -> HeadPointing:
+    def _head_pointing(self):
+        """HeadPointing on the robot's MJCF, made at the first look-at: MuJoCo and scipy's
+        optimizer cost a node that never looks at a point (Node B) half a second to import."""
         if self._pointing is None:
+            import mujoco
+
+            from tiago_routine.operations.head_pointing import HeadPointing
+
             description = rospy.get_param("/robot_description_mjcf", None)
             if not description:
                 raise HeadControllerError("no /robot_description_mjcf on the parameter server")

@@ -21,12 +21,12 @@ import cv2
 import numpy as np
 import rospy
 from geometry_msgs.msg import PoseWithCovarianceStamped
-from scipy.spatial.transform import Rotation
 from sensor_msgs.msg import CameraInfo, Image
 
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import AprilTagDetection, AprilTagDetectionArray
 from tiago_routine.operations.tag_detection import DEFAULT_BACKEND, TagDetection, TagDetector
+from tiago_routine.util.conversions import quaternion_of
 from tiago_routine.util.names import DEPTH_TOPIC, RGB_INFO_TOPIC, RGB_TOPIC
 
 IMAGE_BUFFER_BYTES = 2**24  # large enough that queue_size=1 really keeps only the latest
@@ -41,7 +41,7 @@ def detection_message(detection: TagDetection, header) -> AprilTagDetection:
     pose.header = header
     position = pose.pose.pose.position
     position.x, position.y, position.z = (float(v) for v in detection.position)
-    x, y, z, w = Rotation.from_matrix(detection.rotation).as_quat()
+    x, y, z, w = quaternion_of(detection.rotation)
     orientation = pose.pose.pose.orientation
     orientation.x, orientation.y, orientation.z, orientation.w = x, y, z, w
     message.pose = pose

@@ -16,9 +16,8 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from tiago_routine.errors import TiagoRoutineError
-from tiago_routine.util.names import CAMERA_FRAME, TORSO_FRAME
+from tiago_routine.util.names import CAMERA_FRAME, HEAD_JOINTS, TORSO_FRAME
 
-PAN, TILT = "head_1_joint", "head_2_joint"
 AIM_TOLERANCE_RAD = math.radians(1.0)
 
 
@@ -32,8 +31,8 @@ class HeadPointing:
     def __init__(self, model: mujoco.MjModel) -> None:
         self.model = model
         self.data = mujoco.MjData(model)
-        self._addresses = [model.joint(n).qposadr[0] for n in (PAN, TILT)]
-        self.limits = np.array([model.joint(n).range for n in (PAN, TILT)])
+        self._addresses = [model.joint(n).qposadr[0] for n in HEAD_JOINTS]
+        self.limits = np.array([model.joint(n).range for n in HEAD_JOINTS])
         self._optical = model.body(CAMERA_FRAME).id
         self._parent = model.body(TORSO_FRAME).id
 
@@ -52,14 +51,13 @@ class HeadPointing:
         ray = target - origin
         return float(np.arccos(np.clip(rotation[:, 2] @ ray / np.linalg.norm(ray), -1.0, 1.0)))
 
-    def look_at(
-        self, target: np.ndarray, tolerance: float = AIM_TOLERANCE_RAD
-    ) -> tuple[float, float]:
+    def look_at(self, target: np.ndarray, tolerance: float | None = None) -> tuple[float, float]:
         """(pan, tilt) pointing the camera at ``target`` (torso_lift_link, metres).
 
         Raises HeadPointingError when no pan and tilt within the limits aim within
-        ``tolerance`` (rad; default 1 degree).
+        ``tolerance`` (rad; default AIM_TOLERANCE_RAD, 1 degree).
         """
+        tolerance = AIM_TOLERANCE_RAD if tolerance is None else tolerance
         target = np.asarray(target, dtype=float)
 
         def residual(angles: np.ndarray) -> np.ndarray:

@@ -11,9 +11,10 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from transforms3d.quaternions import quat2mat
 
 from tiago_routine.models.object_catalog import ObjectCatalog
+from tiago_routine.util.conversions import mean_rotation, quaternion_of, yaw_rotation
 
 
 @dataclass(frozen=True)
@@ -36,12 +37,7 @@ class ObjectPose:
 
     @property
     def quaternion_xyzw(self) -> np.ndarray:
-        return Rotation.from_matrix(self.rotation).as_quat()
-
-
-def _wxyz_to_matrix(quaternion_wxyz) -> np.ndarray:
-    w, x, y, z = quaternion_wxyz
-    return Rotation.from_quat([x, y, z, w]).as_matrix()
+        return np.array(quaternion_of(self.rotation))
 
 
 def fuse(observations: Iterable[TagObservation]) -> dict[int, TagObservation]:
@@ -52,7 +48,7 @@ def fuse(observations: Iterable[TagObservation]) -> dict[int, TagObservation]:
     fused = {}
     for tag_id, seen in by_id.items():
         position = np.median([o.position for o in seen], axis=0)
-        rotation = Rotation.from_matrix(np.array([o.rotation for o in seen])).mean().as_matrix()
+        rotation = mean_rotation([o.rotation for o in seen])
         fused[tag_id] = TagObservation(tag_id, position, rotation)
     return fused
 
@@ -60,7 +56,7 @@ def fuse(observations: Iterable[TagObservation]) -> dict[int, TagObservation]:
 def upright(rotation: np.ndarray) -> np.ndarray:
     """The rotation about the vertical closest to ``rotation``'s heading (its x axis)."""
     heading = rotation[:, 0]
-    return Rotation.from_euler("z", np.arctan2(heading[1], heading[0])).as_matrix()
+    return yaw_rotation(float(np.arctan2(heading[1], heading[0])))
 
 
 def object_from_tag(
@@ -74,7 +70,7 @@ def object_from_tag(
     height above it.
     """
     offset, quaternion = catalog.tag_pose(tag.tag_id)
-    tag_in_object = _wxyz_to_matrix(quaternion)
+    tag_in_object = quat2mat(quaternion)  # the catalogue's (w, x, y, z)
     rotation = tag.rotation @ tag_in_object.T
     if assume_upright:
         rotation = upright(rotation)

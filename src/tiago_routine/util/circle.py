@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 
 
 @dataclass(frozen=True)
@@ -31,6 +30,9 @@ def fit_circle(points: np.ndarray) -> Circle:
 
     def residuals(p):
         return np.hypot(x - p[0], y - p[1]) - p[2]
+
+    # scipy.optimize costs a third of a second to import: only the nodes that fit circles pay
+    from scipy.optimize import least_squares
 
     fit = least_squares(residuals, [cx, cy, r0], method="lm")
     cx, cy, radius = fit.x

@@ -8,7 +8,45 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+from transforms3d.quaternions import mat2quat, qmult, quat2mat
+
+# Quaternions here are ROS's (x, y, z, w); transforms3d's are (w, x, y, z). transforms3d, not
+# scipy's Rotation: every node converts poses, and scipy.spatial costs each process about a
+# third of a second of CPU to import (docs/decisions.md).
+
+
+def rotation_matrix(quaternion_xyzw) -> np.ndarray:
+    """3x3 rotation of a unit quaternion (x, y, z, w)."""
+    x, y, z, w = quaternion_xyzw
+    return quat2mat((w, x, y, z))
+
+
+def quaternion_of(rotation: np.ndarray) -> tuple[float, float, float, float]:
+    """The unit quaternion (x, y, z, w) of a 3x3 rotation."""
+    w, x, y, z = mat2quat(np.asarray(rotation, float))
+    return float(x), float(y), float(z), float(w)
+
+
+def mean_rotation(rotations) -> np.ndarray:
+    """The mean of 3x3 rotations (the chordal L2 mean, as scipy's Rotation.mean): the unit
+    quaternion nearest all of theirs, the principal eigenvector of the sum of their outer
+    products (so q and -q count alike)."""
+    quaternions = np.array([mat2quat(np.asarray(r, float)) for r in rotations])
+    _, vectors = np.linalg.eigh(quaternions.T @ quaternions)
+    return quat2mat(vectors[:, -1])
+
+
+def yaw_rotation(yaw: float) -> np.ndarray:
+    """3x3 rotation of ``yaw`` about the vertical."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def turned_by_yaw(yaw: float, quaternion_xyzw) -> tuple[float, float, float, float]:
+    """The rotation (x, y, z, w) followed by a turn of ``yaw`` about the vertical."""
+    x, y, z, w = quaternion_xyzw
+    w, x, y, z = qmult((math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)), (w, x, y, z))
+    return float(x), float(y), float(z), float(w)
 
 
 def yaw_of(q) -> float:
@@ -47,7 +85,7 @@ def set_pose3d(pose_message, position, quaternion_xyzw) -> None:
 def rotation_translation(transform) -> tuple[np.ndarray, np.ndarray]:
     """(3x3 rotation, translation) of a geometry_msgs Transform."""
     t, q = transform.translation, transform.rotation
-    return Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix(), np.array([t.x, t.y, t.z])
+    return rotation_matrix((q.x, q.y, q.z, q.w)), np.array([t.x, t.y, t.z])
 
 
 def transform_points3d(transform, points: np.ndarray) -> np.ndarray:

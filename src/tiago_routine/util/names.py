@@ -11,6 +11,7 @@ BASE_FRAME = "base_footprint"
 LASER_FRAME = "base_laser_link"
 TORSO_FRAME = "torso_lift_link"
 CAMERA_FRAME = "xtion_rgb_optical_frame"  # RGB and registered depth share it
+HEAD_JOINTS = ("head_1_joint", "head_2_joint")  # pan, tilt
 
 RGB_TOPIC = "/xtion/rgb/image_raw"
 RGB_INFO_TOPIC = "/xtion/rgb/camera_info"

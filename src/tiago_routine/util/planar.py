@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial.transform import Rotation
+
+from tiago_routine.util.conversions import turned_by_yaw
 
 
 def compose(a: tuple, b: tuple) -> tuple[float, float, float]:
@@ -28,8 +29,7 @@ def transform_pose3d(pose: tuple, position, quaternion) -> tuple[tuple, tuple]:
     """A 3-D pose (position, quaternion x y z w) from the frame at planar ``pose`` into its
     parent: the frames share the vertical, so z stays and the rotation turns by the yaw."""
     ((x, y),) = transform_points(pose, np.array([position[:2]]))
-    turned = Rotation.from_euler("z", pose[2]) * Rotation.from_quat(quaternion)
-    return (float(x), float(y), float(position[2])), tuple(float(v) for v in turned.as_quat())
+    return (float(x), float(y), float(position[2])), turned_by_yaw(pose[2], quaternion)
 
 
 def transform_points(pose: tuple, points: np.ndarray) -> np.ndarray:
