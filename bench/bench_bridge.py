@@ -11,12 +11,12 @@ Prints the figures.
 from __future__ import annotations
 
 import argparse
-import json
 import subprocess
 import sys
 import time
 
 from cpu_by_process import cpu_seconds as process_cpu_seconds
+from results_file import write_results
 from ros_launch import launched
 
 BRIDGE_PATTERN = "tiago_routine/.*sim_bridge|scripts/sim_bridge"
@@ -135,8 +135,7 @@ def main() -> None:
         else:
             print(f"{key:45s} {value:.1f}")
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(results, handle, indent=2)
+        write_results(args.json, results)
     sys.exit(0)
 
 

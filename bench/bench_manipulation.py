@@ -15,7 +15,6 @@ the place error, and wall time.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -26,6 +25,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import cv2
 import numpy as np
 import yaml
+from results_file import write_results
 
 from sim_bridge.scenario import load_room, load_scenario
 from sim_bridge.sensors import CameraRenderer
@@ -220,8 +220,7 @@ def main() -> None:
         if not (run["picked"] and run["placed"]):
             print("  failed:", run)
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"figures": figures, "runs": runs}, handle, indent=2)
+        write_results(args.json, {"figures": figures, "runs": runs})
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import statistics
 import mujoco
 import numpy as np
 import yaml
+from results_file import write_results
 
 from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import LaserScanner
@@ -198,8 +199,7 @@ def main() -> None:
     for key, value in summary.items():
         print(f"{key:24s} {value}")
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump({"summary": summary, "runs": runs}, handle, indent=2)
+        write_results(args.json, {"summary": summary, "runs": runs})
 
 
 if __name__ == "__main__":

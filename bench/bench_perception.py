@@ -10,7 +10,6 @@ No ROS: the camera pose is the simulator's, as tf would give it.
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -20,6 +19,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 import cv2
 import numpy as np
+from results_file import write_results
 
 from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer
@@ -102,8 +102,7 @@ def main() -> None:
     for key, value in figures.items():
         print(f"{key:24s} {value:.3f}" if isinstance(value, float) else f"{key:24s} {value}")
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(figures, handle, indent=2)
+        write_results(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,6 @@ camera render times, laser ray-cast time. Prints the figures; run with the venv:
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import statistics
@@ -16,6 +15,7 @@ import time
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
+from results_file import write_results
 
 from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer, LaserScanner
@@ -68,8 +68,7 @@ def main() -> None:
     for key, value in figures.items():
         print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
     if args.json:
-        with open(args.json, "w") as handle:
-            json.dump(figures, handle, indent=2)
+        write_results(args.json, figures)
 
 
 if __name__ == "__main__":

@@ -4,12 +4,13 @@ it), and printing the figures."""
 from __future__ import annotations
 
 import contextlib
-import json
 import os
 import socket
 import subprocess
 import time
 from collections.abc import Iterator
+
+from results_file import write_results
 
 
 def free_port() -> int:
@@ -46,5 +47,4 @@ def report(summary: dict, runs: list, json_path: str | None) -> None:
         shown = f"{value:.3f}" if isinstance(value, float) else value
         print(f"{key:{width}s} {shown}")
     if json_path:
-        with open(json_path, "w") as handle:
-            json.dump({"summary": summary, "runs": runs}, handle, indent=2)
+        write_results(json_path, {"summary": summary, "runs": runs})

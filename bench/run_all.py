@@ -3,11 +3,12 @@ running them together would spoil each other's figures), then one summary.
 
 Writes each bench's figures to ``bench/results/<name>.json`` and all of them to
 ``bench/results/latest.json`` and ``bench/results/latest.md`` (a Markdown table, as the
-README shows). ``--only routine manipulation`` runs a subset (the other benches' last figures
-stay, each with its date); ``--routine-seeds N`` sets the routine's seed count (each run is
-several minutes).
+README shows). The table is built from every ``bench/results/<name>.json``, each row with the
+date and commit its file was measured on, so a bench run on its own (``--json``) shows there
+too. ``--only routine manipulation`` runs a subset; ``--table`` runs nothing and rebuilds the
+table; ``--routine-seeds N`` sets the routine's seed count (each run is several minutes).
 
-    python bench/run_all.py [--only NAME ...] [--routine-seeds 10]
+    python bench/run_all.py [--only NAME ...] [--table] [--routine-seeds 10]
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import sys
 import time
 from datetime import UTC, datetime
 from pathlib import Path
+
+from results_file import PROVENANCE, provenance
 
 BENCH_DIR = Path(__file__).resolve().parent
 RESULTS = BENCH_DIR / "results"
@@ -58,57 +61,64 @@ def run(name: str, arguments: list[str]) -> dict:
         code = subprocess.run(command, timeout=BENCH_TIMEOUT_S, check=False).returncode
     except subprocess.TimeoutExpired:
         code = "timeout"
-    wall = round(time.monotonic() - began, 1)
-    data = json.loads(out.read_text()) if out.exists() else {}
-    summary = flatten(data.get("summary", data))
-    return {"exit": code, "wall_s": wall, "arguments": arguments, "summary": summary}
+    return {"exit": code, "wall_s": round(time.monotonic() - began, 1), "arguments": arguments}
+
+
+def from_file(name: str) -> dict:
+    """A bench's figures and provenance from its results file (empty when there is none)."""
+    path = RESULTS / f"{name}.json"
+    if not path.exists():
+        return {}
+    data = json.loads(path.read_text())
+    date, commit = provenance(path, data)
+    figures = {k: v for k, v in data.get("summary", data).items() if k not in PROVENANCE}
+    return {"summary": flatten(figures), "date": date, "commit": commit}
 
 
 def markdown(results: dict, stamp: str) -> str:
     lines = [
-        f"Benchmarks of {stamp} ({platform.node()}, {platform.machine()}; `make bench`)",
+        f"Benchmarks on {platform.node()} ({platform.machine()}), the table built {stamp} by "
+        "`bench/run_all.py`; each bench's last row says when and on which commit it was measured",
         "",
         "| bench | figure | value |",
         "|---|---|---|",
     ]
     for name, result in results.items():
-        if not result["summary"]:
-            lines.append(f"| {name} | (no figures: exit {result['exit']}) | |")
-        for key, value in result["summary"].items():
+        if not result.get("summary"):
+            lines.append(f"| {name} | (no figures: exit {result.get('exit')}) | |")
+        for key, value in result.get("summary", {}).items():
             shown = f"{value:.3f}" if isinstance(value, float) else value
             lines.append(f"| {name} | {key} | {shown} |")
-        when = f"{result.get('date', stamp)}, {result.get('commit', 'commit unknown')}"
-        lines.append(f"| {name} | bench wall time (s), run on, at | {result['wall_s']}, {when} |")
+        when = f"{result.get('date', '?')}, {result.get('commit', '?')}"
+        lines.append(f"| {name} | measured on, at | {when} |")
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--only", nargs="*", choices=sorted(BENCHES), help="these benches")
+    parser.add_argument("--table", action="store_true", help="run nothing; rebuild the table")
     parser.add_argument("--routine-seeds", type=int, help="the routine bench's seed count")
     args = parser.parse_args()
     benches = {k: list(v) for k, v in BENCHES.items() if not args.only or k in args.only}
+    if args.table:
+        benches = {}
     if args.routine_seeds and "routine" in benches:
         benches["routine"] = ["--seeds", str(args.routine_seeds)]
     RESULTS.mkdir(exist_ok=True)
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
-    commit = (
-        subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=False
-        ).stdout.strip()
-        or "unknown"
-    )
-    results = {name: run(name, arguments) for name, arguments in benches.items()}
-    for result in results.values():
-        result["date"], result["commit"] = stamp, commit
     latest = RESULTS / "latest.json"
-    if args.only and latest.exists():  # a subset refreshes its rows, the others stay
-        results = {**json.loads(latest.read_text())["benches"], **results}
+    # the exit codes and wall times of the benches not run now, from the last run
+    results = json.loads(latest.read_text())["benches"] if latest.exists() else {}
+    for name, arguments in benches.items():
+        results[name] = run(name, arguments)
+    for name in BENCHES:
+        results[name] = {**results.get(name, {}), **from_file(name)}
     latest.write_text(json.dumps({"date": stamp, "benches": results}, indent=2))
     table = markdown(results, stamp)
     (RESULTS / "latest.md").write_text(table)
     print(table)
-    sys.exit(0 if all(r["exit"] == 0 for r in results.values()) else 1)
+    sys.exit(0 if all(results[name].get("exit") == 0 for name in benches) else 1)
 
 
 if __name__ == "__main__":
