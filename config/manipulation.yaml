@@ -91,7 +91,6 @@ planning:
   attempts: 2
   resolution: 0.02  # rad: collision checks along a motion at this joint-space step
   clearance: 0.003  # m kept from scene objects at every checked state, so none is touched between them
-  simplify_time: 0.5
   cartesian_step: 0.005  # m between IK points of a straight line
   cartesian_max_jump: 0.2  # rad: a larger joint step between IK points breaks the line
   cartesian_min_fraction: 0.95

@@ -36,7 +36,6 @@ class PlannerSettings:
     attempts: int = 2
     resolution: float = 0.02
     clearance: float = 0.0
-    simplify_time: float = 0.5
     cartesian_step: float = 0.005
     cartesian_max_jump: float = 0.2
     cartesian_min_fraction: float = 0.95
@@ -165,8 +164,10 @@ class JointPlanner:
                 f"{self.settings.planner} found no path in {self.settings.attempts} x "
                 f"{self.settings.timeout:.1f} s ({solved})"
             )
-        setup.simplifySolution(self.settings.simplify_time)
+        # Simplified until nothing shortens it, not for a wall-time budget: on a loaded machine
+        # a budget is fewer shortcuts, and the arm then follows a longer, jagged path.
         path = setup.getSolutionPath()
+        setup.getPathSimplifier().simplifyMax(path)
         waypoints = np.array(
             [[path.getState(i)[j] for j in range(dimension)] for i in range(path.getStateCount())]
         )
