@@ -12,6 +12,7 @@ from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 from sim_bridge.ros_messages import sim_stamp
 from sim_bridge.simulation import PREEMPTED, TrajectoryHandle
 from sim_bridge.trajectory import TrajectoryPoint
+from tiago_routine.adapters.action_servers import publish_status_in_wall_time
 from tiago_routine.msg import (
     FollowJointTrajectoryAction,
     FollowJointTrajectoryFeedback,
@@ -37,6 +38,7 @@ class ControllerServer:
             auto_start=False,
         )
         self.server.start()
+        publish_status_in_wall_time(self.server)
         rospy.Subscriber(f"/{name}/command", JointTrajectory, self.command, queue_size=1)
 
     def _start(self, trajectory: JointTrajectory, goal=None) -> TrajectoryHandle | object:

@@ -33,7 +33,7 @@ from move_base_msgs.msg import (
 )
 from nav_msgs.msg import Path
 
-from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.action_servers import publish_status_in_wall_time
 from tiago_routine.adapters.costmap_sensors import CostmapSensors
 from tiago_routine.adapters.direct_publisher import direct_publisher
 from tiago_routine.adapters.move_base_topics import MoveBaseTopics, path_message
@@ -101,7 +101,7 @@ class MoveBase:
         # Brake the moment a cancel arrives, not at the control loop's next turn.
         self.server.register_preempt_callback(self._on_preempt)
         self.server.start()
-        keep_status_through_clock_jumps(self.server)
+        publish_status_in_wall_time(self.server)
         self.topics = MoveBaseTopics(
             lambda: self.costmap,
             self._robot_xy,

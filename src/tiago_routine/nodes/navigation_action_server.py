@@ -19,7 +19,7 @@ from geometry_msgs.msg import Pose
 from move_base_msgs.msg import MoveBaseAction, MoveBaseGoal
 from nav_msgs.msg import OccupancyGrid
 
-from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.action_servers import publish_status_in_wall_time
 from tiago_routine.adapters.ros_clients import (
     WALL_SLACK,
     goal_done,
@@ -57,7 +57,7 @@ class NavigationActionServer:
             "/navigation", NavigationAction, execute_cb=self.execute, auto_start=False
         )
         self.server.start()
-        keep_status_through_clock_jumps(self.server)
+        publish_status_in_wall_time(self.server)
 
     def on_map(self, message: OccupancyGrid) -> None:
         self.walls = ScanMatcher(grid_from_message(message))  # its field: distance to walls

@@ -21,7 +21,7 @@ import actionlib
 import rospy
 import yaml
 
-from tiago_routine.adapters.action_servers import keep_status_through_clock_jumps
+from tiago_routine.adapters.action_servers import publish_status_in_wall_time
 from tiago_routine.adapters.arm_controller import ArmController
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.models.object_catalog import load_catalog
@@ -110,7 +110,7 @@ class NodeCActionServer:
         self._resume()
         self._busy = threading.Lock()
         self.server.start()
-        keep_status_through_clock_jumps(self.server)
+        publish_status_in_wall_time(self.server)
 
     @staticmethod
     def _record_held(held: Held | None) -> None:
