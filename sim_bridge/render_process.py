@@ -5,7 +5,8 @@ the physics loop for 60 ms. Here a spawned process owns the EGL context and rend
 of ``qpos`` placed in shared memory; the bridge hands over a state when the renderer is idle
 and collects the pixels when they are ready, never blocking. Each request names the images it
 wants (a driver renders only the streams someone subscribes to, as openni2_camera does): a
-software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need. The
+software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need, and a
+frame that wants both takes them from one pass. The
 decimated depth stream is rendered at its own low resolution (as image_proc's crop_decimate
 would publish it, but a tenth of the full frame's cost), for the costmap, which needs no more.
 """
@@ -77,9 +78,12 @@ def _worker(
         data.qpos[:] = state[HEADER:]
         mujoco.mj_kinematics(model, data)
         mujoco.mj_camlight(model, data)  # camera poses are not part of kinematics
-        for key, wanted in zip(STREAMS, state[1:HEADER], strict=True):
-            if wanted:
-                images[key][:] = render[key](data)
+        wanted = {key for key, flag in zip(STREAMS, state[1:HEADER], strict=True) if flag}
+        if {"rgb", "depth"} <= wanted:  # one pass holds both
+            images["rgb"][:], images["depth"][:] = full.rgb_and_depth(data)
+            wanted -= {"rgb", "depth"}
+        for key in wanted:
+            images[key][:] = render[key](data)
         render_seconds.value = time.perf_counter() - start
         events["done"].set()
     full.close()

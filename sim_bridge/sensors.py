@@ -88,6 +88,37 @@ def camera_matrix(
     return np.array([[fy, 0.0, (width - 1) / 2.0], [0.0, fy, (height - 1) / 2.0], [0, 0, 1.0]])
 
 
+class _ColourAndDepthRenderer(mujoco.Renderer):
+    """mujoco.Renderer with one more mode: the colour image and the depth buffer of the same
+    pass. Its depth mode draws the scene a second time (flat colours, for the depth alone); a
+    frame that needs both then costs two passes where one holds both buffers."""
+
+    def colour_and_depth(self) -> tuple[np.ndarray, np.ndarray]:
+        """RGB (H, W, 3) uint8 and depth along the optical axis (H, W) float32 in metres, of
+        the scene last updated, as ``render`` returns them in its two modes."""
+        if self._gl_context:
+            self._gl_context.make_current()
+        rgb = np.empty((self._height, self._width, 3), np.uint8)
+        buffer = np.empty((self._height, self._width), np.float32)
+        mujoco.mjr_render(self._rect, self._scene, self._mjr_context)
+        mujoco.mjr_readPixels(rgb, buffer, self._rect, self._mjr_context)
+        if self._gl_context:  # EGL and OSMesa images come bottom row first
+            rgb, buffer = np.flipud(rgb), np.flipud(buffer)
+        return np.ascontiguousarray(rgb), self._metric(buffer)
+
+    def _metric(self, buffer: np.ndarray) -> np.ndarray:
+        """Metres from the (reversed-Z) depth buffer: the perspective projection's inverse
+        with MuJoCo's clipping planes, in float32 coefficients as glFrustum has them."""
+        if self._scene.camera[0].orthographic:
+            raise ValueError("an orthographic camera's depth is not supported")
+        extent = self._model.stat.extent
+        far = np.float32(self._model.vis.map.zfar * extent)
+        near = np.float32(self._model.vis.map.znear * extent)
+        c = np.float32(-0.5) * (-(far + near) / (far - near)) - np.float32(0.5)
+        d = np.float32(-0.5) * (-(np.float32(2) * far * near) / (far - near))
+        return (d / (buffer.astype(np.float64) + c)).astype(np.float32)
+
+
 class CameraRenderer:
     """Renders the head camera's RGB and depth images (one GL context: use it from one thread).
 
@@ -105,7 +136,7 @@ class CameraRenderer:
         self.model = model
         self.width, self.height = width, height
         self.camera = camera
-        self._renderer = mujoco.Renderer(model, height, width)
+        self._renderer = _ColourAndDepthRenderer(model, height, width)
         self._fovy = float(model.cam(camera).fovy[0])
 
     def intrinsics(self) -> np.ndarray:
@@ -123,6 +154,13 @@ class CameraRenderer:
         depth = self._renderer.render().astype(np.float32)
         self._renderer.disable_depth_rendering()
         return depth
+
+    def rgb_and_depth(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
+        """Both images of one instant from one pass (a third cheaper than ``rgb`` and then
+        ``depth``; the same pixels)."""
+        self._renderer.disable_depth_rendering()
+        self._renderer.update_scene(data, camera=self.camera)
+        return self._renderer.colour_and_depth()
 
     def close(self) -> None:
         self._renderer.close()

@@ -26,6 +26,7 @@ from sim_helpers import (
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from sim_bridge.ros_bridge import DEPTH_RANGE
 from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer, LaserScanner
 from sim_bridge.snapshot import place_robot
@@ -333,14 +334,20 @@ def test_the_render_process_renders_only_the_images_asked_for(world):
             frames[wanted] = images
         every = frames[STREAMS]
         assert every["rgb"].std() > 10 and np.nanmin(every["depth"]) > 0.0  # a real picture
-        assert np.array_equal(frames[("rgb",)]["rgb"], every["rgb"])  # same state, same image
-        assert np.allclose(frames[("depth",)]["depth"], every["depth"], equal_nan=True)
+        # RGB and depth together come from one pass, each alone from its own: the same pixels,
+        # but where the sky box is (its depth in the colour pass, the far plane's in the depth
+        # pass: both beyond the Xtion's range, which the bridge publishes as NaN)
+        assert np.array_equal(frames[("rgb",)]["rgb"], every["rgb"])
+        alone, together = frames[("depth",)]["depth"], every["depth"]
+        in_range = alone <= DEPTH_RANGE[1]
+        assert in_range.mean() > 0.5 and np.array_equal(alone[in_range], together[in_range])
+        assert (together[~in_range] > DEPTH_RANGE[1]).all()
         decimated = frames[("depth_decimated",)]["depth_decimated"]
         assert decimated.shape == (camera.height // 4, camera.width // 4)
         assert camera.decimated_intrinsics[0, 0] == pytest.approx(camera.intrinsics[0, 0] / 4)
         # A decimated pixel's centre is the full frame's at 4 i + 1.5: it sees what they see
         # (away from depth edges, where the two images sample either side).
-        full = every["depth"][1::4, 1::4][: decimated.shape[0], : decimated.shape[1]]
+        full = alone[1::4, 1::4][: decimated.shape[0], : decimated.shape[1]]
         assert np.nanmedian(np.abs(decimated - full)) < 0.01
         with pytest.raises(ValueError, match="unknown camera streams"):
             camera.submit(data, ("ir",))
