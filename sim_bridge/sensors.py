@@ -156,8 +156,9 @@ class CameraRenderer:
         return depth
 
     def rgb_and_depth(self, data: mujoco.MjData) -> tuple[np.ndarray, np.ndarray]:
-        """Both images of one instant from one pass (a third cheaper than ``rgb`` and then
-        ``depth``; the same pixels)."""
+        """Both images of one instant from one pass, a third cheaper than ``rgb`` and then
+        ``depth``: the same pixels, but where the sky box is (its depth, beyond any range the
+        camera measures, where ``depth`` has the far plane's)."""
         self._renderer.disable_depth_rendering()
         self._renderer.update_scene(data, camera=self.camera)
         return self._renderer.colour_and_depth()

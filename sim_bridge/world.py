@@ -29,6 +29,7 @@ from sim_bridge.constants import (
 from sim_bridge.scenario import Room, Scenario, load_room
 from sim_bridge.tags import png_bytes, tag_plate_image
 from tiago_routine.models.object_catalog import ObjectCatalog, ObjectSpec, load_catalog
+from tiago_routine.util.names import BASE_FRAME
 from tiago_routine.util.paths import config_file
 
 GEOM = mujoco.mjtGeom
@@ -351,7 +352,7 @@ def _add_robot_contact_sensor(spec: mujoco.MjSpec) -> None:
         name=ROBOT_CONTACT_SENSOR,
         type=mujoco.mjtSensor.mjSENS_CONTACT,
         objtype=mujoco.mjtObj.mjOBJ_XBODY,  # the body's subtree
-        objname="base_footprint",
+        objname=BASE_FRAME,  # the robot's root body
     )
     sensor.intprm[0] = 1  # data: found (the number of matching contacts)
     sensor.intprm[2] = 1  # one slot
