@@ -1,4 +1,5 @@
-"""The frame and topic names the robot's software and the simulator share, defined once.
+"""The frame, topic and head joint names the robot's software and the simulator share,
+defined once.
 
 Frames follow REP-105 and TIAGo's URDF; topics are those of PAL's TIAGo (the Xtion's
 ``/xtion/...``, the base's ``/mobile_base_controller/...``) so that the nodes run unchanged
