@@ -25,9 +25,13 @@ def current_commit() -> str:
     return f"{commit}+changes" if _git("status", "--porcelain", "--untracked-files=no") else commit
 
 
+def utc_stamp() -> str:
+    return datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+
+
 def write_results(path: str | Path, figures: dict) -> None:
     """``figures`` as JSON at ``path``, stamped with the UTC date and the commit."""
-    stamp = {"date": datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC"), "commit": current_commit()}
+    stamp = {"date": utc_stamp(), "commit": current_commit()}
     Path(path).write_text(json.dumps({**stamp, **figures}, indent=2))
 
 

@@ -19,10 +19,9 @@ import platform
 import subprocess
 import sys
 import time
-from datetime import UTC, datetime
 from pathlib import Path
 
-from results_file import PROVENANCE, provenance
+from results_file import PROVENANCE, provenance, utc_stamp
 
 BENCH_DIR = Path(__file__).resolve().parent
 RESULTS = BENCH_DIR / "results"
@@ -106,7 +105,7 @@ def main() -> None:
     if args.routine_seeds and "routine" in benches:
         benches["routine"] = ["--seeds", str(args.routine_seeds)]
     RESULTS.mkdir(exist_ok=True)
-    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    stamp = utc_stamp()
     latest = RESULTS / "latest.json"
     # the exit codes and wall times of the benches not run now, from the last run
     results = json.loads(latest.read_text())["benches"] if latest.exists() else {}

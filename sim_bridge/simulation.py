@@ -122,7 +122,7 @@ class Simulation:
         # The physics step's own views of data's arrays: each ``data.qpos`` makes a new one.
         self._qpos_array, self._qvel_array = self.data.qpos, self.data.qvel
         self._ctrl_array = self.data.ctrl
-        self._base_qpos = [int(self._qpos[j]) for j in BASE_JOINTS]
+        self._yaw_qpos = int(self._qpos["base_yaw_joint"])
         self._base_dof = [int(self._dof[j]) for j in BASE_JOINTS]
         sensor = self.model.sensor(ROBOT_CONTACT_SENSOR).adr[0]
         self._robot_contacts = self.data.sensordata[sensor : sensor + 1]  # a view, read per step
@@ -186,7 +186,7 @@ class Simulation:
 
     def _apply_base(self, dt: float) -> None:
         linear, angular = self.drive.update(self.time + dt, dt)
-        yaw = self._qpos_array[self._base_qpos[2]]
+        yaw = self._qpos_array[self._yaw_qpos]
         ctrl, (x, y, turn) = self._ctrl_array, self._base_servo
         ctrl[x], ctrl[y], ctrl[turn] = linear * math.cos(yaw), linear * math.sin(yaw), angular
 
@@ -268,7 +268,7 @@ class Simulation:
 
     def base_velocity(self) -> tuple[float, float]:
         """Measured forward and angular velocity of the base."""
-        yaw = self._qpos_array[self._base_qpos[2]]
+        yaw = self._qpos_array[self._yaw_qpos]
         vx, vy, wz = self._qvel_array[self._base_dof].tolist()
         return vx * math.cos(yaw) + vy * math.sin(yaw), wz
 

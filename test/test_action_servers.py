@@ -14,12 +14,11 @@ class _Server:
     def __init__(self, frequency: float) -> None:
         self.count = 0
         self.lock = threading.Lock()
-        self.sim_timer = SimpleNamespace(stopped=False)
-        self.sim_timer.shutdown = lambda: setattr(self.sim_timer, "stopped", True)
+        self.sim_timer_stopped = threading.Event()
         self.action_server = SimpleNamespace(
             ns="/wall_status",
             status_frequency=frequency,
-            status_timer=self.sim_timer,
+            status_timer=SimpleNamespace(shutdown=self.sim_timer_stopped.set),
             publish_status_async=self.publish_status_async,
         )
 
@@ -32,7 +31,7 @@ class _Server:
 def test_the_status_goes_out_in_wall_time_and_stops_with_its_timer():
     server = _Server(frequency=50.0)
     publish_status_in_wall_time(server)
-    assert server.sim_timer.stopped, "actionlib's sim-time timer must be shut down"
+    assert server.sim_timer_stopped.is_set(), "actionlib's sim-time timer must be shut down"
     time.sleep(0.5)  # sim time stands still (no /clock): a sim-time timer would not fire
     published = server.count
     assert 15 <= published <= 35, f"{published} status messages in 0.5 s at 50 Hz"
