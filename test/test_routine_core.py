@@ -37,7 +37,7 @@ from tiago_routine.operations.computer_vision_utils import (
     table_candidates,
     tell_colours,
 )
-from tiago_routine.operations.pickup_delivery_routine import build_tree
+from tiago_routine.operations.navigation_tree import build_tree
 from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
@@ -60,6 +60,9 @@ def test_depth_first_visits_preorder_left_to_right():
     b.add_chain(["c", "d"])
     root.add("e").add("f")
     assert list(depth_first(root)) == ["a", "b", "c", "d", "e", "f"]
+    n = root.interpose(b, "n")  # a node put between a node and its child
+    assert root.children[0] is n and n.children == [b]
+    assert list(depth_first(root)) == ["a", "n", "b", "c", "d", "e", "f"]
 
 
 def test_tree_from_the_order_has_one_branch_per_object_in_order():

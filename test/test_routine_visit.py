@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 
+from tiago_routine.models.navigation_models import Heading, PoseKind
 from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.operations.approach_poses import (
     corner_pose,
@@ -31,6 +32,7 @@ from tiago_routine.operations.routine_settings import RoutineConfig
 from tiago_routine.operations.table_crossing import waypoint
 from tiago_routine.util.circle import Circle
 from tiago_routine.util.paths import config_file
+from tiago_routine.util.tree import depth_first
 
 CONFIG = yaml.safe_load(config_file("routine.yaml").read_text())
 ROOM = yaml.safe_load(config_file("room.yaml").read_text())
@@ -66,6 +68,7 @@ class Lab:
         self.pose = (0.0, 0.0, 0.0)
         self.route: list[tuple[float, float]] = [(0.0, 0.0)]  # where the robot went
         self.goals: list[tuple[float, float]] = []  # the goals sent
+        self.headings: list[tuple[str, float]] = []  # and their labels and yaws
         self.tried: list[tuple[float, float]] = []  # and those refused
         self.held: int | None = None
         self.placed: list[tuple[int, str]] = []  # (id, colour of the table it went on)
@@ -95,6 +98,7 @@ class Lab:
                 self.pose = (px + gap * math.cos(heading), py + gap * math.sin(heading), heading)
             raise StepError(f"navigation to {label} ({x:.2f}, {y:.2f}): goal in collision")
         self.goals.append((x, y))
+        self.headings.append((label, yaw))
         self.passing = passed is not None
         if passed:  # straight at the waypoint until it counts as passed, else turning there
             px, py, _ = self.pose
@@ -412,6 +416,29 @@ def test_the_crossing_poses_are_passed_and_every_other_goal_is_reached():
     assert passed and all(label.startswith("crossing") or label == "*C" for label in passed)
     assert not any(label.startswith("crossing") or label == "*C" for label in reached)
     assert all(leg["sim"] == 10.0 for leg in report.legs)  # the lab's 10 s a goal
+
+
+def test_the_crossings_are_n_nodes_of_the_tree_above_the_step_that_passed_them():
+    """The report's steps are the visited tree's depth-first order, the crossings in it as the
+    original's N nodes (numbered as passed) before the step whose way they are on; each is
+    driven to heading for the pose after it."""
+    lab = Lab()
+    routine = PickupDeliveryRoutine(lab, ROUTINE, CATALOG, True, clock=lambda: lab.clock)
+    report = routine.run([2, 3, 1])
+    assert report.delivered == 3
+    visited = list(depth_first(routine.tree))
+    assert [s.label for s in visited] == report.steps
+    crossings = [s for s in visited if s.heading is Heading.TOWARDS_NEXT]
+    legs = [leg["label"] for leg in report.legs if leg["label"].startswith("crossing")]
+    assert [s.label for s in crossings] == [f"N{k}" for k in range(1, len(legs) + 1)]
+    assert [f"crossing {s.where}" for s in crossings] == legs
+    assert all(s.kind is PoseKind.CROSSING and s.resolved for s in crossings)
+    # the triangle's survey crosses from the north side to the south: its N steps come first
+    assert report.steps[:4] == ["*S", "*C", "N1", "N2"] and report.steps[4] == "*P1"
+    for k, (label, yaw) in enumerate(lab.headings[:-1]):
+        if label.startswith("crossing"):
+            (x, y), (nx, ny) = lab.goals[k], lab.goals[k + 1]
+            assert yaw == pytest.approx(math.atan2(ny - y, nx - x))
 
 
 def test_a_crossing_pose_counts_as_passed_only_with_the_way_on_clear_of_the_table():

@@ -4,7 +4,9 @@ Each step is a pose the robot takes and what it does there. As in the original's
 heading is either prefixed (``*N``), towards the next step's position (``N``), or a re-oriented
 copy of a position towards the next step (``~N``). Pick-up and delivery steps whose pose is
 not known when the tree is built (the object's side of the table, the table of its colour) are
-resolved when the depth-first visit reaches them.
+resolved when the depth-first visit reaches them, and the crossings round the pick-up table's
+corners on the way there (``N`` steps, computed from the table the sensors found) join the
+tree then, above the step that needed them.
 """
 
 from __future__ import annotations
@@ -37,6 +39,7 @@ class NavigationStep:
     heading: Heading = Heading.FIXED
     target: int | None = None  # tag id of the object picked or delivered here
     colour: str | None = None  # of that object (its delivery table's colour)
+    where: str = ""  # a crossing's corner of the pick-up table ("northeast", ...)
 
     @property
     def resolved(self) -> bool:

@@ -5,8 +5,10 @@ object in order — its pick-up pose P, the extra part's observation poses O (wh
 not known yet) and its delivery pose D. A depth-first visit drives to each step and runs the
 step's routine; a failed pick prunes the object's branch (it cannot be delivered) and the
 routine goes on with the next. Pick-up and delivery poses are resolved when visited: P from
-where the tag of the object was seen (the table is surveyed side by side until it is), with the
-crossing poses round the table's corners on the way; D from the table of the object's colour
+where the tag of the object was seen (the table is surveyed side by side until it is); the
+crossing poses round the table's corners on the way (``N`` steps, heading for the next pose)
+join the tree above the step being visited as they are passed, so the tree and the report's
+steps end as the original's figure draws them. D from the table of the object's colour
 (the extra part's detection, or config) and the free side of it.
 Nothing here talks to ROS: ``RoutineServices`` does (nodes/node_a.py).
 """
@@ -39,6 +41,7 @@ from tiago_routine.operations.delivery_tables_observation import (
     DeliveryTablesObservation,
     TablesNotFoundError,
 )
+from tiago_routine.operations.navigation_tree import VisitPosition, build_tree
 from tiago_routine.operations.routine_services import (
     Detections,
     Passed,
@@ -65,28 +68,6 @@ REACH_SHIFT = 0.35
 DOCK_CLEARANCE = 0.45
 
 
-def build_tree(
-    order: list[int], catalog: ObjectCatalog, config: RoutineConfig, extra_points: bool
-) -> Tree[NavigationStep]:
-    """S → *C → one branch per object: P_i → (*O_1 → *O_2 when extra) → D_i."""
-    root = Tree(NavigationStep("S", PoseKind.CROSSING))
-    x, y, yaw = config.corridor_exit
-    corridor = root.add(NavigationStep("C", PoseKind.CROSSING, x, y, yaw, Heading.FIXED))
-    for index, tag_id in enumerate(order, start=1):
-        spec = catalog[tag_id]
-        branch = [NavigationStep(f"P{index}", PoseKind.PICKUP, target=tag_id, colour=spec.colour)]
-        if extra_points:
-            branch += [
-                NavigationStep(f"O{k}", PoseKind.OBSERVATION, ox, oy, oyaw, Heading.FIXED)
-                for k, (ox, oy, oyaw) in enumerate(config.observation, start=1)
-            ]
-        branch.append(
-            NavigationStep(f"D{index}", PoseKind.DELIVERY, target=tag_id, colour=spec.colour)
-        )
-        corridor.add_chain(branch)
-    return root
-
-
 class PickupDeliveryRoutine:
     def __init__(
         self,
@@ -101,7 +82,7 @@ class PickupDeliveryRoutine:
         self.catalog = catalog
         self.extra_points = extra_points
         self.clock = clock
-        self.crossing = TableCrossing(services, config, self._navigate)
+        self.crossing = TableCrossing(services, config, self._navigate, self._cross)
         self.known = TableKnowledge(config.table, catalog, config.first_side)
         self.at: tuple[float, float, float] | None = None  # the pose last reached (map)
         # The survey's detection while the robot stands where it made it and nothing was
@@ -111,6 +92,8 @@ class PickupDeliveryRoutine:
         self.obstacles: list[Circle] = []  # the circles the observation's scans saw
         self.tables: dict[str, DeliveryTable] = {}
         self.report: RoutineReport | None = None
+        self.tree: Tree[NavigationStep] | None = None  # as visited, the crossings in it
+        self._position: VisitPosition | None = None
 
     # --- the visit ---------------------------------------------------------------------------
     def run(self, order: list[int]) -> RoutineReport:
@@ -122,21 +105,35 @@ class PickupDeliveryRoutine:
         if not self.extra_points:
             self.tables = delivery_tables(self.config.default_tables, self.config.table_radius)
             report.tables, report.tables_source = dict(self.config.default_tables), "config"
-        tree = build_tree(order, self.catalog, self.config, self.extra_points)
+        self.tree = build_tree(order, self.catalog, self.config, self.extra_points)
+        self._position = VisitPosition(report.steps)
         try:
-            self._visit(tree, None)
+            self._visit(self.tree, None, None)
         except StepError as error:  # a step nothing can replace (the corridor): stop
             report.error = str(error)
             self.services.status(f"stopped: {error}")
         return report
 
-    def _visit(self, node: Tree[NavigationStep], following: NavigationStep | None) -> None:
+    def _visit(
+        self,
+        node: Tree[NavigationStep],
+        above: Tree[NavigationStep] | None,
+        following: NavigationStep | None,
+    ) -> None:
         """Depth-first: this node's step, then its children's subtrees in order; a step that
         returns False prunes its subtree."""
+        self._position.enter(node, above)
         if not self._execute(node.value, node.children[0].value if node.children else following):
             return
         for child in node.children:
-            self._visit(child, following)
+            self._visit(child, node, following)
+
+    def _cross(self, where: str, x: float, y: float, towards: tuple[float, float]) -> None:
+        """A crossing pose at the pick-up table's corner ``where``: an N node of the tree
+        (VisitPosition.crossing), passed heading for ``towards`` (the original's N rule)."""
+        step = self._position.crossing(x, y, where)
+        yaw = heading_towards(step, NavigationStep("next", PoseKind.CROSSING, *towards))
+        self._navigate(x, y, yaw, f"crossing {where}", waypoint(self.config, x, y, towards))
 
     def _execute(self, step: NavigationStep, following: NavigationStep | None) -> bool:
         self.report.steps.append(step.label)

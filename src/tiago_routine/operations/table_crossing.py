@@ -1,6 +1,7 @@
-"""Round the pick-up table: the crossing poses at its corners (the original's N and ~N poses
-of the navigation tree, computed here because the table is found, not prefixed), the rule for
-passing one without a stop, and leaving the table towards the delivery half. No ROS.
+"""Round the pick-up table: which corners to cross and where their crossing poses stand (the
+original's N poses of the navigation tree, computed here because the table is found, not
+prefixed; the routine visits each as a node of its tree), the rule for passing one without a
+stop, and leaving the table towards the delivery half. No ROS.
 
 move_base's map has no table (it is furniture the sensors find), so a plan from one side to
 another may cut a corner; the crossings keep the way round it clear by the navigation's lethal
@@ -33,6 +34,9 @@ PASS_HEADING = 0.5  # rad: a waypoint is passed heading this near the way on (th
 AWAY = "east"  # the delivery half lies east of the table: arriving from there is arriving east
 
 Navigate = Callable[..., None]  # (x, y, yaw, label, passed=None): the routine's navigate
+# (corner, x, y, towards): the routine's visit of a crossing pose at (x, y), passed heading for
+# ``towards``, the next pose's (x, y)
+Cross = Callable[[str, float, float, tuple[float, float]], None]
 
 
 def waypoint(
@@ -61,14 +65,16 @@ def waypoint(
 
 class TableCrossing:
     """Which side of the pick-up table the robot is at (``side``: "" before the table), and
-    the ways round it; ``navigate`` drives (the routine's, which records the legs)."""
+    the ways round it; ``navigate`` drives to a pose (the routine's, which records the legs),
+    ``cross`` passes a crossing pose (the routine's, which visits it as a tree node)."""
 
     def __init__(
-        self, services: RoutineServices, config: RoutineConfig, navigate: Navigate
+        self, services: RoutineServices, config: RoutineConfig, navigate: Navigate, cross: Cross
     ) -> None:
         self.services = services
         self.config = config
         self.navigate = navigate
+        self.cross = cross
         self.side = ""
 
     def go_to_side(self, side: str, pose: Approach, label: str) -> None:
@@ -102,10 +108,8 @@ class TableCrossing:
             )
             cost = {c: math.dist(here, poses[c]) + o for c, o in zip(corners, onward, strict=True)}
             for corner in sorted(corners, key=cost.get):
-                cx, cy = poses[corner]
                 try:
-                    passed = waypoint(self.config, cx, cy, towards)
-                    self.navigate(cx, cy, 0.0, f"crossing {corner}", passed)
+                    self.cross(corner, *poses[corner], towards)
                     break
                 except StepError as error:
                     self.services.status(f"{error}; leaving the table another way")
@@ -135,10 +139,8 @@ class TableCrossing:
         table, clearance = self.config.table, self.services.wall_clearance
         points = [corner_pose(table, c, clearance) for c in corners]
         for k, (cx, cy) in enumerate(points):
-            nx, ny = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
-            yaw = math.atan2(ny - cy, nx - cx)
+            following = points[k + 1] if k + 1 < len(points) else (towards.x, towards.y)
             try:
-                passed = waypoint(self.config, cx, cy, (nx, ny))
-                self.navigate(cx, cy, yaw, f"crossing {corners[k]}", passed)
+                self.cross(corners[k], cx, cy, following)
             except StepError as error:
                 raise CrossingError(str(error)) from error

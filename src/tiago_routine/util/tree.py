@@ -22,6 +22,14 @@ class Tree(Generic[T]):
         self.children.append(child)
         return child
 
+    def interpose(self, child: Tree[T], value: T) -> Tree[T]:
+        """A node holding ``value`` between this node and its ``child`` (in the child's place,
+        the child below it); returns the new node."""
+        index = next(k for k, c in enumerate(self.children) if c is child)
+        node = Tree(value, [child])
+        self.children[index] = node
+        return node
+
     def add_chain(self, values: list[T]) -> Tree[T]:
         """A branch of ``values`` below this node, each the child of the one before; returns
         the last (or this node when ``values`` is empty)."""
