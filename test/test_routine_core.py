@@ -232,13 +232,15 @@ def test_a_table_whose_colour_was_told_is_not_looked_at_again():
     def turn_to(yaw):
         raise LookedError
 
-    detector = DeliveryTablesDetector(Head(), None, TablesSettings(), COLOURS, turn_to)
-    detector._robot = lambda: (11.0, -2.8, math.pi / 2)
+    robot = [(11.0, -2.8, math.pi / 2)]
+    detector = DeliveryTablesDetector(
+        Head(), None, TablesSettings(), COLOURS, turn_to, robot_pose=lambda: robot[0]
+    )
     told = {"red": (12.24, 0.51), "green": (12.98, -2.36), "blue": (11.44, -1.66)}
     elsewhere = (12.3, -1.9)  # the spots the looks were made from
     for colour, (x, y) in told.items():
         fractions = {c: float(c == colour) for c in COLOURS}
-        detector._looks.append((Circle(x, y, 0.21), elsewhere, fractions))
+        detector.looks.record(Circle(x, y, 0.21), elsewhere, fractions)
     circles = [Circle(x + 0.03, y - 0.02, 0.208) for x, y in told.values()]
     found = detector.detect(circles)
     assert {c: (round(t.x - 0.03, 2), round(t.y + 0.02, 2)) for c, t in found.items()} == told
@@ -247,10 +249,10 @@ def test_a_table_whose_colour_was_told_is_not_looked_at_again():
     # A look that told nothing (a cone) is not made again from the same spot; from another
     # spot (the robot moved) it is.
     cone = Circle(10.0, -1.0, 0.21)
-    detector._looks.append((cone, (11.1, -2.7), dict.fromkeys(COLOURS, 0.0)))
+    detector.looks.record(cone, (11.1, -2.7), dict.fromkeys(COLOURS, 0.0))
     with pytest.raises(DeliveryTablesError, match="unsure"):
         detector.detect([cone, *circles[1:]])  # no look: the cone is still unsure
-    detector._robot = lambda: (12.3, -1.9, math.pi / 2)
+    robot[0] = (12.3, -1.9, math.pi / 2)
     with pytest.raises(LookedError):
         detector.detect([cone, *circles[1:]])
 

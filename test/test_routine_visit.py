@@ -256,7 +256,7 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     assert [o.pick_attempts for o in report.objects] == [1, 1, 1]
     # The triangle stands at the south edge, its tag unseen from the north side: the depth
     # camera's body there sends the survey to the south side next.
-    assert looked_from(lab) == ["north side", "south side"]
+    assert looked_from(report) == ["north", "south"]
     # Surveying, Node B sweeps only for the objects not seen yet; at a pick-up pose for the
     # target and what was seen near it (the hexagon and the cube are over 0.7 m away). The
     # triangle is picked from the south survey pose: that survey's sweep serves its pick.
@@ -268,8 +268,9 @@ def test_every_object_is_delivered_in_order_to_its_colour():
     assert set(report.phases) >= {"navigation", "detection", "pick", "observation", "place"}
 
 
-def looked_from(lab: Lab) -> list[str]:
-    return [s.split("from the ")[1] for s in lab.statuses if "looking for it" in s]
+def looked_from(report) -> list[str]:
+    """The sides surveyed, in turn: the report's survey legs."""
+    return [leg["label"].split()[1] for leg in report.legs if leg["label"].startswith("survey")]
 
 
 def test_a_body_with_no_tag_seen_sends_the_survey_to_its_nearest_side():
@@ -278,15 +279,14 @@ def test_a_body_with_no_tag_seen_sends_the_survey_to_its_nearest_side():
     first, the nearest to the untagged body the depth camera saw; without a depth frame,
     clockwise from where it is (east first)."""
     lab = Lab()
-    run(lab, order=(1, 2, 3))
-    assert looked_from(lab) == ["north side", "south side"]
+    assert looked_from(run(lab, order=(1, 2, 3))) == ["north", "south"]
     assert lab.looks == 1  # after the north survey only: the south one saw every object
     assert any("bodies with no tag seen at (7.77, -3.34, 3 cm high)" in s for s in lab.statuses)
     blind = Lab()
     blind.depth = False
     report = run(blind, order=(1, 2, 3))
     assert report.delivered == 3
-    assert looked_from(blind) == ["north side", "east side", "south side"]
+    assert looked_from(report) == ["north", "east", "south"]
     assert any("no look at the table's top" in s for s in blind.statuses)
 
 
@@ -295,7 +295,7 @@ def test_an_untagged_body_by_the_west_edge_sends_the_survey_round_the_other_way(
     lab.objects[2] = (7.45, -3.00)  # by the west edge: clockwise it would be the last side
     report = run(lab, order=(2, 1, 3))
     assert report.delivered == 3
-    assert looked_from(lab) == ["north side", "west side"]
+    assert looked_from(report) == ["north", "west"]
 
 
 def test_the_survey_goes_first_to_the_side_of_the_body_as_high_as_the_target():
@@ -306,7 +306,7 @@ def test_the_survey_goes_first_to_the_side_of_the_body_as_high_as_the_target():
     lab.objects = {2: (7.48, -3.15), 3: (7.90, -3.35), 1: (8.20, -3.00)}  # west, south, east
     report = run(lab, order=(2, 3, 1))
     assert report.delivered == 3
-    assert looked_from(lab)[:2] == ["north side", "west side"]
+    assert looked_from(report)[:2] == ["north", "west"]
 
 
 def test_a_body_seen_from_an_earlier_side_still_guides_the_survey():
@@ -318,7 +318,7 @@ def test_a_body_seen_from_an_earlier_side_still_guides_the_survey():
     lab.hidden_from = {"west": {3}}
     report = run(lab, order=(2, 3, 1))
     assert report.delivered == 3
-    assert looked_from(lab)[:3] == ["north side", "west side", "south side"]
+    assert looked_from(report)[:3] == ["north", "west", "south"]
 
 
 def test_a_robot_already_within_reach_of_the_object_picks_from_where_it_surveyed():

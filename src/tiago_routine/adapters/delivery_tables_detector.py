@@ -26,6 +26,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.operations.computer_vision_utils import (
     DeliveryTablesError,
+    TableLooks,
     TablesSettings,
     colour_fractions,
     project,
@@ -36,13 +37,13 @@ from tiago_routine.util.circle import Circle
 from tiago_routine.util.conversions import from_transform, transform_points3d
 from tiago_routine.util.names import BASE_FRAME, MAP_FRAME, RGB_INFO_TOPIC, RGB_TOPIC
 
-SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
-
 
 class DeliveryTablesDetector:
     """Colours of laser-found tables: points the head at each and classifies what it sees.
     A table behind the robot (beyond the head's pan) is faced first with ``turn_to(yaw)``
-    (the base turning on the spot)."""
+    (the base turning on the spot); ``robot_pose()`` is the robot's map pose (by default from
+    tf), ``looks`` what every look saw (a table told, or not told from a spot, is not looked
+    at again)."""
 
     def __init__(
         self,
@@ -51,16 +52,15 @@ class DeliveryTablesDetector:
         settings: TablesSettings,
         colours: list[str],
         turn_to: Callable[[float], None],
+        robot_pose: Callable[[], tuple[float, float, float]] | None = None,
     ) -> None:
         self.head = head
         self.tf = tf_buffer
         self.settings = settings
         self.colours = colours
         self.turn_to = turn_to
-        # (table, robot position, fractions) of every look: a colour told stays told, and what
-        # a look could not tell it cannot tell from the same spot either (the cone behind the
-        # robot faced three times from one spot in bench seed 2: 2-3 s a turn)
-        self._looks: list[tuple[Circle, tuple[float, float], dict[str, float]]] = []
+        self.robot_pose = robot_pose or self._robot_from_tf
+        self.looks = TableLooks(settings.merge_distance, settings.min_fraction)
 
     def detect(self, circles: list[Circle]) -> dict[str, Circle]:
         """The table of each colour; raises DeliveryTablesError with the reason."""
@@ -72,7 +72,7 @@ class DeliveryTablesDetector:
                 f"{[(round(c.x, 2), round(c.y, 2), round(c.radius, 3)) for c in circles]}; "
                 f"{len(self.colours)} delivery tables needed"
             )
-        x, y, yaw = self._robot()
+        x, y, yaw = self.robot_pose()
         offsets = [math.remainder(math.atan2(c.y - y, c.x - x) - yaw, math.tau) for c in candidates]
         assignment = tell_colours(
             candidates, offsets, self._look, self.colours, self.settings.min_fraction,
@@ -80,7 +80,7 @@ class DeliveryTablesDetector:
         )  # fmt: skip
         return {colour: candidates[index] for colour, index in assignment.items()}
 
-    def _robot(self) -> tuple[float, float, float]:
+    def _robot_from_tf(self) -> tuple[float, float, float]:
         try:
             return from_transform(lookup(self.tf, MAP_FRAME, BASE_FRAME, rospy.Time(0), 2.0))
         except TF_ERRORS as error:
@@ -90,17 +90,12 @@ class DeliveryTablesDetector:
 
     def _look(self, table: Circle) -> dict[str, float]:
         """The colour fractions at the table's axis, best of ``looks`` images (the base
-        turned to face it first when it is beyond the head's reach); those of an earlier look
-        of a table at the same place (``merge_distance``) that told its colour, or that did
-        not from where the robot stands (within SAME_SPOT)."""
-        x, y, yaw = self._robot()
-        for looked, (lx, ly), fractions in self._looks:
-            same_table = math.hypot(looked.x - table.x, looked.y - table.y)
-            if same_table < self.settings.merge_distance and (
-                max(fractions.values()) >= self.settings.min_fraction
-                or math.hypot(lx - x, ly - y) < SAME_SPOT
-            ):
-                return fractions
+        turned to face it first when it is beyond the head's reach); an earlier look's that
+        stands for it (TableLooks.recall) instead."""
+        x, y, yaw = self.robot_pose()
+        recalled = self.looks.recall(table, (x, y))
+        if recalled is not None:
+            return recalled
         best = dict.fromkeys(self.colours, 0.0)
         middle = float(np.mean(self.settings.sample_heights))
         bearing = math.atan2(table.y - y, table.x - x)
@@ -136,7 +131,7 @@ class DeliveryTablesDetector:
             "delivery tables: (%.2f, %.2f) r %.3f: %s", table.x, table.y, table.radius,
             {c: round(f, 2) for c, f in best.items()},
         )  # fmt: skip
-        self._looks.append((table, (x, y), best))
+        self.looks.record(table, (x, y), best)
         return best
 
     def _fresh_image(self) -> tuple[Image, CameraInfo]:

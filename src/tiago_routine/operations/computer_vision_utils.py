@@ -178,3 +178,37 @@ def tell_colours(
             continue
         return {colour: looked[row] for colour, row in assignment.items()}
     return assign_colours([], colours, min_fraction)  # fewer candidates than colours: raises
+
+
+SAME_SPOT = 0.3  # m: looks from robot positions this near see a table alike
+
+
+class TableLooks:
+    """The colour fractions of every look at a table, and where the robot stood: a colour told
+    stays told for a table at the same place (``merge_distance``), and what a look could not
+    tell it cannot tell from the same spot (within ``same_spot``) either, so neither is looked
+    at again (a cone behind the robot faced again and again from one spot: a turn each)."""
+
+    def __init__(
+        self, merge_distance: float, min_fraction: float, same_spot: float = SAME_SPOT
+    ) -> None:
+        self.merge_distance = merge_distance
+        self.min_fraction = min_fraction
+        self.same_spot = same_spot
+        self._looks: list[tuple[Circle, tuple[float, float], dict[str, float]]] = []
+
+    def record(self, table: Circle, spot: tuple[float, float], fractions: dict[str, float]):
+        """A look at ``table`` from the robot's position ``spot``."""
+        self._looks.append((table, spot, dict(fractions)))
+
+    def recall(self, table: Circle, spot: tuple[float, float]) -> dict[str, float] | None:
+        """The fractions of an earlier look that stands for a look at ``table`` from
+        ``spot``, or None: look."""
+        for looked, (lx, ly), fractions in self._looks:
+            same_table = math.hypot(looked.x - table.x, looked.y - table.y)
+            if same_table < self.merge_distance and (
+                max(fractions.values()) >= self.min_fraction
+                or math.hypot(lx - spot[0], ly - spot[1]) < self.same_spot
+            ):
+                return fractions
+        return None
