@@ -5,7 +5,10 @@ the furthest an obstacle was pushed, the runs where the robot touched something,
 seconds of each process (bench/cpu_by_process.py).
 
 Each run is ``make run``'s: pickup_delivery_routine.launch plus sim_bridge.routine_report, on
-its own master.  python bench/bench_routine.py --seeds 10   (0 = the default scene)"""
+its own master and port, so ``--jobs N`` runs N scenes at once (each run's CPU and memory are
+its own process trees'; its wall time is then shared with the others).
+
+    python bench/bench_routine.py --seeds 10 [--jobs N]   (0 = the default scene)"""
 
 from __future__ import annotations
 
@@ -17,35 +20,26 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from cpu_by_process import CpuSampler
+from cpu_by_process import CpuSampler, process_tree
 from ros_launch import free_port, report
 
 from sim_bridge.scenario import load_scenario
 
 RUN_TIMEOUT = 1800.0  # wall s per routine
+PAGE = os.sysconf("SC_PAGE_SIZE")
 
 
-def tree_rss(root: int) -> int:
-    """Resident bytes of ``root`` and all its descendants (from /proc)."""
-    children: dict[int, list[int]] = {}
-    rss: dict[int, int] = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
+def tree_rss(roots: list[int]) -> int:
+    """Resident bytes of ``roots`` and all their descendants (from /proc)."""
+    total = 0
+    for pid in process_tree(roots):
         try:
-            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            pid, parent = int(entry.name), int(fields[1])
-            rss[pid] = int(fields[21]) * os.sysconf("SC_PAGE_SIZE")
+            total += int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE
         except (OSError, IndexError, ValueError):
             continue
-        children.setdefault(parent, []).append(pid)
-    total, stack = 0, [root]
-    while stack:
-        pid = stack.pop()
-        total += rss.get(pid, 0)
-        stack.extend(children.get(pid, []))
     return total
 
 
@@ -59,13 +53,15 @@ def run_one(seed: int | None, extra: bool) -> dict:
         robot = load_scenario(seed=seed).robot
         start = str([robot.x, robot.y, robot.yaw])
     began = time.monotonic()
-    cpu = CpuSampler()
+    roots: list[int] = []
+    cpu = CpuSampler(lambda: roots)
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), "tiago_routine", "pickup_delivery_routine.launch",
          f"seed:={'' if seed is None else seed}", f"extra_points_flag:={str(extra).lower()}",
          f"report:={out / 'node_a.json'}", f"initial_pose:={start}", "node_a_required:=false"],
         env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
+    roots.append(launch.pid)
     for _ in range(300):  # the report's private params need the master up
         probe = subprocess.run(["rosparam", "get", "/run_id"], env=env, capture_output=True)
         if probe.returncode == 0:
@@ -74,11 +70,12 @@ def run_one(seed: int | None, extra: bool) -> dict:
     reporter = subprocess.Popen(
         [sys.executable, "-m", "sim_bridge.routine_report", f"_seed:={seed or ''}",
          f"_output:={out}", f"_node_a_report:={out / 'node_a.json'}", f"_timeout:={RUN_TIMEOUT}"],
-        env=env, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
+        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
     )  # fmt: skip
+    roots.append(reporter.pid)
     peak = 0
     while reporter.poll() is None:
-        peak = max(peak, tree_rss(launch.pid) + tree_rss(reporter.pid))
+        peak = max(peak, tree_rss(roots))
         cpu.sample()
         time.sleep(1.0)
     wall = time.monotonic() - began
@@ -107,16 +104,22 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, default=10)
     parser.add_argument("--only", type=int, nargs="*", help="these seeds (0: the default scene)")
     parser.add_argument("--no-extra", action="store_true", help="extra_points_flag false")
+    parser.add_argument("--jobs", type=int, default=1, help="scenes run at once")
     parser.add_argument("--json")
     args = parser.parse_args()
     seeds = [None, *range(1, args.seeds)] if args.only is None else [s or None for s in args.only]
-    runs = []
-    for seed in seeds:
-        runs.append(run_one(seed, not args.no_extra))
-        print(json.dumps(runs[-1]), flush=True)
+
+    def run(seed: int | None) -> dict:
+        result = run_one(seed, not args.no_extra)
+        print(json.dumps(result), flush=True)
+        return result
+
+    with ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        runs = list(pool.map(run, seeds))  # in the seeds' order
     good = [r for r in runs if r["success"]]
     summary = {
         "runs": len(runs),
+        "jobs": args.jobs,
         "success_rate": len(good) / len(runs),
         "routine_sim_s_median": statistics.median(r["sim_s"] for r in good) if good else 0.0,
         "routine_sim_s_max": max((r["sim_s"] for r in good), default=0.0),

@@ -14,6 +14,7 @@ import subprocess
 import sys
 import time
 from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 
 TICKS = os.sysconf("SC_CLK_TCK")
@@ -48,15 +49,47 @@ def cpu_seconds(pid: int, children: bool = False) -> float | None:
     return sum(int(value) for value in fields[11 : 15 if children else 13]) / TICKS
 
 
-class CpuSampler:
-    """Accumulates each process's CPU since the sampler started, by name."""
+def parents() -> dict[int, int]:
+    """Each process's parent (from /proc)."""
+    found = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            fields = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+            found[int(entry)] = int(fields[1])
+        except (OSError, IndexError, ValueError):
+            continue
+    return found
 
-    def __init__(self) -> None:
+
+def process_tree(roots: list[int]) -> list[int]:
+    """``roots`` (those still running) and every process descended from them."""
+    children: dict[int, list[int]] = defaultdict(list)
+    alive = parents()
+    for pid, parent in alive.items():
+        children[parent].append(pid)
+    tree, stack = [], [r for r in roots if r in alive]
+    while stack:
+        pid = stack.pop()
+        tree.append(pid)
+        stack.extend(children.get(pid, []))
+    return tree
+
+
+class CpuSampler:
+    """Accumulates each process's CPU since the sampler started, by name: of every process of
+    the machine, or with ``roots`` (called at each sample) of those process trees alone (a
+    run among others at once)."""
+
+    def __init__(self, roots: Callable[[], list[int]] | None = None) -> None:
+        self.roots = roots
         self.start = {pid: cpu_seconds(pid) or 0.0 for pid in self._pids()}
         self.last: dict[int, tuple[str, float]] = {}
 
-    @staticmethod
-    def _pids() -> list[int]:
+    def _pids(self) -> list[int]:
+        if self.roots is not None:
+            return process_tree(self.roots())
         return [int(p) for p in os.listdir("/proc") if p.isdigit()]
 
     def sample(self) -> None:
