@@ -1,8 +1,9 @@
 """Benchmark of navigation through ROS: the bridge (real_time_factor 0, odometry drift as the
 scenario says) and the navigation stack launched, a tour of goals sent to /navigation. Prints
 the success rate, final position and yaw error (ground truth), time to goal over
-(straight-line distance / max speed), localization error at each stop (estimate vs ground
-truth, mean and max), contacts, and the global planner's time on the same goals (in process).
+(straight-line distance / max speed), the tour's sim time, localization error at each stop
+(estimate vs ground truth, mean and max), contacts, and the global planner's time on the same
+goals (in process).
 
     python bench/bench_navigation.py [--laps 2] [--json FILE]
 """
@@ -142,6 +143,7 @@ def main() -> None:
         "yaw_error_deg_mean": statistics.fmean(r["yaw_error_deg"] for r in ok),
         "yaw_error_deg_max": max(r["yaw_error_deg"] for r in ok),
         "time_ratio_median": statistics.median(r["time_ratio"] for r in ok),
+        "sim_s_total": sum(r["sim_s"] for r in runs),  # the whole tour
         "wall_s_median": statistics.median(r["wall_s"] for r in ok),
         "localization_error_mm_mean": 1000
         * statistics.fmean(r["localization_error_m"] for r in runs),
