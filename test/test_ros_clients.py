@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import threading
+import time
+from types import SimpleNamespace
 
 import pytest
 import rospy
@@ -10,6 +12,7 @@ from actionlib import SimpleActionClient, SimpleGoalState
 from actionlib.action_client import CommState, GoalManager
 from actionlib_msgs.msg import GoalStatus
 
+from tiago_routine.adapters import ros_clients
 from tiago_routine.adapters.ros_clients import PASSING, goal_done, wait_for_result, wait_goal
 from tiago_routine.msg import NavigationAction, NavigationActionResult, NavigationGoal
 
@@ -93,6 +96,45 @@ def test_a_goal_waited_for_until_a_condition_is_left_running_once_it_holds(sim_c
     assert (state, text) == (GoalStatus.ACTIVE, PASSING)
     assert not goal_done(client) and client.gh.get_comm_state() != CommState.DONE
     assert len(looks) == 2
+
+
+class EndingHandle:
+    """A goal handle that another thread ends: counts the looks at its state."""
+
+    def __init__(self) -> None:
+        self.state, self.looks = CommState.ACTIVE, 0
+
+    def get_comm_state(self):
+        self.looks += 1
+        return self.state
+
+
+def ending_client(after: float) -> SimpleNamespace:
+    """A client whose goal another thread ends ``after`` wall s, notifying as actionlib's
+    transition callback does."""
+    client = SimpleNamespace(gh=EndingHandle(), done_condition=threading.Condition())
+
+    def end() -> None:
+        time.sleep(after)
+        with client.done_condition:
+            client.gh.state = CommState.DONE
+            client.done_condition.notify_all()
+
+    threading.Thread(target=end, daemon=True).start()
+    return client
+
+
+def test_a_goals_end_wakes_the_wait_at_once(sim_clock, monkeypatch):
+    monkeypatch.setattr(ros_clients, "RESULT_POLL_S", (5.0, 5.0))  # a look every 5 s
+    began = time.monotonic()
+    assert wait_for_result(ending_client(0.2), 100.0)
+    assert time.monotonic() - began < 2.5  # woken by the end, not by the next look
+
+
+def test_the_wait_looks_at_the_goal_seldom(sim_clock):
+    client = ending_client(0.3)
+    assert wait_for_result(client, 10.0)
+    assert client.gh.looks <= 10  # a look every 0.05 s, not every 5 ms
 
 
 class FakeStatus:

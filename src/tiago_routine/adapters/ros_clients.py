@@ -18,7 +18,10 @@ SERVER_LOST_S = 2.0  # wall s without the action server's status publisher: it d
 SERVER_LOST = "action server went away mid-goal"  # the reason run_goal gives for it
 POLL_S = 0.5  # s between checks while a goal runs (sim s; wall s if sim time stops)
 WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
-RESULT_POLL_S = 0.005  # wall s between looks at a goal's state
+# wall s between looks at a goal's state when no notification comes (actionlib notifies the
+# end of the goal it tracks, not the one whose transition it dropped: see goal_done), at most
+# a tenth of the wait, so that a short wait in a caller's loop keeps its period
+RESULT_POLL_S = (0.005, 0.05)
 UNTIL_POLL_S = 0.05  # s between looks at a goal's ``until`` condition
 PASSING = "passing"  # run_goal's text for a goal left running once ``until`` held
 
@@ -37,9 +40,12 @@ def goal_done(client) -> bool:
 def wait_for_result(client, timeout: float) -> bool:
     """True once ``client``'s goal is done (``goal_done``), False after ``timeout`` sim s (or
     WALL_SLACK times that in wall s, when sim time stops). Raises SimRestartedError when sim
-    time moves back: actionlib's own wait then loops until the result, however long."""
+    time moves back: actionlib's own wait then loops until the result, however long. Sleeps
+    on the client's ``done_condition`` (a goal's end wakes it at once), never under its lock
+    while reading the goal's state: actionlib takes the two locks the other way round."""
     start = rospy.Time.now()
     wall_end = time.monotonic() + WALL_SLACK * timeout + 1.0
+    look = min(max(timeout / 10.0, RESULT_POLL_S[0]), RESULT_POLL_S[1])
     while not goal_done(client):
         now = rospy.Time.now()
         if now < start:
@@ -50,7 +56,8 @@ def wait_for_result(client, timeout: float) -> bool:
             return False
         if rospy.is_shutdown():
             return False
-        time.sleep(RESULT_POLL_S)
+        with client.done_condition:
+            client.done_condition.wait(look)
     return True
 
 
