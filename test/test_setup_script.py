@@ -63,3 +63,29 @@ def test_a_shell_sourced_for_another_checkout_does_not_lend_it_its_workspace():
     assert _workspace({"TIAGO_ROUTINE_ROOT": str(ROOT), "TIAGO_ROUTINE_WS": "/tmp/ws"}) == "/tmp/ws"
     other = {"TIAGO_ROUTINE_ROOT": "/elsewhere/tiago_routine", "TIAGO_ROUTINE_WS": "/tmp/ws"}
     assert _workspace(other) == own
+
+
+def _shared_venv(root: Path) -> str:
+    return subprocess.run(
+        ["bash", "-c", f'source {root / "tools/paths.sh"} && printf %s "$TR_VENV_SHARED"'],
+        capture_output=True,
+        text=True,
+        env={"HOME": os.environ["HOME"], "PATH": os.environ["PATH"]},
+        check=True,
+    ).stdout
+
+
+def test_checkouts_with_the_same_requirements_share_one_venv(tmp_path):
+    roots = []
+    for name in ("a", "b"):
+        (tmp_path / name / "tools").mkdir(parents=True)
+        shutil.copy(ROOT / "tools/paths.sh", tmp_path / name / "tools")
+        shutil.copy(ROOT / "requirements.txt", tmp_path / name)
+        roots.append(tmp_path / name)
+    assert _shared_venv(roots[0]) == _shared_venv(roots[1]) == _shared_venv(ROOT)
+    with (roots[1] / "requirements.txt").open("a") as requirements:
+        requirements.write("toppra==0.6.10\n")
+    assert _shared_venv(roots[1]) != _shared_venv(roots[0])
+    # this checkout's .venv is the shared one, complete
+    assert (ROOT / ".venv").resolve() == Path(_shared_venv(ROOT)).resolve()
+    assert (Path(_shared_venv(ROOT)) / ".complete").is_file()

@@ -9,7 +9,7 @@ set -euo pipefail
 shopt -s nullglob
 
 source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
-ROOT=$TR_ROOT VENV=$TR_VENV WS=$TR_WS
+ROOT=$TR_ROOT VENV=$TR_VENV VENV_SHARED=$TR_VENV_SHARED WS=$TR_WS
 STAMPS="$WS/stamps"
 APT_LIST="$ROOT/deps/apt.txt"
 SYSTEM_PYTHON=/usr/bin/python3
@@ -64,18 +64,29 @@ for tool in roscore rostest catkin_make; do
   command -v "$tool" >/dev/null || die "'$tool' is missing after the apt step (Debian's ROS 1 packages incomplete)."
 done
 
-# --- 2. Python virtual environment --------------------------------------------------------------
-if [ ! -x "$VENV/bin/python" ]; then
-  say "venv: creating $VENV (system site packages, for Debian's rospy and tf2)"
-  "$SYSTEM_PYTHON" -m venv --system-site-packages "$VENV"
-  rm -f "$STAMPS/pip"
-fi
-if step_is_current pip "$ROOT/requirements.txt"; then
-  say "pip: requirements unchanged"
+# --- 2. Python virtual environment (shared by the checkouts of the same requirements) ---------
+# Made and filled under a lock, and marked complete last: a checkout set up meanwhile waits for
+# it rather than using a half-installed venv. FORCE=1 makes it again.
+[ -z "${FORCE:-}" ] || rm -f "$VENV_SHARED/.complete"
+if [ ! -f "$VENV_SHARED/.complete" ]; then
+  mkdir -p "$(dirname "$VENV_SHARED")"
+  (
+    flock 9
+    if [ ! -f "$VENV_SHARED/.complete" ]; then
+      rm -rf "$VENV_SHARED"
+      say "venv: creating $VENV_SHARED (system site packages, for Debian's rospy and tf2)"
+      "$SYSTEM_PYTHON" -m venv --system-site-packages "$VENV_SHARED"
+      say "pip: installing requirements.txt"
+      "$VENV_SHARED/bin/python" -m pip install -q --disable-pip-version-check -r "$ROOT/requirements.txt"
+      touch "$VENV_SHARED/.complete"
+    fi
+  ) 9>"$VENV_SHARED.lock"
 else
-  say "pip: installing requirements.txt"
-  "$VENV/bin/python" -m pip install -q --disable-pip-version-check -r "$ROOT/requirements.txt"
-  mark_done pip "$ROOT/requirements.txt"
+  say "venv: $VENV_SHARED has requirements.txt's packages"
+fi
+if [ "$(readlink "$VENV" 2>/dev/null)" != "$VENV_SHARED" ]; then
+  [ -L "$VENV" ] || rm -rf "$VENV"  # a venv of an earlier set-up, made in the checkout
+  ln -sfn "$VENV_SHARED" "$VENV"
 fi
 
 # --- 3. catkin workspace (out of the source tree's way) -----------------------------------------
