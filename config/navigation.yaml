@@ -56,7 +56,7 @@ local_planner:
   yaw_tolerance: 0.0175  # 1 deg, the estimate's: with localization error the truth within 3
   fine_approach_distance: 0.4  # the last metres are driven slowly and straight
   # s (sim): an arrival is confirmed after the base has stood still this long (under load the
-  # pose can lag the robot); the scans of that time count for the obstacles seen there
+  # pose can lag the robot)
   arrival_settle: 0.3
   # tolerances times this still count for an arrival checked after the settling (the pose's
   # lag under load moved it 1-2 deg past the 1 deg tolerance: a turn back and another

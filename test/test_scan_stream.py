@@ -35,6 +35,14 @@ def test_only_scans_stamped_since_the_request_count_and_the_wait_ends_when_enoug
     feeder.join()
 
 
+def test_the_latest_scans_are_the_last_ones_up_to_the_instant_asked_for():
+    fed = stream(keep=5)
+    for t in (1.0, 1.1, 1.2, 1.3, 1.4):
+        fed.add(scan(t))
+    assert stamps(fed.latest_scans(3, rospy.Time.from_sec(1.35))) == [1.1, 1.2, 1.3]
+    assert stamps(fed.latest_scans(3, rospy.Time.from_sec(1.05))) == [1.0]  # fewer held
+
+
 def test_no_fresh_scans_raise_with_the_topic():
     fed = stream(keep=2)
     fed.add(scan(1.0))

@@ -36,6 +36,11 @@ class ScanBuffer:
             self._scans.append(scan)
             self._arrived.notify_all()
 
+    def latest_scans(self, count: int, until: rospy.Time) -> list[LaserScan]:
+        """The last ``count`` scans stamped at ``until`` or before (fewer if it holds fewer)."""
+        with self._arrived:
+            return [scan for scan in self._scans if scan.header.stamp <= until][-count:]
+
     def next_scans(
         self, count: int, since: rospy.Time, timeout: float = SCAN_TIMEOUT
     ) -> list[LaserScan]:
@@ -67,17 +72,24 @@ def scan_circles(
     stream: ScanBuffer,
     arrived: rospy.Time | None = None,
 ) -> list[Circle]:
-    """The movable obstacles in the next ``settings.scans`` scans (map frame), merged; the
-    robot stands still. With ``arrived`` (when a navigation goal succeeded, the robot not
-    moved since) the scans from ``settings.standing`` before it count. Raises RuntimeError
-    naming the missing scan or transform."""
-    since = rospy.Time.now() if arrived is None else arrived - rospy.Duration(settings.standing)
+    """The movable obstacles in ``settings.scans`` scans (map frame), merged, each scan through
+    tf at its own stamp. With ``arrived`` (when a navigation goal succeeded) the last scans
+    before it: the settle's and the approach's last, already in the buffer, so the result
+    waits for no new scan (or, fewer there, the scans from ``settings.standing`` before it);
+    without it the next scans (the robot stands still). Raises RuntimeError naming the
+    missing scan or transform."""
+    if arrived is None:
+        scans = stream.next_scans(settings.scans, rospy.Time.now())
+    else:
+        scans = stream.latest_scans(settings.scans, arrived)
+        if len(scans) < settings.scans:  # a buffer emptied by a restart
+            since = arrived - rospy.Duration(settings.standing)
+            scans = stream.next_scans(settings.scans, since)
     per_scan = []
-    for scan in stream.next_scans(settings.scans, since):
+    for scan in scans:
         try:
-            # The robot stands still: the latest transform is the scan's.
             laser = from_transform(
-                lookup(tf_buffer, MAP_FRAME, scan.header.frame_id, rospy.Time(0), 0.5)
+                lookup(tf_buffer, MAP_FRAME, scan.header.frame_id, scan.header.stamp, 0.5)
             )
         except TF_ERRORS as error:
             raise RuntimeError(f"no transform map -> {scan.header.frame_id}: {error}") from error

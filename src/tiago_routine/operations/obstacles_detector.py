@@ -25,7 +25,7 @@ class ObstaclesSettings:
     scans: int = 5
     max_range: float = 6.0
     # s the base has stood still when a navigation goal succeeds (move_base's arrival
-    # settle): the scans of that time count
+    # settle): the scans of that time count when the buffer lacks the last ones before it
     standing: float = 0.0
 
     @classmethod
