@@ -32,10 +32,10 @@ RUN_TIMEOUT = 1800.0  # wall s per routine
 PAGE = os.sysconf("SC_PAGE_SIZE")
 
 
-def tree_rss(roots: list[int]) -> int:
-    """Resident bytes of ``roots`` and all their descendants (from /proc)."""
+def resident_bytes(pids: list[int]) -> int:
+    """Resident bytes of the processes ``pids`` (from /proc)."""
     total = 0
-    for pid in process_tree(roots):
+    for pid in pids:
         try:
             total += int(Path(f"/proc/{pid}/statm").read_text().split()[1]) * PAGE
         except (OSError, IndexError, ValueError):
@@ -54,7 +54,8 @@ def run_one(seed: int | None, extra: bool) -> dict:
         start = str([robot.x, robot.y, robot.yaw])
     began = time.monotonic()
     roots: list[int] = []
-    cpu = CpuSampler(lambda: roots)
+    tree: list[int] = []  # the run's processes: roots and their descendants, at each sample
+    cpu = CpuSampler(lambda: tree)
     launch = subprocess.Popen(
         ["roslaunch", "-p", str(port), "tiago_routine", "pickup_delivery_routine.launch",
          f"seed:={'' if seed is None else seed}", f"extra_points_flag:={str(extra).lower()}",
@@ -75,7 +76,8 @@ def run_one(seed: int | None, extra: bool) -> dict:
     roots.append(reporter.pid)
     peak = 0
     while reporter.poll() is None:
-        peak = max(peak, tree_rss(roots))
+        tree = process_tree(roots)  # one walk of /proc for the memory and the CPU
+        peak = max(peak, resident_bytes(tree))
         cpu.sample()
         time.sleep(1.0)
     wall = time.monotonic() - began

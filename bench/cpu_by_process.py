@@ -79,17 +79,16 @@ def process_tree(roots: list[int]) -> list[int]:
 
 class CpuSampler:
     """Accumulates each process's CPU since the sampler started, by name: of every process of
-    the machine, or with ``roots`` (called at each sample) of those process trees alone (a
-    run among others at once)."""
+    the machine, or of the processes ``pids`` gives at each sample (a run's process trees,
+    among others run at once)."""
 
-    def __init__(self, roots: Callable[[], list[int]] | None = None) -> None:
-        self.roots = roots
+    def __init__(self, pids: Callable[[], list[int]] | None = None) -> None:
+        self._pids = pids or self._every_process
         self.start = {pid: cpu_seconds(pid) or 0.0 for pid in self._pids()}
         self.last: dict[int, tuple[str, float]] = {}
 
-    def _pids(self) -> list[int]:
-        if self.roots is not None:
-            return process_tree(self.roots())
+    @staticmethod
+    def _every_process() -> list[int]:
         return [int(p) for p in os.listdir("/proc") if p.isdigit()]
 
     def sample(self) -> None:

@@ -125,7 +125,8 @@ def ending_client(after: float) -> SimpleNamespace:
 
 
 def test_a_goals_end_wakes_the_wait_at_once(sim_clock, monkeypatch):
-    monkeypatch.setattr(ros_clients, "RESULT_POLL_S", (5.0, 5.0))  # a look every 5 s
+    monkeypatch.setattr(ros_clients, "RESULT_LOOK_MIN_S", 5.0)  # a look every 5 s
+    monkeypatch.setattr(ros_clients, "RESULT_LOOK_MAX_S", 5.0)
     began = time.monotonic()
     assert wait_for_result(ending_client(0.2), 100.0)
     assert time.monotonic() - began < 2.5  # woken by the end, not by the next look

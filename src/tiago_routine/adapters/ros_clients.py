@@ -19,9 +19,10 @@ SERVER_LOST = "action server went away mid-goal"  # the reason run_goal gives fo
 POLL_S = 0.5  # s between checks while a goal runs (sim s; wall s if sim time stops)
 WALL_SLACK = 3.0  # a sim-time bound is also this many times as many wall s (sim time may stop)
 # wall s between looks at a goal's state when no notification comes (actionlib notifies the
-# end of the goal it tracks, not the one whose transition it dropped: see goal_done), at most
-# a tenth of the wait, so that a short wait in a caller's loop keeps its period
-RESULT_POLL_S = (0.005, 0.05)
+# end of the goal it tracks, not the one whose transition it dropped: see goal_done): a tenth
+# of the wait within these bounds, so that a short wait in a caller's loop keeps its period
+RESULT_LOOK_MIN_S = 0.005
+RESULT_LOOK_MAX_S = 0.05
 UNTIL_POLL_S = 0.05  # s between looks at a goal's ``until`` condition
 PASSING = "passing"  # run_goal's text for a goal left running once ``until`` held
 
@@ -45,7 +46,7 @@ def wait_for_result(client, timeout: float) -> bool:
     while reading the goal's state: actionlib takes the two locks the other way round."""
     start = rospy.Time.now()
     wall_end = time.monotonic() + WALL_SLACK * timeout + 1.0
-    look = min(max(timeout / 10.0, RESULT_POLL_S[0]), RESULT_POLL_S[1])
+    look = min(max(timeout / 10.0, RESULT_LOOK_MIN_S), RESULT_LOOK_MAX_S)
     while not goal_done(client):
         now = rospy.Time.now()
         if now < start:
