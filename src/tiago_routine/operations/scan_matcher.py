@@ -1,6 +1,6 @@
 """Localization by scan matching (the map -> odom estimate that AMCL gave the original): the
-laser's beam ends are fitted to a likelihood field of the map's walls (scipy least squares
-with a robust loss, so tables, cones and objects that the map lacks count little), with a
+laser's beam ends are fitted to a likelihood field of the map's walls (robust least squares,
+Cauchy loss, so tables, cones and objects that the map lacks count little), with a
 weak prior at the odometry's prediction for directions the walls leave open (a corridor's
 length). It tracks: the prediction must be within a few centimetres (scan to scan it is
 millimetres); from far off it can settle in a local minimum (a wall's back face, a corridor's
@@ -13,7 +13,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
-from scipy.optimize import least_squares
 
 from tiago_routine.models.occupancy_grid import OccupancyGrid
 from tiago_routine.util.planar import scan_points
@@ -21,6 +20,10 @@ from tiago_routine.util.planar import scan_points
 PRIOR_SIGMA = (0.2, 0.2, 0.1)  # m, m, rad: the prediction's weight in the fit
 FIELD_STEP = 0.01  # m: the likelihood field's cell (the map is upsampled to about this)
 DISTANCE_CAP = 0.5  # m: the field saturates here (far-off beams pull no harder)
+LOSS_SCALE = 2.0  # residuals (in sigmas) beyond this count less and less (the Cauchy loss)
+MAX_ITERATIONS = 30
+STEP_TOLERANCE = 5e-4  # m or rad: a step this small ends the fit (the field's cells are 1 cm)
+COST_TOLERANCE = 1e-4  # a step that lowers the cost by less than this fraction ends it too
 
 
 @dataclass
@@ -76,12 +79,33 @@ class ScanMatcher:
         distance = np.where(fine, inside, outside) * step - step / 2
         self.field = np.clip(distance, 0.0, DISTANCE_CAP)
         self._step = step
+        # The field with its slopes (per m, along x then y) in one table, so one bilinear
+        # look-up gives a beam's residual and its derivatives (the fit's analytic Jacobian).
+        slope_y, slope_x = np.gradient(self.field, step)
+        self._layers = np.stack([self.field, slope_x, slope_y], axis=-1).reshape(-1, 3)
 
     def distance(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
         """Bilinear distance (m) from world points to the nearest wall surface, capped."""
         col = (xs - self.grid.origin[0]) / self._step - 0.5
         row = (ys - self.grid.origin[1]) / self._step - 0.5
         return ndimage.map_coordinates(self.field, [row, col], order=1, cval=DISTANCE_CAP)
+
+    def field_and_slopes(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """(N, 3): the bilinear distance (as ``distance``) and its slopes along x and y at
+        world points; beyond the field's edge the cap and no slope."""
+        col = (xs - self.grid.origin[0]) / self._step - 0.5
+        row = (ys - self.grid.origin[1]) / self._step - 0.5
+        rows, cols = self.field.shape
+        c0, r0 = np.floor(col).astype(int), np.floor(row).astype(int)
+        inside = (r0 >= 0) & (c0 >= 0) & (r0 < rows - 1) & (c0 < cols - 1)
+        index = np.where(inside, r0 * cols + c0, 0)
+        fc, fr = (col - c0)[:, None], (row - r0)[:, None]
+        layers = self._layers
+        values = (layers[index] * (1 - fc) + layers[index + 1] * fc) * (1 - fr) + (
+            layers[index + cols] * (1 - fc) + layers[index + cols + 1] * fc
+        ) * fr
+        values[~inside] = (DISTANCE_CAP, 0.0, 0.0)
+        return values
 
     def beam_points(
         self, ranges: np.ndarray, angle_min: float, angle_increment: float
@@ -106,29 +130,46 @@ class ScanMatcher:
         prior_sigma = np.array(PRIOR_SIGMA)
         px, py = points_in_base[:, 0], points_in_base[:, 1]
 
-        def transformed(p):
-            c, sn = math.cos(p[2]), math.sin(p[2])
-            return p[0] + c * px - sn * py, p[1] + sn * px + c * py
-
-        def residuals(p):
-            xs, ys = transformed(p)
-            return np.concatenate([self.distance(xs, ys) / s.sigma, (p - prior) / prior_sigma])
-
         if len(points_in_base) < 10:
             return Fit(tuple(predicted), np.diag(prior_sigma**2), 0.0, True)
-        result = least_squares(
-            residuals, prior, loss="cauchy", f_scale=2.0, diff_step=1e-3, max_nfev=60
-        )
-        xs, ys = transformed(result.x)
-        inliers = float(np.mean(self.distance(xs, ys) < s.inlier_distance))
-        jacobian = result.jac
+
+        def evaluate(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+            """Residuals, their Jacobian and the robust cost at pose ``p``."""
+            c, sn = math.cos(p[2]), math.sin(p[2])
+            rx, ry = c * px - sn * py, sn * px + c * py  # the beams turned, before the shift
+            field, slope_x, slope_y = self.field_and_slopes(p[0] + rx, p[1] + ry).T
+            residuals = np.concatenate([field / s.sigma, (p - prior) / prior_sigma])
+            beams = np.column_stack([slope_x, slope_y, slope_y * rx - slope_x * ry])
+            jacobian = np.vstack([beams / s.sigma, np.diag(1.0 / prior_sigma)])
+            cost = LOSS_SCALE**2 * np.log1p((residuals / LOSS_SCALE) ** 2).sum()
+            return residuals, jacobian, cost
+
+        # Levenberg-Marquardt on iteratively reweighted normal equations (the Cauchy loss's
+        # weights): three unknowns, so a 3x3 solve an iteration. scipy's least_squares does the
+        # same at ten times the cost here, in its general trust region machinery.
+        pose = prior.copy()
+        residuals, jacobian, cost = evaluate(pose)
+        damping = 1e-3
+        for _ in range(MAX_ITERATIONS):
+            weights = 1.0 / (1.0 + (residuals / LOSS_SCALE) ** 2)
+            normal = jacobian.T @ (weights[:, None] * jacobian)
+            gradient = jacobian.T @ (weights * residuals)
+            step = np.linalg.solve(normal + damping * np.diag(np.diag(normal)), -gradient)
+            trial = evaluate(pose + step)
+            gain = cost - trial[2]
+            if gain > 0:
+                pose = pose + step
+                residuals, jacobian, cost = trial
+                damping = max(damping / 10, 1e-4)
+            else:
+                damping *= 10
+            if np.abs(step).max() < STEP_TOLERANCE or 0 < gain < COST_TOLERANCE * cost:
+                break
+        weights = 1.0 / (1.0 + (residuals / LOSS_SCALE) ** 2)
+        inliers = float(np.mean(residuals[:-3] * s.sigma < s.inlier_distance))
         try:
-            covariance = np.linalg.inv(jacobian.T @ jacobian) * 1.0
+            covariance = np.linalg.inv(jacobian.T @ (weights[:, None] * jacobian))
         except np.linalg.LinAlgError:
             covariance = np.diag(prior_sigma**2)
-        pose = (
-            float(result.x[0]),
-            float(result.x[1]),
-            float(math.remainder(result.x[2], math.tau)),
-        )
+        pose = (float(pose[0]), float(pose[1]), float(math.remainder(pose[2], math.tau)))
         return Fit(pose, covariance, inliers, inliers < s.min_inlier_fraction)
