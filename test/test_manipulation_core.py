@@ -26,6 +26,7 @@ from tiago_routine.operations.grasps import (
     place_candidates,
 )
 from tiago_routine.operations.inverse_kinematics import IkError, IkSettings, pose_error, solve_ik
+from tiago_routine.operations.manipulation_planner import ManipulationPlanner
 from tiago_routine.operations.manipulation_scene import (
     PICK_TABLE,
     Detection,
@@ -213,6 +214,30 @@ def test_home_to_the_safe_pose_goes_over_the_table_through_a_named_via(xml):
             for _ in range(RRT_PLANS)
         ]
         assert by_via <= np.median(by_rrt) + 0.5, (by_via, by_rrt)
+
+
+def test_a_move_stops_at_the_safe_pose_only_where_no_straight_line_or_via_is_free(xml):
+    """The original's pick passes its safe pose twice; here a move stops there only when
+    neither its straight line nor a named via is free, since every stop is a rest."""
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    planner = ManipulationPlanner(xml, config)
+    scene = PlanningScene()
+    scene.add(table_disc(np.array([0.53 + 0.913 / 2, 0.0]), 0.775, 0.913,
+                         SceneSettings.from_config(CONFIG["scene"])))  # fmt: skip
+    with_vias = planner.planner(scene, config.gripper_open)
+    bare = JointPlanner(with_vias.arm, config.planner, config.limit_margin)
+    safe = planner.safe(with_vias, config.safe_pick, [HOME])
+    via = config.vias[0]
+    direct = planner.plan_by(with_vias, via, safe, HOME, "moving home")
+    assert np.array_equal(direct.waypoints, [via, HOME])  # the via's line home is free
+    by_via = planner.plan_by(with_vias, safe, safe, HOME, "moving home")
+    assert np.array_equal(by_via.waypoints, [safe, via, HOME])
+    # Without the vias the way home from the safe pose's neighbour goes by the stop given.
+    stopping = planner.plan_by(bare, safe, via, HOME, "moving home")
+    assert np.array_equal(stopping.waypoints, [safe, via, HOME])
+    assert not bare.motion_valid(safe, HOME)
 
 
 @pytest.mark.parametrize("yaw_deg", [0.0, 3.0, -30.0])
@@ -636,8 +661,14 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
         gripper_moves.append((p, t, wait)) or move_gripper(p, t, wait)
     )
     # The move to the safe pose starts before the rest is planned (it runs meanwhile).
-    calls, plan, execute = [], manipulator.planner.plan, arm.execute
+    calls, plan, plan_by, execute = (
+        [],
+        manipulator.planner.plan,
+        manipulator.planner.plan_by,
+        arm.execute,
+    )
     manipulator.planner.plan = lambda *a, **k: calls.append(("plan", a[3])) or plan(*a, **k)
+    manipulator.planner.plan_by = lambda *a, **k: calls.append(("plan", a[4])) or plan_by(*a, **k)
     arm.execute = lambda j, t, wait=True: calls.append(("execute", wait)) or execute(j, t, wait)
     held = manipulator.pick(3, _detections(sim))
     assert calls[:3] == [
@@ -784,7 +815,7 @@ def test_a_pick_that_fails_after_the_lift_puts_the_object_back_where_it_was(simu
     )
     statuses = []
     manipulator = ObjectsManipulator(
-        xml, load_catalog(), config, StallingArm(sim, stall=5), statuses.append
+        xml, load_catalog(), config, StallingArm(sim, stall=4), statuses.append
     )
     _teleport(sim, 7.55, -2.0, -90)
     resting = sim.model_pose("red_cube")[0]

@@ -77,6 +77,21 @@ class ManipulationPlanner:
         self.planning_times.append(result.planning_time)
         return Motion(status, result.waypoints, transit=transit)
 
+    def plan_by(self, planner: JointPlanner, start, stop, goal, status: str) -> Motion:
+        """``start`` to ``goal`` on the straight line or through a named via when one is free,
+        else stopping at ``stop`` (the original's safe pose) on the way, each leg planned as
+        any motion: a stop less is a rest less (the arm's moves stop at every waypoint)."""
+        began = time.monotonic()
+        try:
+            result = planner.plan(start, goal, search=False)
+        except MotionPlanningError:
+            self.planning_times.append(time.monotonic() - began)
+            first = self.plan(planner, start, stop, status)
+            rest = self.plan(planner, stop, goal, status)
+            return Motion(status, np.vstack([first.waypoints, rest.waypoints[1:]]))
+        self.planning_times.append(result.planning_time)
+        return Motion(status, result.waypoints)
+
     def line(self, planner: JointPlanner, start, pose: Pose, status: str, allowed) -> Motion:
         """The tool on a straight line from ``start`` to ``pose``; ``allowed``: the collision
         objects it may touch. Raises MotionPlanningError when too little of it is feasible."""
@@ -112,17 +127,24 @@ class ManipulationPlanner:
         return collision_object(spec, link.inverse().compose(held), self.config.scene.padding)
 
     # --- a pick ------------------------------------------------------------------------------
-    def to_safe_pick(self, scene: PlanningScene, grasp: Grasp, start) -> Motion:
-        """A pick's first motion, with the fingers at ``grasp``'s opening."""
+    def to_safe_pick(self, scene: PlanningScene, grasp: Grasp, start) -> tuple[Motion, np.ndarray]:
+        """A pick's first motion, with the fingers at ``grasp``'s opening, and the safe pose:
+        the motion goes to the safe pose, or only to the named via it passes on the way there
+        (the rest is planned from that stop while the arm moves, and through the safe pose
+        only where the way on needs it)."""
         planner = self.planner(scene, self.opening(grasp))
         safe = self.safe(planner, self.config.safe_pick, [start, self.config.home])
-        return self.plan(planner, start, safe, "moving to the safe pose")
+        motion = self.plan(planner, start, safe, "moving to the safe pose")
+        stop = motion.waypoints[-2]
+        if len(motion.waypoints) > 2 and any(np.array_equal(stop, v) for v in planner.vias):
+            motion = Motion("moving over the table", motion.waypoints[:-1])
+        return motion, safe
 
     def pick_motions(
-        self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, safe, start
+        self, scene: PlanningScene, spec: ObjectSpec, grasp: Grasp, stop, safe, start
     ) -> list[Motion]:
-        """The motions after the safe pose ``safe``: above the object, the approach, the
-        lift, back to the safe pose and home."""
+        """The motions after the first one's ``stop`` (``safe``: the safe pose): above the
+        object, the approach, the lift, home (by the safe pose where needed)."""
         c = self.config
         opening = self.opening(grasp)
         open_planner = self.planner(scene, opening)
@@ -130,7 +152,8 @@ class ManipulationPlanner:
         free_scene = PlanningScene(dict(scene.objects))
         free_scene.remove(object_name(spec))
         free = self.planner(free_scene, opening)
-        motions = [self.plan(open_planner, safe, pre, f"moving above {spec.name} ({grasp.name})")]
+        above = f"moving above {spec.name} ({grasp.name})"
+        motions = [self.plan_by(open_planner, stop, safe, pre, above)]
         approach = self.line(free, pre, grasp.tool, "approaching", frozenset())
         motions.append(approach)
         grasped = approach.waypoints[-1]
@@ -145,12 +168,7 @@ class ManipulationPlanner:
         lift = self.line(held, grasped, grasp.lifted, "lifting", frozenset({PICK_TABLE}))
         lifted = lift.waypoints[-1]
         safe_back = self.safe(held, c.safe_pick, [lifted, safe])
-        motions += [
-            lift,
-            self.plan(held, lifted, safe_back, "moving to the safe pose"),
-            self.plan(held, safe_back, c.home, "moving home"),
-        ]
-        return motions
+        return [*motions, lift, self.plan_by(held, lifted, safe_back, c.home, "moving home")]
 
     # --- a place -----------------------------------------------------------------------------
     def place_motions(

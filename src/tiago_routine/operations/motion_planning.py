@@ -105,11 +105,16 @@ class JointPlanner:
         return all(self.valid(start + (end - start) * i / steps) for i in range(1, steps + 1))
 
     def plan(
-        self, start: np.ndarray, goal: np.ndarray, allowed: frozenset[str] = frozenset()
+        self,
+        start: np.ndarray,
+        goal: np.ndarray,
+        allowed: frozenset[str] = frozenset(),
+        search: bool = True,
     ) -> PlanResult:
         """A collision-free path from ``start`` to ``goal`` (joint vectors).
 
-        ``allowed`` names objects whose contacts do not count (the one being grasped).
+        ``allowed`` names objects whose contacts do not count (the one being grasped); without
+        ``search`` only the straight line and the vias are tried, not OMPL.
         Raises MotionPlanningError with the reason."""
         self.allowed = frozenset(allowed)
         began = time.monotonic()
@@ -130,6 +135,8 @@ class JointPlanner:
         for via in self.vias:
             if self.valid(via) and self.motion_valid(start, via) and self.motion_valid(via, goal):
                 return PlanResult(np.array([*prefix, start, via, goal]), time.monotonic() - began)
+        if not search:
+            raise MotionPlanningError("the straight line and every via are blocked")
         dimension = len(start)
         space = ob.RealVectorStateSpace(dimension)
         bounds = ob.RealVectorBounds(dimension)

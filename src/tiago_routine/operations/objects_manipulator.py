@@ -191,11 +191,12 @@ class ObjectsManipulator:
                 self.runner.check_preempt()
                 try:
                     if first is None:
-                        first = self.planner.to_safe_pick(scene, grasp, start)
+                        first, safe = self.planner.to_safe_pick(scene, grasp, start)
                         self._open_gripper(grasp)
                         self.runner.run(first, wait=False)
-                    safe = first.waypoints[-1]
-                    motions = self.planner.pick_motions(scene, spec, grasp, safe, start)
+                    motions = self.planner.pick_motions(
+                        scene, spec, grasp, first.waypoints[-1], safe, start
+                    )
                 except (IkError, MotionPlanningError) as error:
                     reasons.append(f"{grasp.name}: {error}")
                     continue
