@@ -5,6 +5,7 @@ the safe poses, the fingers' geometry. Pure planning on the MuJoCo model: no rob
 
 from __future__ import annotations
 
+import contextlib
 import time
 
 import numpy as np
@@ -22,6 +23,7 @@ from tiago_routine.operations.motion_planning import (
     MotionPlanningError,
     cartesian_path,
 )
+from tiago_routine.operations.trajectory_timing import time_parameterize
 
 DOWN = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # tool x along -z
 FINGER_LINKS = ("gripper_right_finger_link", "gripper_left_finger_link")  # the pads' bodies
@@ -78,19 +80,30 @@ class ManipulationPlanner:
         return Motion(status, result.waypoints, transit=transit)
 
     def plan_by(self, planner: JointPlanner, start, stop, goal, status: str) -> Motion:
-        """``start`` to ``goal`` on the straight line or through a named via when one is free,
-        else stopping at ``stop`` (the original's safe pose) on the way, each leg planned as
-        any motion: a stop less is a rest less (the arm's moves stop at every waypoint)."""
+        """``start`` to ``goal`` the quicker way at the transit limits: on the straight line
+        or through a named via, or stopping at ``stop`` (the original's safe pose) on the way.
+        Each stop is a rest (the planned moves stop at every waypoint), so the original's
+        stop stays only where it pays; the legs by ``stop`` search with OMPL only when no
+        straight line or via reaches ``goal``."""
         began = time.monotonic()
+        ways = []
+        with contextlib.suppress(MotionPlanningError):
+            ways.append(planner.plan(start, goal, search=False).waypoints)
+        search = not ways
         try:
-            result = planner.plan(start, goal, search=False)
+            first = planner.plan(start, stop, search=search).waypoints
+            ways.append(np.vstack([first, planner.plan(stop, goal, search=search).waypoints[1:]]))
         except MotionPlanningError:
+            if search:
+                raise
+        finally:
             self.planning_times.append(time.monotonic() - began)
-            first = self.plan(planner, start, stop, status)
-            rest = self.plan(planner, stop, goal, status)
-            return Motion(status, np.vstack([first.waypoints, rest.waypoints[1:]]))
-        self.planning_times.append(result.planning_time)
-        return Motion(status, result.waypoints)
+        return Motion(status, min(ways, key=self.transit_duration), transit=True)
+
+    def transit_duration(self, waypoints: np.ndarray) -> float:
+        """s: a planned move through ``waypoints`` at the transit limits."""
+        velocity, acceleration = self.transit_limits
+        return time_parameterize(waypoints, velocity, acceleration).duration
 
     def line(self, planner: JointPlanner, start, pose: Pose, status: str, allowed) -> Motion:
         """The tool on a straight line from ``start`` to ``pose``; ``allowed``: the collision
@@ -137,7 +150,7 @@ class ManipulationPlanner:
         motion = self.plan(planner, start, safe, "moving to the safe pose")
         stop = motion.waypoints[-2]
         if len(motion.waypoints) > 2 and any(np.array_equal(stop, v) for v in planner.vias):
-            motion = Motion("moving over the table", motion.waypoints[:-1])
+            motion = Motion("moving over the table", motion.waypoints[:-1], transit=True)
         return motion, safe
 
     def pick_motions(

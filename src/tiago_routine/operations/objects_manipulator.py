@@ -2,7 +2,8 @@
 table, with our planning stack in MoveIt's role.
 
 Pick: home -> safe -> above the target (pre-grasp) -> the target's collision object removed ->
-linear approach -> close the gripper -> attach -> linear retreat (lift) -> safe -> home. Grasp
+linear approach -> close the gripper -> attach -> linear retreat (lift) -> safe -> home, the
+safe pose a stop only where the way by it is the quicker (ManipulationPlanner.plan_by). Grasp
 candidates are tried in order; each is planned in full (every motion, with the held object on
 the arm for the way back) before anything moves, so a candidate that cannot be finished is
 never started. A pick succeeds only when the fingers stall near the object's width, and
