@@ -186,6 +186,11 @@ class RenderProcess:
         return False
 
     @property
+    def exitcode(self) -> int | None:
+        """The child's exit code once it ended (negative: the signal that ended it), else None."""
+        return self._process.exitcode
+
+    @property
     def gl_renderer(self) -> str:
         return self._gl_renderer.value.decode() or "starting"
 
@@ -235,3 +240,20 @@ class RenderProcess:
             block.close()
             block.unlink()
         os.unlink(self._model_path)
+
+
+def start_renderer(
+    model: mujoco.MjModel, decimation: int, attempts: int
+) -> tuple[RenderProcess | None, list[str]]:
+    """A render process that renders, started up to ``attempts`` times (one died on its way up
+    once in many runs: a crash in the GL stack), and why each start that failed failed."""
+    failures = []
+    for _ in range(attempts):
+        process = RenderProcess(model, decimation=decimation)
+        if process.wait_ready():
+            return process, failures
+        failures.append(
+            "timed out" if process.exitcode is None else f"exit code {process.exitcode}"
+        )
+        process.close()
+    return None, failures

@@ -42,7 +42,7 @@ from tf2_msgs.msg import TFMessage
 
 from sim_bridge.controller_server import ControllerServer
 from sim_bridge.pacer import Pacer
-from sim_bridge.render_process import RenderProcess
+from sim_bridge.render_process import start_renderer
 from sim_bridge.ros_messages import (
     camera_info_msg,
     image_msg,
@@ -74,6 +74,8 @@ from tiago_routine.util.names import (
 )
 
 CAMERA_SYNC_TIMEOUT_S = 2.0  # wall s physics waits for a due frame with ~camera_sync
+CAMERA_START_ATTEMPTS = 3  # a render process that dies on its way up is started this often
+CAMERA_RESTARTS = 3  # and one that dies while running is started again this often a run
 # With ~base_sync, physics runs at most this (sim s: two of move_base's 20 Hz periods) past the
 # last cmd_vel while the base drives, then waits ~base_sync_timeout (wall s) for the next one;
 # a controller later than that is not waited for again until it commands again.
@@ -155,7 +157,9 @@ class SimBridge:
         }
         self.camera = None
         self.gl_renderer = "camera off"
+        self.camera_restarts = CAMERA_RESTARTS
         if self.camera_on:
+            rospy.on_shutdown(lambda: self.camera and self.camera.close())
             self._start_camera()
         rospy.Subscriber(CMD_VEL_TOPIC, Twist, self.on_cmd_vel, queue_size=5)
         self.controllers = [ControllerServer(self, n) for n in self.sim.controllers]
@@ -231,15 +235,14 @@ class SimBridge:
             self._camera_frames(now)
 
     def _start_camera(self) -> None:
-        self.camera = RenderProcess(self.sim.model, decimation=self.depth_decimation)
-        rospy.on_shutdown(self.camera.close)
-        if not self.camera.wait_ready():
-            rospy.logerr(
-                "sim_bridge: the camera renderer did not start (EGL missing?); "
-                "running without a camera"
-            )
-            self.camera.close()
-            self.camera, self.camera_on, self.gl_renderer = None, False, "failed"
+        self.camera, failures = start_renderer(
+            self.sim.model, self.depth_decimation, CAMERA_START_ATTEMPTS
+        )
+        for failure in failures:
+            rospy.logwarn("sim_bridge: the camera renderer did not start (%s)", failure)
+        if self.camera is None:
+            rospy.logerr("sim_bridge: no camera renderer (EGL missing?); running without a camera")
+            self.camera_on, self.gl_renderer = False, "failed"
             return
         self.gl_renderer = self.camera.gl_renderer
         software = any(name in self.gl_renderer for name in ("llvmpipe", "softpipe"))
@@ -262,6 +265,9 @@ class SimBridge:
         With ``~camera_sync`` physics waits for a frame that is due (the camera keeps its rate
         in sim time, the real-time factor drops to what the renderer allows while subscribed);
         without it a busy renderer delays the next frame instead."""
+        if self.camera.exitcode is not None:  # the renderer died: a camera driver respawned
+            self._restart_camera()
+            return
         wanted = [
             stream
             for stream, (image, _) in self.camera_publishers.items()
@@ -289,6 +295,15 @@ class SimBridge:
                     self._due("camera", now)
         elif due and self._due("camera", now):
             self._publish_camera_info(sim_stamp(now))
+
+    def _restart_camera(self) -> None:
+        rospy.logerr("sim_bridge: the camera renderer died (exit code %s)", self.camera.exitcode)
+        self.camera.close()
+        self.camera_restarts -= 1
+        if self.camera_restarts >= 0:
+            self._start_camera()
+        else:
+            self.camera, self.camera_on, self.gl_renderer = None, False, "failed"
 
     def _publish_camera_info(self, stamp) -> None:
         """Every stream's camera_info, rendered or not (as a driver does)."""

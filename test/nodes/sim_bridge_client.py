@@ -8,10 +8,12 @@ robot where it needs it, so their order does not matter.
 import glob
 import math
 import os
+import signal
 import subprocess
 import time
 import unittest
 import xml.etree.ElementTree as ElementTree
+from pathlib import Path
 
 import actionlib
 import cv2
@@ -24,6 +26,7 @@ import rostest
 import tf2_ros
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
+from node_pids import node_pid
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image, JointState, LaserScan
 from std_srvs.srv import Empty, Trigger
@@ -48,6 +51,20 @@ ARM = [f"arm_{i}_joint" for i in range(1, 8)]
 HOME = [0.20, -1.34, -0.20, 1.94, -1.57, 1.37, 0.0]
 UNFOLD = [0.21, -0.2, -2.2, 1.15, -1.57, 0.2, 0.0]
 OPEN_FLOOR = (8.4, -1.3, 0.0)  # clear floor; the divider is 1.2 m east, the cone 1 m west
+
+
+def renderer_pids(parent: int) -> list[int]:
+    """The bridge's camera render processes (its spawned children; not the resource tracker)."""
+    found = []
+    for process in Path("/proc").glob("[0-9]*"):
+        try:
+            fields = (process / "stat").read_text().rsplit(")", 1)[1].split()
+            cmdline = (process / "cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(fields[1]) == parent and b"spawn_main" in cmdline:
+            found.append(int(process.name))
+    return found
 
 
 def quat_yaw(yaw):
@@ -382,6 +399,29 @@ class SimBridgeTest(unittest.TestCase):
             1.0,
             f"projected ({u / w:.1f}, {v / w:.1f}) vs seen {seen}",
         )
+
+    def test_a_camera_renderer_that_dies_is_started_again(self):
+        """The render process crashed once at start in many runs (heap corruption in the GL
+        stack): the bridge starts it again, at start as while running, as a respawned driver."""
+        bridge = node_pid("/sim_bridge")
+        self.assertIsNotNone(bridge)
+        before = renderer_pids(bridge)
+        self.assertEqual(len(before), 1, before)
+        os.kill(before[0], signal.SIGKILL)
+        killed = rospy.Time.now()
+        # wall s: the new process starts in wall time (the spawn, MuJoCo, the EGL context)
+        deadline = time.monotonic() + TIMEOUT
+        stamps = []
+        subscriber = rospy.Subscriber(
+            "/xtion/depth_registered/image_raw", Image, lambda m: stamps.append(m.header.stamp)
+        )
+        while not any(s > killed for s in stamps) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        subscriber.unregister()
+        self.assertTrue(any(s > killed for s in stamps), "no depth frame after the crash")
+        after = renderer_pids(bridge)
+        self.assertEqual(len(after), 1, after)
+        self.assertNotEqual(after, before)
 
     def test_scan_range_to_a_known_wall(self):
         self.teleport("tiago", 0.0, 0.0, yaw=0.0)
