@@ -145,8 +145,8 @@ class ScanMatcher:
             return residuals, jacobian, cost
 
         # Levenberg-Marquardt on iteratively reweighted normal equations (the Cauchy loss's
-        # weights): three unknowns, so a 3x3 solve an iteration. scipy's least_squares does the
-        # same at ten times the cost here, in its general trust region machinery.
+        # weights): three unknowns, so a 3x3 solve an iteration (scipy's least_squares took
+        # about twice as long: its general trust region machinery, a numeric Jacobian).
         pose = prior.copy()
         residuals, jacobian, cost = evaluate(pose)
         damping = 1e-3
