@@ -3,19 +3,23 @@
 MuJoCo's Python calls hold the GIL: a 60 ms software-rendered frame in a thread would stall
 the physics loop for 60 ms. Here a spawned process owns the EGL context and renders from a copy
 of ``qpos`` placed in shared memory; the bridge hands over a state when the renderer is idle
-and collects the pixels when they are ready, never blocking. Each request names the images it
-wants (a driver renders only the streams someone subscribes to, as openni2_camera does): a
-software-rendered RGB frame costs ~2.5 depth frames of CPU that the other nodes need, and a
-frame that wants both takes them from one pass. The
-decimated depth stream is rendered at its own low resolution (as image_proc's crop_decimate
-would publish it, but a tenth of the full frame's cost), for the costmap, which needs no more.
+and collects the pixels when they are ready, never blocking. Requests and answers go through a
+pipe, not through locks shared with the child: a child that dies holding a lock (a crash, a
+kill) would leave the bridge blocked on it, where a pipe just reads as closed. Each request
+names the images it wants (a driver renders only the streams someone subscribes to, as
+openni2_camera does): a software-rendered RGB frame costs ~2.5 depth frames of CPU that the
+other nodes need, and a frame that wants both takes them from one pass. The decimated depth
+stream is rendered at its own low resolution (as image_proc's crop_decimate would publish it,
+but a tenth of the full frame's cost), for the costmap, which needs no more.
 """
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing as mp
 import os
 import signal
+import struct
 import sys
 import tempfile
 import time
@@ -29,7 +33,7 @@ from sim_bridge.sensors import CameraRenderer, camera_matrix
 from sim_bridge.tiago import CAMERA_HEIGHT, CAMERA_NAME, CAMERA_WIDTH
 
 START_TIMEOUT_S = 60.0
-GL_STRING_SIZE = 256
+RENDER, STOP = b"r", b"s"  # the parent's requests on the pipe
 STREAMS = ("rgb", "depth", "depth_decimated")
 HEADER = 1 + len(STREAMS)  # the state's leading slots: sim time, then a flag a stream
 
@@ -41,9 +45,7 @@ def _worker(
     width: int,
     height: int,
     decimation: int,
-    events: dict,
-    gl_renderer,
-    render_seconds,
+    connection,
 ) -> None:
     # Ctrl-C reaches the whole process group: the parent stops this child (or, should the
     # parent die, the loop notices that its parent changed).
@@ -68,12 +70,15 @@ def _worker(
         text = GL.glGetString(GL.GL_RENDERER).decode()
     except Exception as error:
         text = f"unknown ({error})"
-    gl_renderer.value = text.encode()[: GL_STRING_SIZE - 1]
-    events["ready"].set()
-    while not events["stop"].is_set() and os.getppid() == parent:
-        if not events["request"].wait(0.5):
+    connection.send(text)  # ready
+    while os.getppid() == parent:
+        if not connection.poll(0.5):
             continue
-        events["request"].clear()
+        try:
+            if connection.recv_bytes() == STOP:
+                break
+        except EOFError:  # the parent is gone
+            break
         start = time.perf_counter()
         data.qpos[:] = state[HEADER:]
         mujoco.mj_kinematics(model, data)
@@ -84,8 +89,7 @@ def _worker(
             wanted -= {"rgb", "depth"}
         for key in wanted:
             images[key][:] = render[key](data)
-        render_seconds.value = time.perf_counter() - start
-        events["done"].set()
+        connection.send_bytes(struct.pack("d", time.perf_counter() - start))  # done
     full.close()
     decimated.close()
     for block in memory.values():
@@ -141,9 +145,9 @@ class RenderProcess:
         self._state = np.ndarray((model.nq + HEADER,), np.float64, self._memory["state"].buf)
         self._images = _images(self._memory, width, height, decimation)
         context = mp.get_context("spawn")
-        self._gl_renderer = context.Array("c", GL_STRING_SIZE)
-        self._render_seconds = context.Value("d", 0.0)
-        self._events = {name: context.Event() for name in ("request", "done", "ready", "stop")}
+        self._connection, child_end = context.Pipe()
+        self._gl_renderer = ""
+        self._render_seconds = 0.0
         self._busy = False
         self._closed = False
         self._stamp = 0.0
@@ -160,9 +164,7 @@ class RenderProcess:
                 width,
                 height,
                 decimation,
-                self._events,
-                self._gl_renderer,
-                self._render_seconds,
+                child_end,
             ),
         )
         # A spawned child re-runs the parent's main script unless that has no __file__; the
@@ -174,16 +176,26 @@ class RenderProcess:
         finally:
             if main_file is not None:
                 main.__file__ = main_file
+        child_end.close()  # the child holds its end: the parent's reads EOF once it is gone
 
     def wait_ready(self, timeout: float = START_TIMEOUT_S) -> bool:
         """True once the child renders; False if it died or did not start in time."""
         deadline = time.monotonic() + timeout
         while time.monotonic() < deadline:
-            if self._events["ready"].wait(0.1):
-                return True
+            try:
+                if self._connection.poll(0.1):
+                    self._gl_renderer = self._connection.recv()
+                    return True
+            except (EOFError, OSError):
+                return False
             if not self._process.is_alive():
                 return False
         return False
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id."""
+        return self._process.pid
 
     @property
     def exitcode(self) -> int | None:
@@ -192,11 +204,11 @@ class RenderProcess:
 
     @property
     def gl_renderer(self) -> str:
-        return self._gl_renderer.value.decode() or "starting"
+        return self._gl_renderer or "starting"
 
     @property
     def render_seconds(self) -> float:
-        return float(self._render_seconds.value)
+        return self._render_seconds
 
     def submit(self, data: mujoco.MjData, streams: Iterable[str] = STREAMS) -> bool:
         """Hand over the current state, to render the ``streams`` asked for, if the renderer
@@ -209,21 +221,27 @@ class RenderProcess:
         self._state[:HEADER] = (data.time, *(key in wanted for key in STREAMS))
         self._state[HEADER:] = data.qpos
         self._stamp, self._wanted = float(data.time), wanted
-        self._events["done"].clear()
+        try:
+            self._connection.send_bytes(RENDER)
+        except OSError:  # the child is gone
+            return False
         self._busy = True
-        self._events["request"].set()
         return True
 
     def wait_done(self, timeout: float) -> bool:
         """Block until the submitted frame is rendered (True), or ``timeout`` wall s passed."""
-        return not self._busy or self._events["done"].wait(timeout)
+        return not self._busy or self._connection.poll(timeout)
 
     def collect(self) -> tuple[float, dict[str, np.ndarray]] | None:
         """(sim time of the state, the images asked for by stream) once a submitted frame is
         done, else None."""
-        if not self._busy or not self._events["done"].is_set():
+        if not self._busy or not self._connection.poll(0):
             return None
         self._busy = False
+        try:
+            (self._render_seconds,) = struct.unpack("d", self._connection.recv_bytes())
+        except (EOFError, OSError):  # died while rendering: no frame
+            return None
         self.frames += 1
         return self._stamp, {key: self._images[key].copy() for key in self._wanted}
 
@@ -232,10 +250,12 @@ class RenderProcess:
         if self._closed:
             return
         self._closed = True
-        self._events["stop"].set()
+        with contextlib.suppress(OSError):  # already gone
+            self._connection.send_bytes(STOP)
         self._process.join(timeout=5.0)
         if self._process.is_alive():
             self._process.terminate()
+        self._connection.close()
         for block in self._memory.values():
             block.close()
             block.unlink()

@@ -353,3 +353,33 @@ def test_the_render_process_renders_only_the_images_asked_for(world):
             camera.submit(data, ("ir",))
     finally:
         camera.close()
+
+
+@pytest.mark.parametrize("delay", [0.0, 0.01, 0.05])
+def test_a_render_process_killed_mid_frame_never_blocks_the_bridge(world, delay):
+    """The child shares no lock with the parent: killed at any moment (here ``delay`` s into
+    a frame), the parent's calls return at once, with no frame and the exit code."""
+    import os
+    import signal
+    import time
+
+    from sim_bridge.render_process import STREAMS, RenderProcess
+
+    data = mujoco.MjData(world.model)
+    mujoco.mj_forward(world.model, data)
+    camera = RenderProcess(world.model, decimation=4)
+    try:
+        assert camera.wait_ready()
+        assert camera.submit(data, STREAMS)
+        time.sleep(delay)
+        os.kill(camera.pid, signal.SIGKILL)
+        began = time.monotonic()
+        while camera.exitcode is None and time.monotonic() - began < 10.0:
+            time.sleep(0.01)
+        assert camera.exitcode == -signal.SIGKILL
+        camera.wait_done(1.0)
+        camera.collect()  # a frame finished before the kill, or none: either returns
+        assert camera.collect() is None and not camera.submit(data, STREAMS)
+    finally:
+        camera.close()
+    assert time.monotonic() - began < 10.0
