@@ -33,6 +33,7 @@ from tiago_routine.util.names import BASE_FRAME
 from tiago_routine.util.paths import config_file
 
 GEOM = mujoco.mjtGeom
+SLEEP = mujoco.mjtSleepPolicy
 TIMESTEP = 0.002  # s
 ATTACH_LINK = "gripper_link"
 ROBOT_CONTACT_SENSOR = "robot_contacts"
@@ -83,9 +84,15 @@ class World:
         self.model.eq_data[weld.id, 6:10] = relative_quat
         self.model.eq_data[weld.id, 10] = 1.0  # torquescale
         data.eq_active[weld.id] = 1
+        # A welded object held still would fall asleep, and stay in the air when let go.
+        self._sleep_policy(body, SLEEP.mjSLEEP_NEVER)
 
     def detach(self, data: mujoco.MjData, body: str) -> None:
         data.eq_active[self.model.equality(self.welds[body]).id] = 0
+        self._sleep_policy(body, SLEEP.mjSLEEP_AUTO_ALLOWED)  # what the compiler gives it
+
+    def _sleep_policy(self, body: str, policy: mujoco.mjtSleepPolicy) -> None:
+        self.model.tree_sleep_policy[self.model.body_treeid[self.model.body(body).id]] = policy
 
     def tag_in_view(
         self,
@@ -309,6 +316,10 @@ def _add_assets_and_options(spec: mujoco.MjSpec) -> None:
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
+    # Objects at rest sleep (MuJoCo's islands): the resting objects' contacts with their tables
+    # were two thirds of a physics step, and a sleeping object wakes on its own when anything
+    # awake touches it, when it is teleported, or when it is welded to the gripper.
+    spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.global_.offwidth, spec.visual.global_.offheight = OFFSCREEN_SIZE
     spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
     spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
