@@ -346,6 +346,21 @@ def test_a_dense_path_speeds_up_inside_a_segment_slow_at_both_ends():
     assert np.all(np.abs(timed.velocities) <= v_max * (1 + 1e-6))
 
 
+def test_a_dense_path_ending_after_a_sharp_turn_does_not_crawl_to_rest():
+    """A lift's last IK steps: one that moved almost the torso alone (a sharp turn: the path
+    speed there 0.004 within the torso's acceleration), then a 2.6 cm step where it barely
+    moved. Timed as one piece from that speed to rest the step took 14.6 s of a 16.7 s lift;
+    cut into pieces the path speeds up inside it."""
+    v_max, a_max = np.array([0.07, 1.4, 1.4]), np.array([0.1, 1.5, 1.5])
+    line = np.column_stack([np.zeros(20), np.linspace(0.0, 0.2, 20), np.zeros(20)])
+    turn = line[-1] + [0.0017, -0.0005, 0.0004]
+    waypoints = np.vstack([line, turn, turn + np.array([0.00165, 0.0094, 0.024])])
+    timed = time_parameterize(waypoints, v_max, a_max, 0.05, stop_at_waypoints=False)
+    assert np.allclose(timed.positions[-1], waypoints[-1])
+    assert np.all(np.abs(timed.velocities) <= v_max * (1 + 1e-6))
+    assert timed.duration < 2.0, timed.duration  # 19.4 s as one piece
+
+
 @pytest.mark.parametrize("stop", [True, False])
 def test_time_parameterization_respects_limits_and_ends_at_rest(stop):
     rng = np.random.default_rng(4)

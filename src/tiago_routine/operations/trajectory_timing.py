@@ -97,17 +97,24 @@ def time_parameterize(
     return TimedTrajectory(np.array(times), np.array(positions), np.array(velocities))
 
 
-def _subdivided(points: np.ndarray, max_velocity, sample_period: float) -> np.ndarray:
-    """Each segment cut into pieces of at most half a sample period at its speed limit: the
-    path speed changes at the pieces' ends only, so a segment slow at both ends (a steep
-    stretch for the torso after a turn) speeds up inside it. Uncut, the last 1 cm of a lift
-    whose torso moved 7 mm took 4.5 s."""
+def _subdivided(
+    points: np.ndarray, max_velocity, max_acceleration, sample_period: float
+) -> np.ndarray:
+    """Each segment cut into pieces the path speed can change within: at most half a sample
+    period long at the segment's speed limit, and no longer than its acceleration covers from
+    rest in one sample period. The path speed changes at the pieces' ends only, so a segment
+    slow at both ends (a steep stretch for the torso after a turn) speeds up inside it. Uncut,
+    the last 1 cm of a lift whose torso moved 7 mm took 4.5 s, and a lift's last 2.6 cm after
+    a sharp turn (v 0.002 there, to rest at the end) 14.6 s."""
     out = [points[:1]]
     for start, end in itertools.pairwise(points):
         delta = end - start
         length = float(np.linalg.norm(delta))
-        speed = float(np.min(max_velocity / np.maximum(np.abs(delta / length), 1e-12)))
-        count = max(1, int(np.ceil(length / (0.5 * speed * sample_period))))
+        steep = np.maximum(np.abs(delta / length), 1e-12)
+        speed = float(np.min(max_velocity / steep))
+        accel = float(np.min(max_acceleration / steep))
+        piece = min(0.5 * speed * sample_period, 0.5 * accel * sample_period**2)
+        count = max(1, int(np.ceil(length / piece)))
         out.append(start + np.outer(np.arange(1, count + 1) / count, delta))
     return np.concatenate(out)
 
@@ -122,7 +129,7 @@ def _through(waypoints, max_velocity, max_acceleration, sample_period) -> TimedT
     points = waypoints[np.concatenate([[True], steps > 1e-12])]  # repeated points dropped
     if len(points) < 2:
         return TimedTrajectory(np.zeros(1), waypoints[:1].copy(), np.zeros_like(waypoints[:1]))
-    points = _subdivided(points, max_velocity, sample_period)
+    points = _subdivided(points, max_velocity, max_acceleration, sample_period)
     lengths = np.linalg.norm(np.diff(points, axis=0), axis=1)
     slopes = np.diff(points, axis=0) / lengths[:, None]  # dq/ds per segment
     steep = np.maximum(np.abs(slopes), 1e-12)
