@@ -77,7 +77,7 @@ def detect_view(world, sim, camera, detector) -> list[Detection]:
     rotation, origin = optical_in_base(sim.data)
     detections = []
     for tag in found:
-        tag = TagDetector.refine_with_depth(tag, depth)
+        tag = TagDetector.refine_with_depth(tag, depth, camera.intrinsics())
         pose = object_from_tag(
             TagObservation(tag.tag_id, rotation @ tag.position + origin, rotation @ tag.rotation),
             world.catalog,

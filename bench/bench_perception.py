@@ -52,7 +52,9 @@ def main() -> None:
             depth = camera.depth(data)
             start = time.perf_counter()
             detections, _ = detector.detect(gray, camera.intrinsics())
-            detections = [TagDetector.refine_with_depth(d, depth) for d in detections]
+            detections = [
+                TagDetector.refine_with_depth(d, depth, camera.intrinsics()) for d in detections
+            ]
             times.append(time.perf_counter() - start)
             views += 1
             optical = data.body("xtion_rgb_optical_frame")

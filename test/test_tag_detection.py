@@ -16,7 +16,12 @@ from sim_bridge.scenario import load_scenario
 from sim_bridge.sensors import CameraRenderer
 from sim_bridge.snapshot import place_robot
 from sim_bridge.world import build_world
-from tiago_routine.operations.tag_detection import BACKENDS, TagDetector, square_object_points
+from tiago_routine.operations.tag_detection import (
+    BACKENDS,
+    TagDetection,
+    TagDetector,
+    square_object_points,
+)
 
 # Views of the pick-up table from its four sides, head tilted as the original (-0.65).
 SIDES = ((-0.27, 0.98, -90), (0.27, 0.98, -90), (0.0, -0.98, 90), (0.98, 0.0, 180), (-0.98, 0.0, 0))
@@ -64,7 +69,7 @@ def test_poses_match_ground_truth(rendered, detector):
         detections, unknown = detector.detect(gray, camera_matrix)
         assert not unknown
         for detection in detections:
-            detection = TagDetector.refine_with_depth(detection, depth)
+            detection = TagDetector.refine_with_depth(detection, depth, camera_matrix)
             position, rotation = truth[detection.tag_id]
             errors.append(np.linalg.norm(detection.position - position))
             angles.append(
@@ -130,10 +135,34 @@ def test_depth_refinement_tightens_the_range():
             tag = data.body(f"{world.object_bodies[detection.tag_id]}_tag")
             truth = rotation.T @ (tag.xpos - optical.xpos)
             plain.append(np.linalg.norm(detection.position - truth))
-            better = TagDetector.refine_with_depth(detection, depth)
+            better = TagDetector.refine_with_depth(detection, depth, camera.intrinsics())
             refined.append(np.linalg.norm(better.position - truth))
     camera.close()
     assert plain and max(refined) < 0.005, f"max {max(refined) * 1000:.1f} mm with depth"
     assert np.mean(refined) <= np.mean(plain) + 1e-4
     # No valid depth (all NaN): the detection is returned unchanged.
-    assert TagDetector.refine_with_depth(better, np.full((480, 640), np.nan)) == better
+    no_depth = np.full((480, 640), np.nan)
+    assert TagDetector.refine_with_depth(better, no_depth, camera.intrinsics()) == better
+
+
+def test_the_depth_picks_the_right_one_of_the_two_square_poses():
+    """A slanted small tag's two PnP poses can have reprojection errors a few per cent apart
+    (scene 4's red cube: 0.098 against 0.100 px, the better one tilted 75 degrees off, and the
+    grasp closed on the cube's corners). The depth plane over the tag decides."""
+    camera_matrix = np.array([[520.0, 0.0, 320.0], [0.0, 520.0, 240.0], [0.0, 0.0, 1.0]])
+    position = np.array([0.05, 0.1, 0.8])
+    true = Rotation.from_euler("x", 140, degrees=True).as_matrix()  # a table top, from above
+    wrong = Rotation.from_euler("x", 205, degrees=True).as_matrix()
+    corners = (camera_matrix @ (position + square_object_points(0.052) @ true.T).T).T
+    corners = corners[:, :2] / corners[:, 2:]
+    v, u = np.mgrid[0:480, 0:640]
+    rays = np.stack([(u - 320.0) / 520.0, (v - 240.0) / 520.0, np.ones_like(u, float)], axis=-1)
+    normal = true[:, 2]
+    depth = (normal @ position) / (rays @ normal)  # the tag's plane, as z-depth
+    detection = TagDetection(3, 0.052, corners, position, wrong, 0.098, (position, true))
+    chosen = TagDetector.refine_with_depth(detection, depth, camera_matrix)
+    assert np.allclose(chosen.rotation, true)
+    assert np.allclose(chosen.position, position, atol=1e-3)
+    # The right one chosen first stays.
+    kept = TagDetection(3, 0.052, corners, position, true, 0.098, (position, wrong))
+    assert np.allclose(TagDetector.refine_with_depth(kept, depth, camera_matrix).rotation, true)

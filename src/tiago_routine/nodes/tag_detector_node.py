@@ -162,7 +162,9 @@ class TagDetectorNode(rospy.SubscribeListener):
         detections, unknown = self.detector.detect(gray, self._camera_matrix, self._distortion)
         depth = self._depth_for(image.header.stamp) if self.use_depth and detections else None
         if depth is not None and depth.shape == gray.shape:
-            detections = [TagDetector.refine_with_depth(d, depth) for d in detections]
+            detections = [
+                TagDetector.refine_with_depth(d, depth, self._camera_matrix) for d in detections
+            ]
         for tag_id in set(unknown) - self._warned:
             rospy.logwarn("tag_detector: tag id %d has no configured size; ignored", tag_id)
             self._warned.add(tag_id)

@@ -36,6 +36,8 @@ PRINTED_ORDER = [1, 0, 3, 2]
 # Tags with a corner this close to the image's edge are dropped: cut by the border, their
 # corners (and so their poses) are unreliable.
 BORDER_MARGIN_PX = 4.0
+# Depth pixels over a tag's inner half needed to fit the plane that picks its PnP pose
+MIN_PLANE_POINTS = 12
 
 
 @dataclass(frozen=True)
@@ -49,6 +51,24 @@ class TagDetection:
     position: np.ndarray
     rotation: np.ndarray
     reprojection_error: float  # pixels, RMS over the four corners
+    # The square's other PnP pose (position, rotation): a small tag seen at a slant has two
+    # whose reprojection errors can differ by a few per cent, the wrong one tilted tens of
+    # degrees; the depth image tells them apart (``refine_with_depth``).
+    alternative: tuple[np.ndarray, np.ndarray] | None = None
+
+
+def _plane_normal(
+    camera_matrix: np.ndarray, u: np.ndarray, v: np.ndarray, z: np.ndarray
+) -> np.ndarray:
+    """Unit normal (optical frame) of the plane through the depth pixels (u, v, z)."""
+    fx, fy, cx, cy = (
+        camera_matrix[0, 0],
+        camera_matrix[1, 1],
+        camera_matrix[0, 2],
+        camera_matrix[1, 2],
+    )
+    points = np.column_stack([(u - cx) * z / fx, (v - cy) * z / fy, z])
+    return np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][-1]
 
 
 def square_object_points(size: float) -> np.ndarray:
@@ -161,9 +181,9 @@ class TagDetector:
         )
         if count == 0:
             return None
-        best = int(np.argmin(np.asarray(errors).ravel()))
-        rotation, _ = cv2.Rodrigues(rvecs[best])
-        position = np.asarray(tvecs[best], float).ravel()
+        order = np.argsort(np.asarray(errors).ravel())
+        poses = [(np.asarray(tvecs[k], float).ravel(), cv2.Rodrigues(rvecs[k])[0]) for k in order]
+        position, rotation = poses[0]
         if position[2] <= 0.0:
             return None
         return TagDetection(
@@ -172,36 +192,49 @@ class TagDetector:
             corners=corners,
             position=position,
             rotation=rotation,
-            reprojection_error=float(np.ravel(errors)[best]),
+            reprojection_error=float(np.ravel(errors)[order[0]]),
+            alternative=poses[1] if len(poses) > 1 and poses[1][0][2] > 0.0 else None,
         )
 
     @staticmethod
-    def refine_with_depth(detection: TagDetection, depth: np.ndarray) -> TagDetection:
-        """Correct the tag's range with a registered depth image (metres, NaN = no reading).
+    def refine_with_depth(
+        detection: TagDetection, depth: np.ndarray, camera_matrix: np.ndarray
+    ) -> TagDetection:
+        """Correct the tag's orientation and range with a registered depth image (metres,
+        NaN = no reading; ``camera_matrix`` the image's K).
 
-        A small tag's PnP range is its least certain part (a 0.1 px corner error is ~0.5 % of
-        its range); the depth camera measures the range directly. The position slides along
-        its own viewing ray until its depth matches the median depth over the tag's inner
-        half, the orientation stays PnP's. Without valid depth the detection is unchanged.
+        Of the square's two PnP poses the one whose face is nearer the depth's plane over the
+        tag is kept (the better reprojection error alone picks a pose tilted tens of degrees
+        off when the two errors are close). A small tag's PnP range is its least certain part
+        (a 0.1 px corner error is ~0.5 % of its range); the depth camera measures the range
+        directly. The position slides along its own viewing ray until its depth matches the
+        median depth over the tag's inner half. Without valid depth the detection is
+        unchanged.
         """
         centre = detection.corners.mean(axis=0)
         inner = centre + 0.5 * (detection.corners - centre)
         mask = np.zeros(depth.shape[:2], np.uint8)
         cv2.fillConvexPoly(mask, np.round(inner).astype(np.int32), 1)
-        values = depth[mask.astype(bool)]
-        values = values[np.isfinite(values)]
-        if values.size < 4 or detection.position[2] <= 0:
+        rows, columns = np.nonzero(mask)
+        values = depth[rows, columns]
+        valid = np.isfinite(values)
+        if valid.sum() < 4 or detection.position[2] <= 0:
             return detection
+        position, rotation = detection.position, detection.rotation
+        if detection.alternative is not None and valid.sum() >= MIN_PLANE_POINTS:
+            normal = _plane_normal(camera_matrix, columns[valid], rows[valid], values[valid])
+            other_position, other_rotation = detection.alternative
+            if abs(normal @ other_rotation[:, 2]) > abs(normal @ rotation[:, 2]):
+                position, rotation = other_position, other_rotation
         # The tag plane's depth at the centre pixel, from the median over the inner area: on
         # a tilted tag the median pixel is the centre's, as depth varies linearly over it.
-        measured = float(np.median(values))
-        scale = measured / detection.position[2]
+        scale = float(np.median(values[valid])) / position[2]
         return TagDetection(
             detection.tag_id,
             detection.size,
             detection.corners,
-            detection.position * scale,
-            detection.rotation,
+            position * scale,
+            rotation,
             detection.reprojection_error,
         )
 
