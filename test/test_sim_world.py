@@ -316,6 +316,27 @@ def test_attach_keeps_the_relative_pose_and_detach_releases(world):
     )
 
 
+def test_objects_at_rest_sleep_and_wake_when_moved(world):
+    """Resting objects leave the physics step (no contacts computed); a teleported one wakes,
+    moves and comes to rest where it was put."""
+    from sim_bridge.simulation import Simulation
+
+    sim = Simulation(world)
+    sim.step(1000)
+    objects = list(world.object_bodies.values())
+    trees = [sim.model.body_treeid[sim.model.body(name).id] for name in objects]
+    assert all(sim.data.tree_asleep[t] >= 0 for t in trees), sim.data.tree_asleep
+    assert sim.data.ncon == 0
+    name = world.object_bodies[3]
+    start = sim.model_pose(name)[0]
+    target = start + np.array([0.05, 0.0, 0.002])
+    sim.set_model_pose(name, target, (1.0, 0.0, 0.0, 0.0))
+    sim.step(1000)
+    rested = sim.model_pose(name)[0]
+    assert np.linalg.norm(rested[:2] - target[:2]) < 0.001, rested
+    assert rested[2] == pytest.approx(start[2], abs=0.001)  # dropped the 2 mm onto the table
+
+
 def test_the_render_process_renders_only_the_images_asked_for(world):
     from sim_bridge.render_process import STREAMS, RenderProcess
 
