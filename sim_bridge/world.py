@@ -317,7 +317,7 @@ def _add_assets_and_options(spec: mujoco.MjSpec) -> None:
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     # Objects at rest sleep (MuJoCo's islands): the resting objects' contacts with their tables
-    # were two thirds of a physics step, and a sleeping object wakes on its own when anything
+    # were most of an idle physics step, and a sleeping object wakes on its own when anything
     # awake touches it, when it is teleported, or when it is welded to the gripper.
     spec.option.enableflags |= mujoco.mjtEnableBit.mjENBL_SLEEP
     spec.visual.global_.offwidth, spec.visual.global_.offheight = OFFSCREEN_SIZE

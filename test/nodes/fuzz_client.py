@@ -264,11 +264,11 @@ class FuzzTest(unittest.TestCase):
             self.assertTrue(ended, f"no result: {where}")
             # A huge goal's time is rospy (de)serializing 20000 points in Python (~1 s each way
             # on an idle machine, 2.4 s once on a loaded one): only the wait above bounds it.
-            if defect != "huge":
-                self.assertLess(took, ANSWER_S[name], where)
             self.assertIn(state, (GoalStatus.ABORTED, GoalStatus.REJECTED), where)
             self.assertTrue(text, f"no reason: {where}")
-            slowest = max(slowest, took)
+            if defect != "huge":
+                self.assertLess(took, ANSWER_S[name], where)
+                slowest = max(slowest, took)
         self.assertTrue(client.wait_for_server(rospy.Duration(5.0)), f"{name} died")
         rare = {d: sent[d] for d in defects if sent[d] < MIN_EACH}
         self.assertFalse(rare, f"{name}: defects sent fewer than {MIN_EACH} times: {rare}")

@@ -61,12 +61,7 @@ def _plane_normal(
     camera_matrix: np.ndarray, u: np.ndarray, v: np.ndarray, z: np.ndarray
 ) -> np.ndarray:
     """Unit normal (optical frame) of the plane through the depth pixels (u, v, z)."""
-    fx, fy, cx, cy = (
-        camera_matrix[0, 0],
-        camera_matrix[1, 1],
-        camera_matrix[0, 2],
-        camera_matrix[1, 2],
-    )
+    (fx, _, cx), (_, fy, cy) = camera_matrix[0], camera_matrix[1]
     points = np.column_stack([(u - cx) * z / fx, (v - cy) * z / fy, z])
     return np.linalg.svd(points - points.mean(axis=0), full_matrices=False)[2][-1]
 
