@@ -7,6 +7,7 @@ callbacks while they read or change the state.
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 from dataclasses import dataclass, field
@@ -118,7 +119,16 @@ class Simulation:
         self._finger_friction = self.model.geom_friction[self._finger_geoms, 0].copy()
         # Ground truth for tests: every contact between a robot geom and the world or an object.
         self._robot_geom = (self.model.geom_contype & CONTACT_ROBOT) != 0
-        self._contact_names = [self._contact_name(g) for g in range(self.model.ngeom)]
+        # Per geom pair: -1, or the index in _contact_keys of (the robot's body, the other's
+        # body or wall) when one geom is the robot's and the other not.
+        names = [self._contact_name(g) for g in range(self.model.ngeom)]
+        index: dict[tuple[str, str], int] = {}
+        self._contact_pair = np.full((self.model.ngeom, self.model.ngeom), -1)
+        for i, j in itertools.product(range(self.model.ngeom), repeat=2):
+            if self._robot_geom[i] and not self._robot_geom[j]:
+                code = index.setdefault((names[i], names[j]), len(index))
+                self._contact_pair[i, j] = self._contact_pair[j, i] = code
+        self._contact_keys = list(index)
         # The physics step's own views of data's arrays: each ``data.qpos`` makes a new one.
         self._qpos_array, self._qvel_array = self.data.qpos, self.data.qvel
         self._ctrl_array = self.data.ctrl
@@ -166,18 +176,23 @@ class Simulation:
                         self._judge(name, handle)
 
     def _log_contacts(self) -> None:
+        """This step's touching (robot, other) body pairs into ``contacts``, each pair once
+        however many contact points it has: numpy over the contact list, Python per pair
+        only (a held object's eight finger contacts a step cost more than the step's physics
+        when looped over)."""
         contact = self.data.contact  # this step's contacts (ncon of them)
         geoms = contact.geom
-        robot = self._robot_geom[geoms]
+        codes = self._contact_pair[geoms[:, 0], geoms[:, 1]]
         # robot against the rest, touching (not merely within the contact margin)
-        for index in np.flatnonzero((robot[:, 0] != robot[:, 1]) & (contact.dist <= 0.0)):
-            ours, theirs = geoms[index] if robot[index, 0] else geoms[index, ::-1]
-            key = (self._contact_names[ours], self._contact_names[theirs])
+        codes = codes[(codes >= 0) & (contact.dist <= 0.0)]
+        now = self.time
+        for code in set(codes.tolist()):
+            key = self._contact_keys[code]
             record = self.contacts.get(key)
             if record is None:
-                self.contacts[key] = ContactRecord(self.time, self.time, 1)
+                self.contacts[key] = ContactRecord(now, now, 1)
             else:
-                record.last, record.steps = self.time, record.steps + 1
+                record.last, record.steps = now, record.steps + 1
 
     def _contact_name(self, geom: int) -> str:
         """A geom's body, or the geom itself for the world body's (walls: ``wall_<name>``)."""

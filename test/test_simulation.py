@@ -261,3 +261,6 @@ def test_contacts_of_the_robot_are_logged(world):
     (robot_body, other), record = next(iter(sim.contacts.items()))
     assert robot_body.startswith("base") and "wall" in other
     assert record.steps > 0 and record.last >= record.first
+    # Steps, not contact points: a body pressed to the wall counts once a step.
+    timestep = sim.model.opt.timestep
+    assert record.steps <= round((record.last - record.first) / timestep) + 1
