@@ -177,9 +177,9 @@ class Simulation:
 
     def _log_contacts(self) -> None:
         """This step's touching (robot, other) body pairs into ``contacts``, each pair once
-        however many contact points it has: numpy over the contact list, Python per pair
-        only (a held object's eight finger contacts a step cost more than the step's physics
-        when looped over)."""
+        however many contact points it has: the pairs come from a table lookup over the
+        contact list, Python runs per pair only (looped over, a held object's finger contacts
+        cost more than the step's physics)."""
         contact = self.data.contact  # this step's contacts (ncon of them)
         geoms = contact.geom
         codes = self._contact_pair[geoms[:, 0], geoms[:, 1]]
