@@ -73,11 +73,12 @@ def detect_view(world, sim, camera, detector) -> list[Detection]:
     the simulator's, as tf would give it)."""
     gray = cv2.cvtColor(camera.rgb(sim.data), cv2.COLOR_RGB2GRAY)
     depth = camera.depth(sim.data)
-    found, _ = detector.detect(gray, camera.intrinsics())
+    intrinsics = camera.intrinsics()
+    found, _ = detector.detect(gray, intrinsics)
     rotation, origin = optical_in_base(sim.data)
     detections = []
     for tag in found:
-        tag = TagDetector.refine_with_depth(tag, depth, camera.intrinsics())
+        tag = TagDetector.refine_with_depth(tag, depth, intrinsics)
         pose = object_from_tag(
             TagObservation(tag.tag_id, rotation @ tag.position + origin, rotation @ tag.rotation),
             world.catalog,

@@ -51,10 +51,9 @@ def main() -> None:
             gray = cv2.cvtColor(camera.rgb(data), cv2.COLOR_RGB2GRAY)
             depth = camera.depth(data)
             start = time.perf_counter()
-            detections, _ = detector.detect(gray, camera.intrinsics())
-            detections = [
-                TagDetector.refine_with_depth(d, depth, camera.intrinsics()) for d in detections
-            ]
+            intrinsics = camera.intrinsics()
+            detections, _ = detector.detect(gray, intrinsics)
+            detections = [TagDetector.refine_with_depth(d, depth, intrinsics) for d in detections]
             times.append(time.perf_counter() - start)
             views += 1
             optical = data.body("xtion_rgb_optical_frame")

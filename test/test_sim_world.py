@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 import time
 
 import cv2
@@ -380,10 +381,6 @@ def test_the_render_process_renders_only_the_images_asked_for(world):
 def test_a_render_process_killed_mid_frame_never_blocks_the_bridge(world, delay):
     """The child shares no lock with the parent: killed at any moment (here ``delay`` s into
     a frame), the parent's calls return at once, with no frame and the exit code."""
-    import os
-    import signal
-    import time
-
     from sim_bridge.render_process import STREAMS, RenderProcess
 
     data = mujoco.MjData(world.model)

@@ -123,6 +123,7 @@ def test_depth_refinement_tightens_the_range():
     data = world.make_data()
     camera = CameraRenderer(world.model)
     detector = TagDetector({s.id: s.tag_size for s in world.catalog.specs})
+    intrinsics = camera.intrinsics()
     table_x, table_y = world.scenario.pick_table
     plain, refined = [], []
     for dx, dy, yaw in SIDES:
@@ -131,18 +132,18 @@ def test_depth_refinement_tightens_the_range():
         gray = cv2.cvtColor(camera.rgb(data), cv2.COLOR_RGB2GRAY)
         optical = data.body("xtion_rgb_optical_frame")
         rotation = optical.xmat.reshape(3, 3)
-        for detection in detector.detect(gray, camera.intrinsics())[0]:
+        for detection in detector.detect(gray, intrinsics)[0]:
             tag = data.body(f"{world.object_bodies[detection.tag_id]}_tag")
             truth = rotation.T @ (tag.xpos - optical.xpos)
             plain.append(np.linalg.norm(detection.position - truth))
-            better = TagDetector.refine_with_depth(detection, depth, camera.intrinsics())
+            better = TagDetector.refine_with_depth(detection, depth, intrinsics)
             refined.append(np.linalg.norm(better.position - truth))
     camera.close()
     assert plain and max(refined) < 0.005, f"max {max(refined) * 1000:.1f} mm with depth"
     assert np.mean(refined) <= np.mean(plain) + 1e-4
     # No valid depth (all NaN): the detection is returned unchanged.
     no_depth = np.full((480, 640), np.nan)
-    assert TagDetector.refine_with_depth(better, no_depth, camera.intrinsics()) == better
+    assert TagDetector.refine_with_depth(better, no_depth, intrinsics) == better
 
 
 def test_the_depth_picks_the_right_one_of_the_two_square_poses():

@@ -262,10 +262,10 @@ class FuzzTest(unittest.TestCase):
             state, text = client.get_state(), client.get_goal_status_text()
             where = f"{name} goal {index} ({defect}): state {state}, {text!r}, {took:.2f} s"
             self.assertTrue(ended, f"no result: {where}")
-            # A huge goal's time is rospy (de)serializing 20000 points in Python (~1 s each way
-            # on an idle machine, 2.4 s once on a loaded one): only the wait above bounds it.
             self.assertIn(state, (GoalStatus.ABORTED, GoalStatus.REJECTED), where)
             self.assertTrue(text, f"no reason: {where}")
+            # A huge goal's time is rospy (de)serializing 20000 points in Python (~1 s each way
+            # on an idle machine, 2.4 s once on a loaded one): only the wait above bounds it.
             if defect != "huge":
                 self.assertLess(took, ANSWER_S[name], where)
                 slowest = max(slowest, took)
