@@ -27,7 +27,12 @@ from tiago_routine.operations.local_planner import (
     escape_motion,
     recovery_kind,
 )
-from tiago_routine.operations.obstacles_detector import ObstaclesSettings, circles_in_scan, merge
+from tiago_routine.operations.obstacles_detector import (
+    ObstaclesSettings,
+    circles_in_scan,
+    clusters,
+    merge,
+)
 from tiago_routine.operations.scan_matcher import ScanMatcher
 from tiago_routine.util.circle import fit_circle
 from tiago_routine.util.navigation_config import load_navigation_config
@@ -457,6 +462,20 @@ def test_circle_fit_on_a_noisy_partial_arc(seed):
     circle = fit_circle(points)
     assert math.hypot(circle.x - centre[0], circle.y - centre[1]) < 0.02
     assert abs(circle.radius - radius) < 0.02
+
+
+def test_clusters_are_the_runs_of_kept_points_within_the_gap():
+    points = np.array(
+        [[0.0, 0], [0.05, 0], [0.1, 0], [0.5, 0], [0.55, 0], [np.nan, 0], [0.6, 0], [0.65, 0],
+         [0.7, 0], [0.75, 0]]
+    )  # fmt: skip
+    keep = np.ones(len(points), bool)
+    keep[8] = False  # a point left out ends a run, as a gap or a NaN does
+    runs = clusters(points, 0.1, keep)
+    assert [len(r) for r in runs] == [3, 2, 2, 1]
+    assert runs[2].tolist() == [[0.6, 0], [0.65, 0]]
+    assert [len(r) for r in clusters(points, 0.1, keep, min_points=2)] == [3, 2, 2]
+    assert clusters(np.empty((0, 2)), 0.1) == []
 
 
 def test_obstacles_are_the_circles_not_the_walls():

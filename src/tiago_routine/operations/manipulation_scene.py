@@ -105,10 +105,7 @@ def _clusters_ahead(points: np.ndarray, settings: SceneSettings, gap: float, min
     distance = np.linalg.norm(points, axis=1)
     near, far = settings.laser_search
     inside = (distance > near) & (distance < far) & (points[:, 0] > 0)
-    for cluster in clusters(np.where(inside[:, None], points, np.nan), gap):
-        cluster = cluster[np.isfinite(cluster).all(axis=1)]
-        if len(cluster) >= minimum:
-            yield cluster
+    yield from clusters(points, gap, inside, minimum)
 
 
 def find_table_column(

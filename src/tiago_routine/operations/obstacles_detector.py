@@ -36,13 +36,24 @@ class ObstaclesSettings:
         return cls(**{k: v for k, v in local.items() if k in cls.__dataclass_fields__})
 
 
-def clusters(points: np.ndarray, gap: float) -> list[np.ndarray]:
-    """Consecutive points (in scan order) closer than ``gap`` form a cluster; a NaN row
-    (a dropped point) ends one."""
+def clusters(
+    points: np.ndarray, gap: float, keep: np.ndarray | None = None, min_points: int = 1
+) -> list[np.ndarray]:
+    """Runs of consecutive points (in scan order), each within ``gap`` of the one before,
+    among the finite points ``keep`` marks (all by default): a point left out ends a run.
+    Only runs of ``min_points`` or more (labelled at once: a scan has hundreds of runs, most
+    a point or two, and a Python loop over them cost more than the few circle fits)."""
+    points = np.asarray(points, float)
     if len(points) == 0:
         return []
-    jumps = ~(np.linalg.norm(np.diff(points, axis=0), axis=1) <= gap)  # NaN rows split too
-    return np.split(points, np.flatnonzero(jumps) + 1)
+    kept = np.isfinite(points).all(axis=1)
+    if keep is not None:
+        kept &= keep
+    near = np.linalg.norm(np.diff(points, axis=0), axis=1) <= gap
+    starts = np.concatenate([[True], ~(near & kept[1:] & kept[:-1])])
+    labels = np.cumsum(starts) - 1
+    sizes = np.bincount(labels[kept], minlength=labels[-1] + 1)
+    return [points[labels == label] for label in np.flatnonzero(sizes >= min_points)]
 
 
 def circles_in_scan(points: np.ndarray, wall_distance, settings: ObstaclesSettings) -> list[Circle]:
@@ -51,13 +62,10 @@ def circles_in_scan(points: np.ndarray, wall_distance, settings: ObstaclesSettin
     points = np.asarray(points, float)
     if len(points) == 0:
         return []
+    # Wall points split runs too: an obstacle against a wall stays separate from it.
     off_wall = wall_distance(points[:, 0], points[:, 1]) > settings.wall_distance
     found = []
-    # Split at wall points too: an obstacle against a wall stays separate from it.
-    for cluster in clusters(np.where(off_wall[:, None], points, np.nan), settings.cluster_gap):
-        cluster = cluster[np.isfinite(cluster).all(axis=1)]
-        if len(cluster) < settings.min_points:
-            continue
+    for cluster in clusters(points, settings.cluster_gap, off_wall, settings.min_points):
         circle = fit_circle(cluster)
         low, high = settings.radius_range
         if low <= circle.radius <= high and circle.rms < 0.03:
