@@ -62,3 +62,17 @@ def delivery_approach(
         (table.x, table.y), stand_off, others, room.wall_clearance
     )[0]
     return best.x, best.y, best.yaw
+
+
+def pick_view_ids(scenario: Scenario, tag_id: int) -> list[int]:
+    """The ids Node A asks Node B to find at ``tag_id``'s pick-up pose: the target and the
+    tags within the routine's ``pick_view_radius`` of it (true positions), so that a
+    detection sweeps the head only as far as the routine's would."""
+    target = next(o for o in scenario.objects if o.id == tag_id)
+    radius = routine_config().pick_view_radius
+    near = [
+        o.id
+        for o in scenario.objects
+        if o.id != tag_id and (o.x - target.x) ** 2 + (o.y - target.y) ** 2 <= radius**2
+    ]
+    return [tag_id, *sorted(near)]

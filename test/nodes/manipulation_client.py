@@ -24,7 +24,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from sim_bridge.scenario import load_room, load_scenario
-from test_support.oracles import delivery_approach, pick_approach
+from test_support.oracles import delivery_approach, pick_approach, pick_view_ids
 from tiago_routine.adapters.ros_clients import wait_for_result
 from tiago_routine.msg import (
     ModelState,
@@ -90,6 +90,11 @@ class ManipulationTest(unittest.TestCase):
 
     def pick_pose(self, tag_id):
         return pick_approach(self.scenario, self.room, tag_id)
+
+    def detect_for_pick(self, tag_id):
+        """Node B's detections at a pick-up pose, asked as Node A asks (the head sweeps until
+        the target and the tags near it are found, not for every id in the catalogue)."""
+        return self.detect(is_ready=True, expected_ids=pick_view_ids(self.scenario, tag_id))
 
     def delivery_pose(self, colour):
         table = next(t for t in self.scenario.delivery_tables if t.colour == colour)
@@ -160,7 +165,7 @@ class ManipulationTest(unittest.TestCase):
         for tag_id in self.order:
             name = NAMES[tag_id]
             self.teleport(*self.pick_pose(tag_id))
-            response = self.detect(is_ready=True)
+            response = self.detect_for_pick(tag_id)
             ids = [o.object_id for o in response.objects]
             self.assertIn(tag_id, ids, f"Node B did not find {name}: {response.message}")
             self.log_detection_errors(response)
@@ -226,7 +231,7 @@ class ManipulationTest(unittest.TestCase):
         rospy.ServiceProxy("/sim/reset", Trigger)()
         tag_id = self.order[0]
         self.teleport(*self.pick_pose(tag_id))
-        response = self.detect(is_ready=True)
+        response = self.detect_for_pick(tag_id)
         target = [o for o in response.objects if o.object_id == tag_id]
         self.assertTrue(target, response.message)
         goal = ObjectManipulationGoal(modality=True, objects=response.objects)
