@@ -78,14 +78,17 @@ class Costmap:
         vectors, lengths, hit = vectors[valid], lengths[valid], hit[valid]
         hit &= lengths <= self.settings.laser_obstacle_range
         clear_to = np.minimum(lengths, self.settings.laser_clear_range) - self.grid.resolution
+        # Every half cell along each ray up to its own end (a ray's k-th sample at k steps):
+        # rays padded to the longest one's samples cost 2-3 times as much.
         step = self.grid.resolution / 2
-        samples = np.arange(0.0, max(float(clear_to.max(initial=0.0)), 0.0), step)
-        if samples.size and vectors.size:
+        counts = np.ceil(np.maximum(clear_to, 0.0) / step).astype(int)
+        if counts.sum():
             directions = vectors / lengths[:, None]
-            along = samples[None, :] * (samples[None, :] < clear_to[:, None])
-            xs = origin[0] + directions[:, 0:1] * along
-            ys = origin[1] + directions[:, 1:2] * along
-            self._set(self.laser, xs.ravel(), ys.ravel(), False)
+            ray = np.repeat(np.arange(len(counts)), counts)
+            along = (np.arange(len(ray)) - np.repeat(np.cumsum(counts) - counts, counts)) * step
+            xs = origin[0] + directions[ray, 0] * along
+            ys = origin[1] + directions[ray, 1] * along
+            self._set(self.laser, xs, ys, False)
         ends = origin + vectors[hit]
         self._set(self.laser, ends[:, 0], ends[:, 1], True)
 
