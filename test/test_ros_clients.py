@@ -49,8 +49,8 @@ def sim_clock():
     rospy.rostime.set_rostime_initialized(was)
 
 
-def instant_client(answers: bool = True) -> SimpleActionClient:
-    client = SimpleActionClient.__new__(SimpleActionClient)  # no topics: no master needed
+def instant_client(answers: bool = True, kind: type = SimpleActionClient) -> SimpleActionClient:
+    client = kind.__new__(kind)  # no topics: no master needed
     client.action_client = InstantServer(answers)
     client.simple_state, client.gh = SimpleGoalState.DONE, None
     client.done_condition = threading.Condition()
@@ -65,6 +65,19 @@ def test_a_result_before_send_goal_returns_still_ends_the_wait(sim_clock):
     assert goal_done(client)
     assert wait_for_result(client, 1.0)
     assert client.get_state() == GoalStatus.ABORTED
+    assert client.get_goal_status_text() == "refused at once"
+
+
+def test_a_transition_of_an_untracked_goal_is_no_error_in_the_log(sim_clock, monkeypatch):
+    errors = []
+    monkeypatch.setattr(rospy, "logerr", lambda *args: errors.append(args))
+    instant_client().send_goal(NavigationGoal())
+    assert errors, "actionlib's own client logs the dropped transition as an error"
+    errors.clear()
+    client = instant_client(kind=ros_clients.SimpleActionClient)
+    client.send_goal(NavigationGoal())
+    assert errors == []
+    assert wait_for_result(client, 1.0)
     assert client.get_goal_status_text() == "refused at once"
 
 

@@ -11,7 +11,6 @@ from __future__ import annotations
 import threading
 import time
 
-import actionlib
 import numpy as np
 import rospy
 import tf2_ros
@@ -19,7 +18,11 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
 from tiago_routine.adapters.depth_camera import DepthCamera, DepthCameraError
-from tiago_routine.adapters.ros_clients import wait_for_action_server, wait_for_result
+from tiago_routine.adapters.ros_clients import (
+    SimpleActionClient,
+    wait_for_action_server,
+    wait_for_result,
+)
 from tiago_routine.adapters.scan_obstacles import ScanStream
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.errors import Preempted, TiagoRoutineError
@@ -64,7 +67,7 @@ class ArmController:
         self.joint_tolerance = joint_tolerance
         self._clients = {}
         for name in [*self.controllers, gripper_controller]:
-            client = actionlib.SimpleActionClient(
+            client = SimpleActionClient(
                 f"/{name}/follow_joint_trajectory", FollowJointTrajectoryAction
             )
             if not wait_for_action_server(client, server_timeout):

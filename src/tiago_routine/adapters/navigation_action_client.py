@@ -7,7 +7,6 @@ running once the robot has passed it (the next goal replaces it without a stop),
 
 from __future__ import annotations
 
-import actionlib
 import rospy
 import tf2_ros
 from actionlib_msgs.msg import GoalStatus
@@ -17,6 +16,7 @@ from nav_msgs.srv import GetPlan
 from tiago_routine.adapters.ros_clients import (
     PASSING,
     ServiceLostError,
+    SimpleActionClient,
     call_service,
     run_goal,
     wait_goal,
@@ -37,7 +37,7 @@ class NavigationActionClient:
     def __init__(self, tf: tf2_ros.Buffer, timeouts: dict) -> None:
         self.tf = tf
         self.timeouts = timeouts
-        self.client = actionlib.SimpleActionClient(NAVIGATION_ACTION, NavigationAction)
+        self.client = SimpleActionClient(NAVIGATION_ACTION, NavigationAction)
         self.passing: str | None = None  # the waypoint whose goal was left running
         self.arrived: rospy.Time | None = None  # when the last goal succeeded (none since)
 

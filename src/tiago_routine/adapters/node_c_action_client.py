@@ -6,12 +6,16 @@ arm's planning scene has everything still on the table."""
 
 from __future__ import annotations
 
-import actionlib
 import rospy
 from actionlib_msgs.msg import GoalStatus
 from geometry_msgs.msg import Pose
 
-from tiago_routine.adapters.ros_clients import SERVER_LOST, run_goal, wait_for_action_server
+from tiago_routine.adapters.ros_clients import (
+    SERVER_LOST,
+    SimpleActionClient,
+    run_goal,
+    wait_for_action_server,
+)
 from tiago_routine.models.object_catalog import ObjectCatalog
 from tiago_routine.msg import (
     ObjectManipulationAction,
@@ -33,7 +37,7 @@ class NodeCActionClient:
     def __init__(self, catalog: ObjectCatalog, timeouts: dict) -> None:
         self.catalog = catalog
         self.timeouts = timeouts
-        self.client = actionlib.SimpleActionClient(MANIPULATION_ACTION, ObjectManipulationAction)
+        self.client = SimpleActionClient(MANIPULATION_ACTION, ObjectManipulationAction)
 
     def serving(self, timeout: float) -> bool:
         """Whether Node C serves (a respawned one first tucks an arm it finds out)."""

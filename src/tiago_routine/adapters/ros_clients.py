@@ -7,6 +7,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+import actionlib
 import rospy
 from actionlib.action_client import CommState
 from actionlib_msgs.msg import GoalStatus
@@ -25,6 +26,25 @@ RESULT_LOOK_MIN_S = 0.005
 RESULT_LOOK_MAX_S = 0.05
 UNTIL_POLL_S = 0.05  # s between looks at a goal's ``until`` condition
 PASSING = "passing"  # run_goal's text for a goal left running once ``until`` held
+
+
+class SimpleActionClient(actionlib.SimpleActionClient):
+    """actionlib's, with the transitions and feedback of a goal handle it does not track
+    logged at debug level instead of as errors. Both come whenever a goal replaces another
+    (the previous goal's last transitions) and when a server answers before ``send_goal``
+    has stored the handle (``goal_done`` reads that goal's end from the handle itself): an
+    error in the log of every run that went well is noise a user learns to ignore."""
+
+    def _handle_transition(self, gh) -> None:
+        if gh != self.gh:
+            rospy.logdebug("%s: a transition of a goal no longer tracked", self.action_client.ns)
+            return
+        super()._handle_transition(gh)
+
+    def _handle_feedback(self, gh, feedback) -> None:
+        if gh != self.gh:
+            return  # another goal's (actionlib drops it too, after logging an error)
+        super()._handle_feedback(gh, feedback)
 
 
 def goal_done(client) -> bool:

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import threading
 
-import actionlib
 import numpy as np
 import rospy
 import tf2_geometry_msgs  # noqa: F401 - registers PointStamped with tf2
@@ -21,7 +20,11 @@ from geometry_msgs.msg import PointStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
-from tiago_routine.adapters.ros_clients import wait_for_action_server, wait_for_result
+from tiago_routine.adapters.ros_clients import (
+    SimpleActionClient,
+    wait_for_action_server,
+    wait_for_result,
+)
 from tiago_routine.adapters.tf_lookup import TF_ERRORS
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
@@ -55,7 +58,7 @@ class TiagoHeadController:
     def __init__(
         self, tf_buffer: tf2_ros.Buffer | None = None, server_timeout: float = 30.0
     ) -> None:
-        self._client = actionlib.SimpleActionClient(ACTION, FollowJointTrajectoryAction)
+        self._client = SimpleActionClient(ACTION, FollowJointTrajectoryAction)
         if not wait_for_action_server(self._client, server_timeout):
             raise HeadControllerError(f"no head controller at {ACTION} after {server_timeout} s")
         self._tf = tf_buffer

@@ -22,6 +22,7 @@ from nav_msgs.msg import OccupancyGrid
 from tiago_routine.adapters.action_servers import publish_status_in_wall_time
 from tiago_routine.adapters.ros_clients import (
     WALL_SLACK,
+    SimpleActionClient,
     goal_done,
     wait_for_action_server,
     wait_for_result,
@@ -52,7 +53,7 @@ class NavigationActionServer:
         self.walls: ScanMatcher | None = None
         rospy.Subscriber("/map", OccupancyGrid, self.on_map, queue_size=1)
         self.scans = ScanStream(self.settings.scans)
-        self.move_base = actionlib.SimpleActionClient("/move_base", MoveBaseAction)
+        self.move_base = SimpleActionClient("/move_base", MoveBaseAction)
         self.server = actionlib.SimpleActionServer(
             "/navigation", NavigationAction, execute_cb=self.execute, auto_start=False
         )
