@@ -78,8 +78,8 @@ class Costmap:
         vectors, lengths, hit = vectors[valid], lengths[valid], hit[valid]
         hit &= lengths <= self.settings.laser_obstacle_range
         clear_to = np.minimum(lengths, self.settings.laser_clear_range) - self.grid.resolution
-        # Every half cell along each ray up to its own end (a ray's k-th sample at k steps):
-        # rays padded to the longest one's samples cost 2-3 times as much.
+        # Every half cell along each ray up to its own end (a ray's k-th sample at k steps),
+        # rather than every ray padded to the longest one's samples at its origin.
         step = self.grid.resolution / 2
         counts = np.ceil(np.maximum(clear_to, 0.0) / step).astype(int)
         if counts.sum():

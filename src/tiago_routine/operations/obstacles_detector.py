@@ -42,7 +42,7 @@ def clusters(
     """Runs of consecutive points (in scan order), each within ``gap`` of the one before,
     among the finite points ``keep`` marks (all by default): a point left out ends a run.
     Only runs of ``min_points`` or more (labelled at once: a scan has hundreds of runs, most
-    a point or two, and a Python loop over them cost more than the few circle fits)."""
+    a point or two, and a Python loop over them costs more than the few circle fits)."""
     points = np.asarray(points, float)
     if len(points) == 0:
         return []
