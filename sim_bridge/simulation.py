@@ -124,10 +124,10 @@ class Simulation:
         names = [self._contact_name(g) for g in range(self.model.ngeom)]
         index: dict[tuple[str, str], int] = {}
         self._contact_pair = np.full((self.model.ngeom, self.model.ngeom), -1)
-        for i, j in itertools.product(range(self.model.ngeom), repeat=2):
-            if self._robot_geom[i] and not self._robot_geom[j]:
-                code = index.setdefault((names[i], names[j]), len(index))
-                self._contact_pair[i, j] = self._contact_pair[j, i] = code
+        ours, theirs = np.flatnonzero(self._robot_geom), np.flatnonzero(~self._robot_geom)
+        for i, j in itertools.product(ours, theirs):
+            code = index.setdefault((names[i], names[j]), len(index))
+            self._contact_pair[i, j] = self._contact_pair[j, i] = code
         self._contact_keys = list(index)
         # The physics step's own views of data's arrays: each ``data.qpos`` makes a new one.
         self._qpos_array, self._qvel_array = self.data.qpos, self.data.qvel
