@@ -6,8 +6,9 @@ queued), and publishes AprilTagDetectionArray with the image's header, poses in 
 optical frame. ``/tag_detections_image`` (annotated) is drawn only while subscribed. Tag sizes
 come from the object catalogue; ids without a size are ignored with one warning each.
 With ``~use_depth`` (default true) each tag's range is corrected with the registered depth
-image of the same stamp (TagDetector.refine_with_depth); without a depth frame within
-``DEPTH_WAIT_S`` the PnP range stands.
+image of the same stamp (TagDetector.refine_with_depth); an image whose depth frame does not
+come is skipped (util/depth_pairing.py), and only while the depth stream is down do the PnP
+ranges stand.
 Parameters: ``~image_topic``, ``~camera_info_topic``, ``~depth_topic``, ``~use_depth``,
 ``~backend`` (apriltag3: the AprilTag 3 library, as apriltag_ros; opencv: OpenCV's ArUco),
 ``~upscale`` (empty: the backend's default).
@@ -27,11 +28,11 @@ from tiago_routine.models.object_catalog import load_catalog
 from tiago_routine.msg import AprilTagDetection, AprilTagDetectionArray
 from tiago_routine.operations.tag_detection import DEFAULT_BACKEND, TagDetection, TagDetector
 from tiago_routine.util.conversions import quaternion_of
+from tiago_routine.util.depth_pairing import DEPTH_FRAMES_KEPT, DepthFrames, Pairing
 from tiago_routine.util.names import DEPTH_TOPIC, RGB_INFO_TOPIC, RGB_TOPIC
 
 IMAGE_BUFFER_BYTES = 2**24  # large enough that queue_size=1 really keeps only the latest
-DEPTH_WAIT_S = 0.3  # wall seconds to wait for the depth frame of an image's stamp
-DEPTH_FRAMES_KEPT = 4
+DEPTH_WAIT_S = 0.3  # wall s to wait for the depth frame of an image's stamp (a hang guard)
 
 
 def detection_message(detection: TagDetection, header) -> AprilTagDetection:
@@ -80,7 +81,7 @@ class TagDetectorNode(rospy.SubscribeListener):
         self._lock = threading.Lock()
         self._image_sub = None
         self._depth_sub = None
-        self._depths: dict[rospy.Time, np.ndarray] = {}
+        self._depths = DepthFrames()
         self._depth_arrived = threading.Condition()
         self._camera_matrix = None
         self._warned: set[int] = set()
@@ -113,6 +114,8 @@ class TagDetectorNode(rospy.SubscribeListener):
                     buff_size=IMAGE_BUFFER_BYTES,
                 )
                 if self.use_depth:
+                    with self._depth_arrived:
+                        self._depths.listen_from(rospy.Time.now().to_sec())
                     self._depth_sub = rospy.Subscriber(
                         self.depth_topic,
                         Image,
@@ -139,16 +142,18 @@ class TagDetectorNode(rospy.SubscribeListener):
             return
         array = np.frombuffer(depth.data, np.float32).reshape(depth.height, depth.width)
         with self._depth_arrived:
-            self._depths[depth.header.stamp] = array
-            for stamp in sorted(self._depths)[:-DEPTH_FRAMES_KEPT]:
-                del self._depths[stamp]
+            self._depths.add(depth.header.stamp.to_sec(), array)
             self._depth_arrived.notify_all()
 
-    def _depth_for(self, stamp: rospy.Time) -> np.ndarray | None:
-        """The depth frame rendered with the image of ``stamp``, waiting a little for it."""
+    def _depth_for(self, stamp: rospy.Time) -> tuple[Pairing, np.ndarray | None]:
+        """The depth frame rendered with the image of ``stamp`` (waiting a little for it while
+        it may still come), or why there is none."""
+        seconds = stamp.to_sec()
         with self._depth_arrived:
-            self._depth_arrived.wait_for(lambda: stamp in self._depths, timeout=DEPTH_WAIT_S)
-            return self._depths.get(stamp)
+            self._depth_arrived.wait_for(
+                lambda: self._depths.pair(seconds)[0] is not Pairing.WAIT, timeout=DEPTH_WAIT_S
+            )
+            return self._depths.pair(seconds)
 
     def on_image(self, image: Image) -> None:
         if self._camera_matrix is None:
@@ -160,7 +165,15 @@ class TagDetectorNode(rospy.SubscribeListener):
             rospy.logerr_throttle(5.0, "tag_detector: %s", error)
             return
         detections, unknown = self.detector.detect(gray, self._camera_matrix, self._distortion)
-        depth = self._depth_for(image.header.stamp) if self.use_depth and detections else None
+        depth = None
+        if self.use_depth and detections:
+            pairing, depth = self._depth_for(image.header.stamp)
+            if pairing in (Pairing.WAIT, Pairing.MISSED):
+                rospy.logwarn_throttle(
+                    5.0, "tag_detector: no depth frame of the image at %.3f; image skipped",
+                    image.header.stamp.to_sec(),
+                )  # fmt: skip
+                return
         if depth is not None and depth.shape == gray.shape:
             detections = [
                 TagDetector.refine_with_depth(d, depth, self._camera_matrix) for d in detections
