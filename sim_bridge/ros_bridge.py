@@ -266,7 +266,8 @@ class SimBridge:
         in sim time, the real-time factor drops to what the renderer allows while subscribed);
         without it a busy renderer delays the next frame instead."""
         if self.camera.exitcode is not None:  # the renderer died: a camera driver respawned
-            self._restart_camera()
+            if not rospy.is_shutdown():  # else the shutdown hook stopped it
+                self._restart_camera()
             return
         wanted = [
             stream
