@@ -174,6 +174,11 @@ class TagDetectorNode(rospy.SubscribeListener):
                     image.header.stamp.to_sec(),
                 )  # fmt: skip
                 return
+            if pairing is Pairing.DOWN:
+                rospy.logwarn_throttle(
+                    10.0, "tag_detector: no depth frames on %s; tags keep their PnP ranges",
+                    self.depth_topic,
+                )  # fmt: skip
         if depth is not None and depth.shape == gray.shape:
             detections = [
                 TagDetector.refine_with_depth(d, depth, self._camera_matrix) for d in detections
