@@ -102,13 +102,14 @@ timing:
   # 0.07 m/s: at 0.6 it bounded every motion that lifts or lowers it (home <-> safe 5.5 s).
   velocity_scale: {revolute: 0.6, prismatic: 1.0}
   acceleration: {revolute: 1.5, prismatic: 0.1}  # rad/s², m/s²
-  # The planned moves (to the safe poses, home, and above the object or the delivery table)
-  # at the joints' full velocity limits: they keep their clearance from the scene at these.
-  # The Cartesian lines (approach, lift, lowering, retreat) are the precise part and keep the
-  # limits above: faster there, the lagging arm brushed the neighbours or toppled a hexagon.
+  # The planned moves (to the safe poses, home, and above the object or the delivery table: the
+  # Cartesian lines after them are the slow, precise part): 0.8 and 2.5 for every motion had
+  # 30/30 picks with no contact but 29/30 places (bench_manipulation --seeds 10: a hexagon
+  # toppled; the arm lags a faster path more). The moves above at these too: 30/30 both, no
+  # contact, arm 15.6 -> 15.0 s a pick, 10.5 -> 10.1 a place (session 18).
   transit:
-    velocity_scale: {revolute: 1.0, prismatic: 1.0}
-    acceleration: {revolute: 3.0, prismatic: 0.1}
+    velocity_scale: {revolute: 0.8, prismatic: 1.0}
+    acceleration: {revolute: 2.5, prismatic: 0.1}
   sample_period: 0.05
   goal_time_margin: 2.0  # s beyond the trajectory's end before the execution is judged
   joint_tolerance: 0.03  # rad or m: the arm "got there" when every joint is this close
