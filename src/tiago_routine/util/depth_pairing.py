@@ -41,9 +41,9 @@ class DepthFrames:
 
     def add(self, stamp: float, frame: Any) -> None:
         self._frames[stamp] = frame
-        for old in sorted(self._frames)[: -self.kept]:
-            del self._frames[old]
-        self._since = max(stamp, self._since if self._since is not None else stamp)
+        while len(self._frames) > self.kept:
+            del self._frames[min(self._frames)]
+        self._since = stamp if self._since is None else max(self._since, stamp)
 
     def pair(self, stamp: float) -> tuple[Pairing, Any]:
         """The depth frame of an image of ``stamp``, or why there is none."""
