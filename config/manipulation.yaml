@@ -52,22 +52,28 @@ scene:
   laser_reach: 1.3
   laser_spacing: 0.05
   laser_height: 1.5
-  # What the depth camera sees on the pick-up table that no detection explains (a tag that was
-  # not seen) joins a pick's scene as boxes standing on the top, one round the points of each
-  # cell (m) that holds this many: points between these heights above the top (m), farther
-  # from the base than the robot's own reach at home (m), grouped into bodies on a grid this
-  # fine (m); a body with a point this near a detection's shape (m) is that detection; points
-  # this near (m) the robot's own links (an arm stopped over the table) are the robot. Every
-  # depth_stride-th pixel, up to depth_range (m).
+  # What the depth camera leaves possibly occupied on the pick-up table (a body whose tag was
+  # not seen, space out of view; operations.table_occupancy) joins a pick's scene as boxes
+  # standing on the top: columns this wide (m), in layers this high (m) from the band's lower
+  # end above the top up to the tallest object; a voxel is seen free when the ray through it
+  # ends this far (m) beyond it. Points within the band (m above the top) are grouped into
+  # bodies on a grid this fine (m); a body with a point this near a detection's shape (m) is
+  # that detection; what lies this near the base (m: the robot's own reach at home) or this
+  # near (m) the robot's own links (an arm stopped over the table) is the robot. Every
+  # depth_stride-th pixel. Beside the head's frame as it is, one from each of depth_views
+  # (pan, tilt): turned to the arm's side, whose part of the near edge is out of the view
+  # ahead (the arm's way over the table; bench_manipulation --seeds 4: pick arm 15.5 s
+  # without it, 12.5 with it).
   depth_band: [0.015, 0.4]
   depth_cell: 0.03
-  depth_min_points: 3
+  depth_layer: 0.02
+  depth_free_margin: 0.01
   depth_self_radius: 0.4
   depth_self_padding: 0.03
   depth_body_cell: 0.01
   depth_clearance: 0.01
   depth_stride: 2
-  depth_range: 2.0
+  depth_views: [[-0.35, -0.65]]
 
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top

@@ -32,9 +32,7 @@ from tiago_routine.operations.manipulation_scene import (
     Detection,
     SceneError,
     SceneSettings,
-    collision_object,
     delivery_scene,
-    depth_occupancy,
     find_delivery_tables,
     find_table_column,
     laser_obstacles,
@@ -466,17 +464,14 @@ def _surface(low, high, spacing=0.005) -> np.ndarray:
     return np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
 
 
-def test_the_self_filter_keeps_an_arm_left_over_the_table_out_of_the_depth_cells(arm, catalog):
+def test_own_points_tell_an_arm_left_over_the_table_from_a_body_beside_it(arm):
     """After a preempted pick the arm may stand over the table, in the depth camera's view:
-    its own links must not become obstacles of the next pick's scene."""
+    the depth layer (test_table_occupancy) leaves what own_points marks to the robot."""
     settings = SceneSettings()
-    cube = Detection(3, Pose(np.array([0.70, 0.0, 0.80]), np.eye(3)))
-    table = table_disc(np.array([0.95, 0.0]), 0.775, 0.913, settings)
-    detected = [collision_object(catalog[cube.id], cube.pose, settings.padding)]
     q = solve_ik(arm, np.array([0.55, 0.25, 0.95]), down(0.0), [HOME], IkSettings(),
                  np.random.default_rng(0))  # fmt: skip
     arm.forward(q)
-    # the gripper's geoms as a camera sees them: a few points on each box's faces
+    # the gripper's geoms as a camera sees them: the corners of each one's box
     grip = [
         g
         for g in arm.own_geoms
@@ -489,52 +484,9 @@ def test_the_self_filter_keeps_an_arm_left_over_the_table_out_of_the_depth_cells
         corners = centre + half * np.array(list(itertools.product((-1, 1), repeat=3)))
         rotation = arm.data.geom_xmat[geom].reshape(3, 3)
         seen.append(arm.data.geom_xpos[geom] + corners @ rotation.T)
-    seen = np.vstack(seen)
-    seen = np.repeat(seen, 4, axis=0)  # each cell gets depth_min_points
-    missed = _surface((0.64, -0.2, 0.775), (0.70, -0.14, 0.895))  # a body no detection explains
-    assert arm.own_points(q, seen, settings.depth_self_padding).all()
+    missed = _surface((0.64, -0.2, 0.775), (0.70, -0.14, 0.895))  # a body beside the arm
+    assert arm.own_points(q, np.vstack(seen), settings.depth_self_padding).all()
     assert not arm.own_points(q, missed, settings.depth_self_padding).any()
-    cloud = np.vstack([seen, missed])
-    unfiltered = depth_occupancy(cloud, table, detected, settings)
-    own = lambda points: arm.own_points(q, points, settings.depth_self_padding)  # noqa: E731
-    filtered = depth_occupancy(cloud, table, detected, settings, own=own)
-    assert len(unfiltered) > len(filtered) > 0
-    centres = np.array([c.position for c in filtered])
-    assert np.abs(centres[:, :2] - [0.67, -0.17]).max() <= 0.03 + settings.depth_cell
-
-
-def test_depth_cells_mark_what_no_detection_explains(catalog):
-    """A tag Node B missed: the camera still sees the body, and the pick's scene gets it."""
-    settings = SceneSettings()
-    cube = Detection(3, Pose(np.array([0.70, 0.0, 0.80]), np.eye(3)))
-    obstacle = Detection(4, Pose(np.array([0.70, -0.25, 0.875]), np.eye(3)))
-    table = table_disc(np.array([0.95, 0.0]), 0.775, 0.913, settings)
-    detected = [collision_object(catalog[d.id], d.pose, settings.padding) for d in (cube, obstacle)]
-    # a 6 cm body, 12 cm tall, 3 cm beside the cube (the closest two objects ever stand)
-    missed = _surface((0.64, 0.055, 0.775), (0.70, 0.115, 0.895))
-    explained = np.vstack(
-        [
-            _surface((0.45, -0.4, 0.775), (1.2, 0.4, 0.775), 0.01),  # the table's top
-            # the cube, seen 2 cm longer than detected (a depth edge, a detection's error)
-            _surface((0.675, -0.025, 0.775), (0.745, 0.025, 0.825)),
-            _surface((0.65, -0.30, 0.775), (0.75, -0.20, 0.985)),  # the detected obstacle
-            _surface((0.1, 0.0, 0.9), (0.3, 0.2, 1.0)),  # the robot itself, at home
-            _surface((0.5, 0.7, 0.5), (0.6, 0.8, 1.4)),  # a cone beside the table (laser's)
-            _surface((0.8, 0.0, 0.3), (0.85, 0.05, 0.6)),  # below the top: the table's column
-        ]
-    )
-    assert not depth_occupancy(explained, table, detected, settings)
-    columns = depth_occupancy(np.vstack([explained, missed]), table, detected, settings)
-    assert columns and all(c.shape == "box" for c in columns)
-    centres = np.array([c.position for c in columns])
-    assert np.abs(centres[:, :2] - [0.67, 0.085]).max() <= 0.03 + settings.depth_cell  # the body
-    half_heights = np.array([c.size[2] for c in columns])
-    assert (centres[:, 2] + half_heights).max() == pytest.approx(0.895 + settings.padding)
-    assert np.all(centres[:, 2] - half_heights <= 0.775 + 1e-9)  # standing on the top
-    seen = missed[missed[:, 2] > 0.775 + settings.depth_band[0]]
-    assert np.any([c.contains(seen) for c in columns], axis=0).all()  # every point covered
-    # Without its detection the cube too is a body the scene must avoid.
-    assert len(depth_occupancy(explained, table, detected[1:], settings)) >= 4
 
 
 def test_delivery_table_found_in_a_noisy_arc():
@@ -758,6 +710,45 @@ def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
     finally:
         camera.close()
     assert manipulator.figures.depth_cells > 0, statuses
+    assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
+    for body, position in resting.items():
+        if body != "red_cube":
+            assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
+    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+
+
+def test_an_obstacle_out_of_the_view_ahead_is_seen_from_the_arms_side(catalog, xml):
+    """A randomized scene (seed 41): gold_obstacle_6 stands by the near edge on the robot's
+    right, its tag and top out of the view ahead, where the arm swings over the table; with
+    the depth frame ahead alone this pick pushed it 0.9 m."""
+    from sim_bridge.scenario import load_room, load_scenario
+    from sim_bridge.sensors import CameraRenderer
+    from sim_bridge.simulation import Simulation
+    from sim_bridge.snapshot import place_robot
+    from sim_bridge.world import build_world
+    from test_support.direct_arm import DirectArm
+    from test_support.oracles import pick_approach
+
+    world = build_world(load_scenario(seed=41))
+    sim = Simulation(world, seed=41)
+    sim.set_model_pose("blue_hexagon", [7.0, 0.0, 0.05], [1, 0, 0, 0])  # delivered first
+    x, y, yaw = pick_approach(world.scenario, load_room(), 3)
+    x, yaw = x + 0.015, yaw + math.radians(0.5)  # where Node A's approach stopped
+    sim.set_model_pose("tiago", [x, y, 0.0], [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    place_robot(world, sim.data, x, y, yaw, HEAD_DOWN)
+    sim.step(300)
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    camera = CameraRenderer(world.model)
+    manipulator = ObjectsManipulator(xml, catalog, config, DirectArm(sim, camera))
+    resting = {b: sim.model_pose(b)[0] for b in world.object_bodies.values() if b != "blue_hexagon"}
+    seen = ("red_cube", "green_triangle", "gold_obstacle_5")  # Node B's view ahead, there
+    detections = [d for d in _detections(sim) if world.object_bodies[d.id] in seen]
+    try:
+        manipulator.pick(3, detections)
+    finally:
+        camera.close()
     assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
     for body, position in resting.items():
         if body != "red_cube":

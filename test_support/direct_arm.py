@@ -9,7 +9,7 @@ from sim_bridge.constants import ROBOT_NAME
 from sim_bridge.trajectory import TrajectoryPoint
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
-from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.depth_image import DepthFrame
 from tiago_routine.util.names import BASE_FRAME, CAMERA_FRAME, MAP_FRAME
 from tiago_routine.util.planar import scan_points
 
@@ -18,6 +18,8 @@ CONTROLLERS = {
     "arm_controller": tuple(f"arm_{i}_joint" for i in range(1, 8)),
 }
 GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
+HEAD = ("head_1_joint", "head_2_joint")
+HEAD_MOVE = 0.5  # s: a look's move, as the head controller's client times a short one
 LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
 
 
@@ -131,13 +133,18 @@ class DirectArm:
         within 0.1 deg of it)."""
         return self.sim.base_pose()[2] if frame == MAP_FRAME else None
 
-    def depth_points(self, stride: int, max_range: float) -> np.ndarray:
+    def depth_frame(self, stride: int) -> DepthFrame:
         if self.camera is None:
             raise DirectArmError("no camera")
         depth = self.camera.depth(self.sim.data)
-        points = depth_points(depth, self.camera.intrinsics(), stride, max_range)
         rotation, origin = optical_in_base(self.sim.data)
-        return points @ rotation.T + origin
+        return DepthFrame(depth, self.camera.intrinsics(), rotation, origin).strided(stride)
+
+    def look(self, pan: float, tilt: float) -> None:
+        handle = self.sim.start_trajectory(
+            "head_controller", list(HEAD), [TrajectoryPoint((pan, tilt), (0.0, 0.0), HEAD_MOVE)]
+        )
+        self._wait([handle], HEAD_MOVE + 2.0)
 
     def preempted(self) -> bool:
         return False

@@ -1,6 +1,6 @@
 """ArmController: the ObjectsManipulator's ArmInterface over ROS — the bridge's (or the real
 robot's) FollowJointTrajectory controllers, ``/joint_states``, the link attacher, ``/scan`` and
-the head camera's depth frames.
+the head (its controller) and its camera's depth frames.
 
 Every wait is bounded: a trajectory by its duration plus a margin, the gripper by its move
 time, services by a timeout; each failure raises ArmControllerError with the reason. After a
@@ -25,11 +25,13 @@ from tiago_routine.adapters.ros_clients import (
 )
 from tiago_routine.adapters.scan_obstacles import ScanStream
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
+from tiago_routine.adapters.tiago_head_controller import HeadControllerError, TiagoHeadController
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.conversions import from_transform
+from tiago_routine.util.depth_image import DepthFrame
 from tiago_routine.util.planar import scan_points, transform_points
 
 ROBOT_MODEL = "tiago"  # the robot's model name for the link attacher
@@ -86,6 +88,8 @@ class ArmController:
         rospy.Subscriber("/joint_states", JointState, self._on_state, queue_size=1)
         self._scans = ScanStream(keep=1)
         self._camera = DepthCamera(self.tf_buffer)
+        self._head: TiagoHeadController | None = None  # connected at the first look
+        self._head_timeout = server_timeout
 
     def set_preempt_check(self, check) -> None:
         self._preempt = check
@@ -146,11 +150,20 @@ class ArmController:
         except TF_ERRORS:
             return None
 
-    def depth_points(self, stride: int, max_range: float) -> np.ndarray:
-        """A fresh depth frame's points in the base frame."""
+    def depth_frame(self, stride: int) -> DepthFrame:
+        """A fresh depth frame in the base frame."""
         try:
-            return self._camera.points(self.base_frame, stride, max_range)
+            return self._camera.frame(self.base_frame, stride)
         except DepthCameraError as error:
+            raise ArmControllerError(str(error)) from error
+
+    def look(self, pan: float, tilt: float) -> None:
+        """The head to (pan, tilt), waited for (its controller's client, bounded)."""
+        try:
+            if self._head is None:
+                self._head = TiagoHeadController(self.tf_buffer, server_timeout=self._head_timeout)
+            self._head.move(pan, tilt)
+        except HeadControllerError as error:
             raise ArmControllerError(str(error)) from error
 
     # --- controllers -------------------------------------------------------------------------

@@ -12,8 +12,8 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from tiago_routine.adapters.tf_lookup import TF_ERRORS, camera_steady, lookup
 from tiago_routine.errors import TiagoRoutineError
-from tiago_routine.util.conversions import transform_points3d
-from tiago_routine.util.depth_image import depth_points
+from tiago_routine.util.conversions import rotation_translation
+from tiago_routine.util.depth_image import DepthFrame
 from tiago_routine.util.names import BASE_FRAME, DEPTH_INFO_TOPIC, DEPTH_TOPIC
 
 DEPTH_TIMEOUT = 3.0  # wall s for a depth frame
@@ -34,8 +34,13 @@ class DepthCamera:
 
     def points(self, frame: str, stride: int, max_range: float) -> np.ndarray:
         """A fresh frame's points (every ``stride``-th pixel, nearer than ``max_range``) in
-        ``frame``, through tf at the frame's stamp; frames taken while the camera moved on the
-        robot are passed over (tf_lookup.camera_steady)."""
+        ``frame``."""
+        return self.frame(frame, stride).points(max_range)
+
+    def frame(self, frame: str, stride: int) -> DepthFrame:
+        """A fresh frame (every ``stride``-th pixel) placed in ``frame`` through tf at its
+        stamp; frames taken while the camera moved on the robot are passed over
+        (tf_lookup.camera_steady)."""
         if self._info is None:
             raise DepthCameraError(f"no {DEPTH_INFO_TOPIC}")
         deadline = time.monotonic() + DEPTH_TIMEOUT
@@ -57,5 +62,5 @@ class DepthCamera:
         except TF_ERRORS as error:
             raise DepthCameraError(f"no {frame} -> {source}: {error}") from error
         depth = np.frombuffer(image.data, np.float32).reshape(image.height, image.width)
-        camera = np.reshape(self._info.K, (3, 3))
-        return transform_points3d(transform, depth_points(depth, camera, stride, max_range))
+        rotation, origin = rotation_translation(transform)
+        return DepthFrame(depth, np.reshape(self._info.K, (3, 3)), rotation, origin).strided(stride)

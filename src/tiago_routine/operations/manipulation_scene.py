@@ -8,8 +8,7 @@ No ROS."""
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 from scipy import ndimage
@@ -43,13 +42,14 @@ class SceneSettings:
     laser_height: float = 1.5
     depth_band: tuple[float, float] = (0.015, 0.4)
     depth_cell: float = 0.03
-    depth_min_points: int = 3
     depth_clearance: float = 0.01
+    depth_layer: float = 0.02
+    depth_free_margin: float = 0.01
+    depth_views: tuple[tuple[float, float], ...] = ()
     depth_body_cell: float = 0.01
     depth_self_radius: float = 0.4
     depth_self_padding: float = 0.03
     depth_stride: int = 2
-    depth_range: float = 2.0
 
     @classmethod
     def from_config(cls, config: dict) -> SceneSettings:
@@ -57,6 +57,8 @@ class SceneSettings:
         for key in ("laser_search", "depth_band"):
             if key in values:
                 values[key] = tuple(values[key])
+        if "depth_views" in values:
+            values["depth_views"] = tuple((float(p), float(t)) for p, t in values["depth_views"])
         return cls(**values)
 
 
@@ -232,65 +234,6 @@ def label_bodies(xy: np.ndarray, cell: float) -> np.ndarray:
     occupied[grid[:, 0], grid[:, 1]] = True
     bodies, _ = ndimage.label(occupied, structure=np.ones((3, 3)))
     return bodies[grid[:, 0], grid[:, 1]]
-
-
-def depth_occupancy(
-    points: np.ndarray,
-    table: CollisionObject,
-    detected: list[CollisionObject],
-    settings: SceneSettings,
-    own: Callable[[np.ndarray], np.ndarray] | None = None,
-) -> list[CollisionObject]:
-    """What the depth camera sees on the pick-up table that no detection explains (an object
-    whose tag was not seen) as boxes standing on the table's top, one per ``depth_cell``
-    square with at least ``depth_min_points`` points, round the points in it (``padding``
-    larger, as the detections' shapes): MoveIt's octomap, seen from above.
-
-    ``points``: (N, 3) in base_footprint; those within ``depth_band`` above the top, over it,
-    farther from the base than ``depth_self_radius`` and not on the robot (``own``: the mask
-    of an arm left out over the table, ArmModel.own_points) count. They are
-    grouped into bodies (connected on a ``depth_body_cell`` grid: the objects stand apart); a
-    body with a point within ``depth_clearance`` of a detection's shape is that detection —
-    so detection errors leave no slivers by the target, where the fingers go."""
-    points = np.asarray(points, float).reshape(-1, 3)
-    top = table.position[2] + table.size[-1] - settings.padding  # the slab's is padded
-    low, high = settings.depth_band
-    keep = (points[:, 2] > top + low) & (points[:, 2] < top + high)
-    keep &= np.hypot(points[:, 0], points[:, 1]) > settings.depth_self_radius
-    above = (*table.position[:2], top + high / 2)
-    keep &= replace(table, size=(*table.size[:-1], high / 2), position=above).contains(points)
-    points = points[keep]
-    if own is not None and len(points):
-        points = points[~own(points)]
-    if not len(points):
-        return []
-    body = label_bodies(points[:, :2], settings.depth_body_cell)
-    explained = np.zeros(len(points), bool)
-    for obj in detected:
-        explained |= obj.padded(settings.depth_clearance).contains(points)
-    points = points[~np.isin(body, body[explained])]
-    keys, cell, counts = np.unique(
-        np.floor(points[:, :2] / settings.depth_cell).astype(int),
-        axis=0,
-        return_inverse=True,
-        return_counts=True,
-    )
-    cell = cell.ravel()
-    lowest = np.full((len(keys), 3), np.inf)
-    highest = np.full((len(keys), 3), -np.inf)
-    np.minimum.at(lowest, cell, points)
-    np.maximum.at(highest, cell, points)
-    lowest[:, 2] = top  # standing on the top
-    half = (highest - lowest) / 2 + settings.padding
-    half[:, 2] = (highest[:, 2] + settings.padding - top) / 2
-    centre = (highest + lowest) / 2
-    centre[:, 2] = top + half[:, 2]
-    return [
-        CollisionObject(
-            f"depth_{k}", "box", tuple(map(float, half[k])), tuple(map(float, centre[k]))
-        )
-        for k in np.flatnonzero(counts >= settings.depth_min_points)
-    ]
 
 
 def find_delivery_tables(

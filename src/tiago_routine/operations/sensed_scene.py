@@ -1,8 +1,8 @@
 """The planning scene from what the robot's sensors see (the original's planning-scene
 building, on top of operations.manipulation_scene's pieces): the pick-up table's slab found in
-the laser scan and turned by the map's heading, the detections, the laser's obstacles, and the
-depth camera's bodies that no detection explains. Reads the sensors through the
-``ArmInterface``; no ROS.
+the laser scan and turned by the map's heading, the detections, the laser's obstacles, and what
+the depth camera leaves possibly occupied on the table (operations.table_occupancy). Reads the
+sensors through the ``ArmInterface``; no ROS.
 """
 
 from __future__ import annotations
@@ -14,13 +14,12 @@ import numpy as np
 
 from tiago_routine.errors import TiagoRoutineError
 from tiago_routine.models.object_catalog import ObjectCatalog
-from tiago_routine.models.planning_scene import CollisionObject, PlanningScene
+from tiago_routine.models.planning_scene import PlanningScene
 from tiago_routine.operations.arm_interface import ArmInterface
 from tiago_routine.operations.arm_model import ArmModel
 from tiago_routine.operations.manipulation_scene import (
     PICK_TABLE,
     Detection,
-    depth_occupancy,
     find_table_column,
     laser_obstacles,
     object_name,
@@ -28,6 +27,7 @@ from tiago_routine.operations.manipulation_scene import (
     table_slab,
 )
 from tiago_routine.operations.manipulation_settings import ManipulationConfig
+from tiago_routine.operations.table_occupancy import TableOccupancy, table_occupancy
 from tiago_routine.util.names import MAP_FRAME
 
 
@@ -50,6 +50,8 @@ class SensedScene:
         self.robot = robot
         self.current = current
         self.feedback = feedback
+        # m: the tallest object the table may hold, padded (what an unseen column may hide)
+        self.tallest = max(spec.height for spec in catalog.specs) + config.scene.padding
 
     def table_yaw(self) -> float | None:
         """The pick-up table's yaw in the base frame (the map's less the robot's heading, from
@@ -83,35 +85,48 @@ class SensedScene:
             scene.add(obj)
         for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
             scene.add(obj)
-        boxes = self._unexplained(scene, detections)
-        for obj in boxes:
+        occupancy = self._depth_boxes(scene, detections)
+        if occupancy is None:
+            return scene, 0
+        for obj in occupancy.boxes:
             scene.add(obj)
-        return scene, len(boxes)
+        return scene, occupancy.seen_cells
 
-    def _unexplained(
+    def _depth_boxes(
         self, scene: PlanningScene, detections: list[Detection]
-    ) -> list[CollisionObject]:
-        """What the depth camera sees on the table that no detection explains (a tag Node B
-        missed), as boxes; none, with a warning, when there is no depth frame."""
+    ) -> TableOccupancy | None:
+        """What the depth camera leaves possibly occupied on the table beside the detections
+        (a tag Node B missed, space out of its view; table_occupancy), from the frame of the
+        head as it is and one from each of the settings' ``depth_views`` (the arm's side of
+        the near edge: out of the view ahead); None, with a warning, without a first frame."""
         c = self.config
         settings = c.scene
         try:
-            points = self.arm.depth_points(settings.depth_stride, settings.depth_range)
+            frames = [self.arm.depth_frame(settings.depth_stride)]
         except TiagoRoutineError as error:
             self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
-            return []
+            return None
+        for pan, tilt in settings.depth_views:
+            try:
+                self.arm.look(pan, tilt)
+                frames.append(self.arm.depth_frame(settings.depth_stride))
+            except TiagoRoutineError as error:
+                self.feedback(f"no depth frame at head pan {pan}, tilt {tilt} ({error})")
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
         robot, q = self.robot, self.current()
         robot.set_fixed(
             dict(zip(c.finger_joints, self.arm.joint_positions(c.finger_joints), strict=True))
         )
-        boxes = depth_occupancy(
-            points,
+        occupancy = table_occupancy(
+            frames,
             scene.objects[PICK_TABLE],
             detected,
             settings,
+            self.tallest,
             own=lambda cloud: robot.own_points(q, cloud, settings.depth_self_padding),
         )
-        if boxes:
-            self.feedback(f"{len(boxes)} depth cells on the table that no detection explains")
-        return boxes
+        if occupancy.seen_cells:
+            self.feedback(
+                f"{occupancy.seen_cells} depth cells on the table that no detection explains"
+            )
+        return occupancy

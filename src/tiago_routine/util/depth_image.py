@@ -1,6 +1,10 @@
-"""Depth images as 3-D points (the pinhole model of sensor_msgs/CameraInfo's K). No ROS."""
+"""Depth images as 3-D points (the pinhole model of sensor_msgs/CameraInfo's K), and a depth
+frame placed in a frame of the robot (``DepthFrame``: what tells seen space from unseen). No
+ROS."""
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,3 +36,56 @@ def binned_camera_matrix(
     k[0] /= bx
     k[1] /= by
     return k
+
+
+@dataclass(frozen=True)
+class DepthFrame:
+    """A depth image (m along the optical axis; NaN, 0 or inf where nothing returned) with the
+    camera matrix of the image as it is, and its optical frame's pose in a frame of the robot:
+    a point ``p`` of the optical frame is ``rotation @ p + origin`` there."""
+
+    depth: np.ndarray
+    camera_matrix: np.ndarray
+    rotation: np.ndarray
+    origin: np.ndarray
+
+    def strided(self, stride: int) -> DepthFrame:
+        """Every ``stride``-th pixel each way, as a decimated stream (binned_camera_matrix)."""
+        if stride <= 1:
+            return self
+        return DepthFrame(
+            self.depth[::stride, ::stride],
+            binned_camera_matrix(self.camera_matrix, stride, stride),
+            self.rotation,
+            self.origin,
+        )
+
+    def points(self, max_range: float = np.inf) -> np.ndarray:
+        """The valid pixels nearer than ``max_range`` as (N, 3) points in the robot's frame."""
+        return depth_points(self.depth, self.camera_matrix, 1, max_range) @ self.rotation.T + (
+            self.origin
+        )
+
+    def pixel_points(self) -> np.ndarray:
+        """(H, W, 3): every pixel's point in the robot's frame (NaN where nothing returned)."""
+        z = np.asarray(self.depth, float)
+        z = np.where(np.isfinite(z) & (z > 0), z, np.nan)
+        v, u = np.mgrid[0 : z.shape[0], 0 : z.shape[1]]
+        k = np.asarray(self.camera_matrix, float)
+        optical = np.stack([(u - k[0, 2]) / k[0, 0] * z, (v - k[1, 2]) / k[1, 1] * z, z], -1)
+        return optical @ self.rotation.T + self.origin
+
+    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """For (N, 3) points in the robot's frame: their rows and columns in the image (-1
+        where out of it or behind the camera) and their depths along the optical axis."""
+        optical = (np.asarray(points, float).reshape(-1, 3) - self.origin) @ self.rotation
+        z = optical[:, 2]
+        k = np.asarray(self.camera_matrix, float)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            u = np.rint(k[0, 0] * optical[:, 0] / z + k[0, 2])
+            v = np.rint(k[1, 1] * optical[:, 1] / z + k[1, 2])
+        height, width = self.depth.shape
+        inside = (z > 0) & (u >= 0) & (u < width) & (v >= 0) & (v < height)
+        row = np.where(inside, v, -1).astype(int)
+        column = np.where(inside, u, -1).astype(int)
+        return row, column, z

@@ -1,0 +1,241 @@
+"""What may stand on the pick-up table beyond the detections, from the head's depth frames:
+MoveIt's octomap in 2.5-D, with the space no frame saw counted as occupied.
+
+The top is divided into columns (``depth_cell`` square), each into layers (``depth_layer``
+high) up to the tallest object the table can hold. A voxel is occupied when a frame's points
+on a body no detection explains (a tag not seen) fall in it, and may be occupied when no frame
+saw it at all (out of every image: the near edge beside the robot, where the arm swings, and
+the far half). A voxel a frame's ray went through is free; one behind a surface (an object's
+shadow) is left out, as an octomap leaves unknown space. Points on a detection (its depth
+edges, a detection's error) or on the robot stay the detection's collision object and the
+robot's. A column with such a voxel stands as a box from the top up to it: what is hidden stands
+on the table. Pure: frames in, boxes out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+import mujoco
+import numpy as np
+
+from tiago_routine.models.planning_scene import CollisionObject
+from tiago_routine.operations.manipulation_scene import SceneSettings, label_bodies
+from tiago_routine.util.depth_image import DepthFrame
+
+
+@dataclass(frozen=True)
+class TableOccupancy:
+    """Boxes standing on the top, and how many columns each cause filled."""
+
+    boxes: list[CollisionObject]
+    seen_cells: int  # columns with a body seen in them that no detection explains
+    unseen_cells: int  # columns no frame saw to the tallest object's height (the rest)
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """The columns over the top (their centres in the table's frame) and their layers."""
+
+    table: CollisionObject
+    top: float
+    rotation: np.ndarray  # the table's frame in base_footprint
+    cells: np.ndarray  # (C, 2)
+    heights: np.ndarray  # (L,) above the top: each layer's centre
+
+    def to_base(self, local: np.ndarray) -> np.ndarray:
+        points = local @ self.rotation.T
+        points[..., :2] += self.table.position[:2]
+        return points
+
+    def voxel_of(self, points: np.ndarray, settings: SceneSettings) -> np.ndarray:
+        """The flat voxel index of each of (N, 3) points, -1 for those outside the grid."""
+        local = (points - [*self.table.position[:2], self.top]) @ self.rotation
+        cell, layer = settings.depth_cell, settings.depth_layer
+        key = np.floor(local[:, :2] / cell).astype(int)
+        column = {tuple(k): i for i, k in enumerate(np.floor(self.cells / cell).astype(int))}
+        index = np.array([column.get(tuple(k), -1) for k in key], int)
+        level = np.rint((local[:, 2] - self.heights[0]) / layer).astype(int)
+        level = np.minimum(level, len(self.heights) - 1)
+        inside = (index >= 0) & (level >= 0)
+        return np.where(inside, index * len(self.heights) + level, -1)
+
+
+def table_occupancy(
+    frames: list[DepthFrame],
+    table: CollisionObject,
+    detected: list[CollisionObject],
+    settings: SceneSettings,
+    height: float,
+    own: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> TableOccupancy:
+    """The boxes on ``table`` (the pick-up table's padded slab, base_footprint) that the
+    planning scene needs beside ``detected`` (the detections' collision objects), from
+    ``frames`` (in base_footprint, taken with the robot still); ``height``: the tallest
+    object (m, padded) the top can hold; ``own``: the mask of points on the robot
+    (ArmModel.own_points), for an arm left out over the table."""
+    grid = _grid(table, settings, height)
+    local = np.concatenate(
+        [
+            np.repeat(grid.cells[:, None, :], len(grid.heights), axis=1),
+            np.broadcast_to(grid.heights[None, :, None], (len(grid.cells), len(grid.heights), 1)),
+        ],
+        axis=-1,
+    ).reshape(-1, 3)
+    local[:, 2] += grid.top
+    voxels = grid.to_base(local)
+    ignored = np.hypot(voxels[:, 0], voxels[:, 1]) <= settings.depth_self_radius
+    for obj in detected:
+        ignored |= obj.padded(settings.depth_clearance).contains(voxels)
+    if own is not None:
+        ignored |= own(voxels)
+    unseen = np.ones(len(voxels), bool)
+    seen = []
+    for frame in frames:
+        unseen &= frame.project(voxels)[0] < 0
+        seen.append(_unexplained(frame, grid, detected, settings, own))
+    unseen &= ~ignored
+    points = np.vstack(seen)
+    voxel = grid.voxel_of(points, settings)
+    points, voxel = points[voxel >= 0], voxel[voxel >= 0]
+    keep = ~ignored[voxel]
+    points, voxel = points[keep], voxel[keep]
+    layers = len(grid.heights)
+    unseen = unseen.reshape(len(grid.cells), layers)
+    highest = np.where(unseen.any(axis=1), layers - 1 - np.argmax(unseen[:, ::-1], axis=1), -1)
+    np.maximum.at(highest, voxel // layers, voxel % layers)  # what is seen there too
+    open_columns = unseen.any(axis=1)
+    boxes = _column_boxes(grid, np.where(open_columns, highest, -1), settings, height)
+    bodies = np.unique(voxel // layers)
+    bodies = bodies[~open_columns[bodies]]
+    boxes += _body_boxes(grid, points, voxel // layers, bodies, settings, len(boxes))
+    return TableOccupancy(boxes, len(np.unique(voxel // layers)), int(open_columns.sum()))
+
+
+def _body_boxes(
+    grid: _Grid,
+    points: np.ndarray,
+    column: np.ndarray,
+    bodies: np.ndarray,
+    settings: SceneSettings,
+    first: int,
+) -> list[CollisionObject]:
+    """A box round the points of each of ``bodies`` (columns seen whole), standing on the
+    top, ``padding`` larger (as the detections' shapes)."""
+    local = (points - [*grid.table.position[:2], grid.top]) @ grid.rotation
+    boxes = []
+    for n, c in enumerate(bodies):
+        mine = local[column == c]
+        low, high = mine.min(axis=0), mine.max(axis=0)
+        half = (*((high[:2] - low[:2]) / 2 + settings.padding), (high[2] + settings.padding) / 2)
+        centre = grid.to_base(np.array([*(high[:2] + low[:2]) / 2, 0.0]))
+        centre[2] = grid.top + half[2]
+        boxes.append(
+            CollisionObject(
+                f"depth_{first + n}",
+                "box",
+                tuple(map(float, half)),
+                tuple(map(float, centre)),
+                grid.table.quaternion,
+            )
+        )
+    return boxes
+
+
+def _grid(table: CollisionObject, settings: SceneSettings, height: float) -> _Grid:
+    """The columns whose centres lie over the top, their layers from the depth band's lower
+    end up to ``height``."""
+    top = table.position[2] + table.size[-1] - settings.padding  # the slab's is padded
+    rotation = np.zeros(9)
+    mujoco.mju_quat2Mat(rotation, np.asarray(table.quaternion, float))
+    rotation = rotation.reshape(3, 3)
+    cell, layer = settings.depth_cell, settings.depth_layer
+    reach = table.size[0] - settings.padding  # the top's half side, or the disc's radius
+    count = int(np.ceil(reach / cell))
+    along = (np.arange(-count, count) + 0.5) * cell
+    cells = np.stack(np.meshgrid(along, along, indexing="ij"), -1).reshape(-1, 2)
+    grid = _Grid(table, top, rotation, cells, np.zeros(0))
+    on_top = grid.to_base(np.column_stack([cells, np.full(len(cells), top)]))
+    low = settings.depth_band[0]
+    heights = low + layer * np.arange(int(np.ceil((height - low) / layer)) + 1)
+    return replace(
+        grid,
+        cells=cells[table.contains(on_top - [0.0, 0.0, settings.padding / 2])],
+        heights=np.minimum(heights, height),
+    )
+
+
+def _unexplained(
+    frame: DepthFrame,
+    grid: _Grid,
+    detected: list[CollisionObject],
+    settings: SceneSettings,
+    own: Callable[[np.ndarray], np.ndarray] | None,
+) -> np.ndarray:
+    """The frame's points over the top, within the depth band, that are neither the robot (its
+    own links, anything this near its base) nor a detection: the bodies, connected on a fine
+    grid, that touch no detection's shape (so a detection's error leaves no slivers by the
+    target, where the fingers go)."""
+    points = frame.points()
+    low, high = settings.depth_band
+    keep = (points[:, 2] > grid.top + low) & (points[:, 2] < grid.top + high)
+    keep &= np.hypot(points[:, 0], points[:, 1]) > settings.depth_self_radius
+    table = grid.table
+    above = (*table.position[:2], grid.top + high / 2)
+    keep &= replace(table, size=(*table.size[:-1], high / 2), position=above).contains(points)
+    points = points[keep]
+    if own is not None and len(points):
+        points = points[~own(points)]
+    if not len(points) or not detected:
+        return points
+    body = label_bodies(points[:, :2], settings.depth_body_cell)
+    touching = np.zeros(len(points), bool)
+    for obj in detected:
+        touching |= obj.padded(settings.depth_clearance).contains(points)
+    return points[~np.isin(body, body[touching])]
+
+
+def _column_boxes(
+    grid: _Grid, highest: np.ndarray, settings: SceneSettings, height: float
+) -> list[CollisionObject]:
+    """One box per run of neighbouring columns along the table's x of the same height (the
+    top of their highest voxel), standing on the top, ``padding`` larger to the sides and
+    above."""
+    cell, layer, pad = settings.depth_cell, settings.depth_layer, settings.padding
+    tops = np.minimum(grid.heights[0] + layer * (highest + 0.5), height)
+    key = np.rint(grid.cells / cell - 0.5).astype(int)
+    boxes: list[CollisionObject] = []
+
+    def close(run: list[int]) -> None:
+        if not run:
+            return
+        xs = grid.cells[run, 0]
+        half = ((xs.max() - xs.min() + cell) / 2 + pad, cell / 2 + pad, (tops[run[0]] + pad) / 2)
+        centre = grid.to_base(np.array([(xs.max() + xs.min()) / 2, grid.cells[run[0], 1], 0.0]))
+        centre[2] = grid.top + half[2]
+        boxes.append(
+            CollisionObject(
+                f"depth_{len(boxes)}",
+                "box",
+                tuple(map(float, half)),
+                tuple(map(float, centre)),
+                grid.table.quaternion,
+            )
+        )
+
+    run: list[int] = []
+    for k in np.lexsort((key[:, 0], key[:, 1])):  # along x within each y
+        joins = (
+            run
+            and key[k, 1] == key[run[-1], 1]
+            and key[k, 0] == key[run[-1], 0] + 1
+            and highest[k] == highest[run[-1]]
+        )
+        if not joins:
+            close(run)
+            run = []
+        if highest[k] >= 0:
+            run.append(k)
+    close(run)
+    return boxes
