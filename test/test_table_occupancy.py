@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from tiago_routine.models.planning_scene import CollisionObject
-from tiago_routine.operations.manipulation_scene import SceneSettings, table_slab
+from tiago_routine.operations.manipulation_scene import SceneSettings, table_disc, table_slab
 from tiago_routine.operations.table_occupancy import table_occupancy
 from tiago_routine.util.depth_image import DepthFrame
 
@@ -115,3 +115,15 @@ def test_the_shadow_of_a_detection_and_the_robots_own_arm_are_no_obstacles():
     under = (0.66, -0.22, TOP + 0.02)  # in the arm's shadow, seen from the camera
     assert not _covered(occupancy, under)
     assert _covered(table_occupancy([frame], TABLE, DETECTED, SETTINGS, HEIGHT), under)
+
+
+def test_without_the_tables_yaw_only_where_the_top_certainly_is_counts_unseen():
+    """The disc that holds the square top at any yaw reaches beyond it (towards the robot,
+    under the safe pose); unseen there is perhaps floor, and only its inscribed disc counts."""
+    disc = table_disc(np.array([0.95, 0.0]), TOP, 0.913, SETTINGS)
+    occupancy = table_occupancy([_frame([TABLE_TOP, CUBE])], disc, DETECTED, SETTINGS, HEIGHT)
+    assert _covered(occupancy, (1.35, 0.0, TOP + 0.05))  # the far half, out of view
+    ring = (0.6, -0.45, TOP + 0.05)  # a corner of the square top, or the floor
+    assert not _covered(occupancy, ring)
+    square = table_occupancy([_frame([TABLE_TOP, CUBE])], TABLE, DETECTED, SETTINGS, HEIGHT)
+    assert _covered(square, ring)

@@ -20,6 +20,7 @@ CONTROLLERS = {
 GRIPPER = ("gripper_right_finger_joint", "gripper_left_finger_joint")
 HEAD = ("head_1_joint", "head_2_joint")
 HEAD_MOVE = 0.5  # s: a look's move, as the head controller's client times a short one
+HEAD_AT_TARGET = 0.02  # rad: the head controller's goal tolerance
 LASER_X = 0.202  # base_laser_link in base_footprint (robot.md §5)
 
 
@@ -141,6 +142,9 @@ class DirectArm:
         return DepthFrame(depth, self.camera.intrinsics(), rotation, origin).strided(stride)
 
     def look(self, pan: float, tilt: float) -> None:
+        """As the head controller's client: no move when the head is already there."""
+        if np.abs(self.joint_positions(HEAD) - [pan, tilt]).max() <= HEAD_AT_TARGET:
+            return
         handle = self.sim.start_trajectory(
             "head_controller", list(HEAD), [TrajectoryPoint((pan, tilt), (0.0, 0.0), HEAD_MOVE)]
         )

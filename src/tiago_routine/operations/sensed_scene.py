@@ -96,22 +96,30 @@ class SensedScene:
         self, scene: PlanningScene, detections: list[Detection]
     ) -> TableOccupancy | None:
         """What the depth camera leaves possibly occupied on the table beside the detections
-        (a tag Node B missed, space out of its view; table_occupancy), from the frame of the
-        head as it is and one from each of the settings' ``depth_views`` (the arm's side of
-        the near edge: out of the view ahead); None, with a warning, without a first frame."""
+        (a tag Node B missed, space out of its view; table_occupancy), from a frame at each of
+        the settings' ``depth_views`` (Node B's view ahead, where the head already is, then
+        the arm's side of the near edge, out of that view), or the head's as it is when it
+        cannot be moved; None, with a warning, without any."""
         c = self.config
         settings = c.scene
-        try:
-            frames = [self.arm.depth_frame(settings.depth_stride)]
-        except TiagoRoutineError as error:
-            self.feedback(f"no depth frame ({error}): the scene has the detections and the laser")
-            return None
+        frames, errors = [], []
         for pan, tilt in settings.depth_views:
             try:
                 self.arm.look(pan, tilt)
                 frames.append(self.arm.depth_frame(settings.depth_stride))
             except TiagoRoutineError as error:
-                self.feedback(f"no depth frame at head pan {pan}, tilt {tilt} ({error})")
+                errors.append(f"pan {pan}, tilt {tilt}: {error}")
+        if errors and not frames:  # the head may be stuck: what it sees as it is
+            try:
+                frames.append(self.arm.depth_frame(settings.depth_stride))
+            except TiagoRoutineError as error:
+                errors.append(f"as it is: {error}")
+        if not frames:
+            why = "; ".join(errors)
+            self.feedback(f"no depth frame ({why}): the scene has the detections and the laser")
+            return None
+        if errors:
+            self.feedback(f"depth frames missing ({'; '.join(errors)})")
         detected = [scene.objects[object_name(self.catalog[d.id])] for d in detections]
         robot, q = self.robot, self.current()
         robot.set_fixed(

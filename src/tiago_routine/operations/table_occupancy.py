@@ -90,27 +90,26 @@ def table_occupancy(
         ignored |= obj.padded(settings.depth_clearance).contains(voxels)
     if own is not None:
         ignored |= own(voxels)
-    unseen = np.ones(len(voxels), bool)
+    unseen = ~ignored
     seen = []
     for frame in frames:
         unseen &= frame.project(voxels)[0] < 0
         seen.append(_unexplained(frame, grid, detected, settings, own))
-    unseen &= ~ignored
-    points = np.vstack(seen)
-    voxel = grid.voxel_of(points, settings)
-    points, voxel = points[voxel >= 0], voxel[voxel >= 0]
-    keep = ~ignored[voxel]
-    points, voxel = points[keep], voxel[keep]
     layers = len(grid.heights)
     unseen = unseen.reshape(len(grid.cells), layers)
-    highest = np.where(unseen.any(axis=1), layers - 1 - np.argmax(unseen[:, ::-1], axis=1), -1)
-    np.maximum.at(highest, voxel // layers, voxel % layers)  # what is seen there too
+    unseen[~_certainly_top(grid, settings)] = False
+    points = np.vstack(seen)
+    voxel = grid.voxel_of(points, settings)
+    inside = voxel >= 0
+    inside[inside] = ~ignored[voxel[inside]]
+    points, column = points[inside], voxel[inside] // layers
     open_columns = unseen.any(axis=1)
+    highest = np.where(open_columns, layers - 1 - np.argmax(unseen[:, ::-1], axis=1), -1)
+    np.maximum.at(highest, column, voxel[inside] % layers)  # what is seen there too
     boxes = _column_boxes(grid, np.where(open_columns, highest, -1), settings, height)
-    bodies = np.unique(voxel // layers)
-    bodies = bodies[~open_columns[bodies]]
-    boxes += _body_boxes(grid, points, voxel // layers, bodies, settings, len(boxes))
-    return TableOccupancy(boxes, len(np.unique(voxel // layers)), int(open_columns.sum()))
+    bodies = np.unique(column)
+    boxes += _body_boxes(grid, points, column, bodies[~open_columns[bodies]], settings, len(boxes))
+    return TableOccupancy(boxes, len(bodies), int(open_columns.sum()))
 
 
 def _body_boxes(
@@ -141,6 +140,16 @@ def _body_boxes(
             )
         )
     return boxes
+
+
+def _certainly_top(grid: _Grid, settings: SceneSettings) -> np.ndarray:
+    """The columns where the top certainly is: all of a square slab's; of a disc (the table's
+    yaw unknown: the disc holds the square at any yaw), its inscribed disc, the rest perhaps
+    floor by the robot, where the safe pose's fingers hang."""
+    if grid.table.shape == "box":
+        return np.ones(len(grid.cells), bool)
+    half_side = (grid.table.size[0] - settings.padding) / np.sqrt(2)
+    return np.hypot(grid.cells[:, 0], grid.cells[:, 1]) <= half_side
 
 
 def _grid(table: CollisionObject, settings: SceneSettings, height: float) -> _Grid:
