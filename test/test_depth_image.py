@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from tiago_routine.util.depth_image import binned_camera_matrix, depth_points
+from tiago_routine.util.depth_image import DepthFrame, binned_camera_matrix, depth_points
 
 K = np.array([[554.3, 0.0, 319.5], [0.0, 554.3, 239.5], [0.0, 0.0, 1.0]])
 
@@ -32,3 +32,25 @@ def test_no_binning_and_a_region_of_interest():
     assert np.array_equal(binned_camera_matrix(K, 0, 0), K)
     cropped = binned_camera_matrix(K, 1, 1, roi_offset=(100, 50))
     assert cropped[0, 2] == pytest.approx(219.5) and cropped[1, 2] == pytest.approx(189.5)
+
+
+def test_a_depth_frame_projects_its_own_points_back_to_their_pixels():
+    """DepthFrame: the points of its pixels, placed by its pose, project back onto the same
+    pixels at the same depths, at full resolution and strided; out of the image is -1."""
+    depth = np.full((480, 640), 2.0, np.float32)
+    depth[10, 20] = np.nan
+    turn = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical in base
+    frame = DepthFrame(depth, K, turn, np.array([0.1, 0.0, 1.2]))
+    assert np.isnan(frame.pixel_points()[10, 20]).all()  # nothing returned there
+    for each in (frame, frame.strided(4)):
+        grid = each.pixel_points()
+        rows, columns = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
+        valid = np.isfinite(grid[..., 0])
+        row, column, z = each.project(grid[valid])
+        assert np.array_equal(row, rows[valid]) and np.array_equal(column, columns[valid])
+        assert np.allclose(z, 2.0)
+        assert len(each.points()) == valid.sum()
+    ahead = frame.points()[0]
+    behind = 2 * frame.origin - ahead  # the camera's back
+    row, column, _ = frame.project(np.array([ahead, behind, [0.1, 50.0, 1.2]]))
+    assert row[0] >= 0 and list(row[1:]) == [-1, -1] and list(column[1:]) == [-1, -1]
