@@ -60,10 +60,10 @@ scene:
   # bodies on a grid this fine (m); a body with a point this near a detection's shape (m) is
   # that detection; what lies this near the base (m: the robot's own reach at home) or this
   # near (m) the robot's own links (an arm stopped over the table) is the robot. Every
-  # depth_stride-th pixel. A frame from each of depth_views (pan, tilt): Node B's view ahead
-  # (where the head already is), and turned to the arm's side, whose part of the near edge
-  # is out of the view ahead (the arm's way over the table; bench_manipulation --seeds 4:
-  # pick arm 15.5 s without it, 12.5 with it).
+  # depth_stride-th pixel. A frame with the head at the target, then at each of depth_views
+  # ((x, y) in base_footprint at the top's height): the near edge on the arm's side, out of
+  # the view ahead, where the arm swings over the table (bench_manipulation --seeds 4: pick
+  # arm 15.5 s without it, 12.5 with it).
   depth_band: [0.015, 0.4]
   depth_cell: 0.03
   depth_layer: 0.02
@@ -73,7 +73,7 @@ scene:
   depth_body_cell: 0.01
   depth_clearance: 0.01
   depth_stride: 2
-  depth_views: [[0.0, -0.65], [-0.35, -0.65]]
+  depth_views: [[0.6, -0.22]]
 
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top

@@ -657,7 +657,7 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     for body, position in others.items():
         assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
     assert {"approaching", "grasping", "lifting"} <= set(statuses)
-    assert any(s.startswith("no depth frame (pan 0.0, tilt -0.65: no camera") for s in statuses)
+    assert any(s.startswith("no depth frame (at (") and "no camera" in s for s in statuses)
     assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
     # Node C restarted while carrying (the robot is the same): it goes on from the record.
     record = records[-1].as_dict()

@@ -81,7 +81,8 @@ def test_head_pointing_aims_the_camera():
     from sim_bridge.tiago import robot_description_xml
 
     pointing = HeadPointing(mujoco.MjModel.from_xml_string(robot_description_xml()))
-    for target in ([0.9, 0.0, -0.45], [0.8, 0.5, -0.3], [1.5, -0.6, 0.2]):
+    # straight ahead to within a rounding error (a point of base_footprint through tf) too
+    for target in ([0.9, 0.0, -0.45], [0.682, 1e-9, -0.263], [0.8, 0.5, -0.3], [1.5, -0.6, 0.2]):
         pan, tilt = pointing.look_at(np.array(target))
         assert pointing.aim_error(pan, tilt, np.array(target)) < math.radians(0.5)
     pan, tilt = pointing.look_at(np.array([0.9, 0.0, -0.45]))

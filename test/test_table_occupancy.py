@@ -90,18 +90,31 @@ def test_a_body_no_detection_explains_stands_on_the_table_as_seen_and_the_detect
 
 
 def test_space_out_of_view_stands_to_the_tallest_object_until_a_frame_sees_it():
-    """Looking ahead, the near edge's corners and the far half are out of the image: boxes
-    as tall as the tallest object; a look to that side clears the near corner it sees."""
+    """Looking ahead, the near edge's corners are out of the image: boxes as tall as the
+    tallest object; the far half, whose feet are seen (only its upper layers are out of
+    view), is clear: what stands on the top shows at its foot. A look to the side clears the
+    corner it sees."""
     ahead = _frame([TABLE_TOP, CUBE])
     occupancy = table_occupancy([ahead], TABLE, DETECTED, SETTINGS, HEIGHT)
-    assert occupancy.unseen_cells > 0
-    corner, far = (0.56, -0.38, TOP + 0.05), (1.35, 0.0, TOP + 0.05)
-    assert _covered(occupancy, corner) and _covered(occupancy, far)
+    assert occupancy.unseen_cells > 0 and occupancy.seen_cells == 0
+    corner = (0.56, -0.38, TOP + 0.05)
+    assert _covered(occupancy, corner) and not _covered(occupancy, (1.35, 0.0, TOP + 0.05))
     assert max(b.position[2] + b.size[2] for b in occupancy.boxes) == pytest.approx(
         TOP + HEIGHT + SETTINGS.padding
     )
     both = [ahead, _frame([TABLE_TOP, CUBE], pan=-0.6, tilt=0.75)]
     assert not _covered(table_occupancy(both, TABLE, DETECTED, SETTINGS, HEIGHT), corner)
+
+
+def test_a_body_whose_top_is_out_of_view_stands_to_the_tallest_object():
+    """Seed 41's obstacle: at the image's side, its foot seen, its top not (the image's
+    edge leans in above the table): it may be as tall as anything the table holds."""
+    obstacle = _box("obstacle", (0.8, -0.40, TOP + 0.1), (0.05, 0.05, 0.1))
+    occupancy = table_occupancy(
+        [_frame([TABLE_TOP, CUBE, obstacle])], TABLE, DETECTED, SETTINGS, HEIGHT
+    )
+    assert occupancy.seen_cells > 0
+    assert _covered(occupancy, (0.8, -0.44, TOP + 0.19))  # its foot seen, its top not
 
 
 def test_the_shadow_of_a_detection_and_the_robots_own_arm_are_no_obstacles():
@@ -121,9 +134,9 @@ def test_without_the_tables_yaw_only_where_the_top_certainly_is_counts_unseen():
     """The disc that holds the square top at any yaw reaches beyond it (towards the robot,
     under the safe pose); unseen there is perhaps floor, and only its inscribed disc counts."""
     disc = table_disc(np.array([0.95, 0.0]), TOP, 0.913, SETTINGS)
-    occupancy = table_occupancy([_frame([TABLE_TOP, CUBE])], disc, DETECTED, SETTINGS, HEIGHT)
-    assert _covered(occupancy, (1.35, 0.0, TOP + 0.05))  # the far half, out of view
+    left = _frame([TABLE_TOP, CUBE], pan=0.6)
+    occupancy = table_occupancy([left], disc, DETECTED, SETTINGS, HEIGHT)
+    assert _covered(occupancy, (0.65, -0.3, TOP + 0.05))  # within the inscribed disc
     ring = (0.6, -0.45, TOP + 0.05)  # a corner of the square top, or the floor
     assert not _covered(occupancy, ring)
-    square = table_occupancy([_frame([TABLE_TOP, CUBE])], TABLE, DETECTED, SETTINGS, HEIGHT)
-    assert _covered(square, ring)
+    assert _covered(table_occupancy([left], TABLE, DETECTED, SETTINGS, HEIGHT), ring)

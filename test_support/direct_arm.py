@@ -3,14 +3,17 @@ against real MuJoCo physics and the bridge's own trajectory controllers."""
 
 from __future__ import annotations
 
+import mujoco
 import numpy as np
 
 from sim_bridge.constants import ROBOT_NAME
+from sim_bridge.tiago import robot_description_xml
 from sim_bridge.trajectory import TrajectoryPoint
 from tiago_routine.errors import TiagoRoutineError
+from tiago_routine.operations.head_pointing import HeadPointing
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.util.depth_image import DepthFrame
-from tiago_routine.util.names import BASE_FRAME, CAMERA_FRAME, MAP_FRAME
+from tiago_routine.util.names import BASE_FRAME, CAMERA_FRAME, MAP_FRAME, TORSO_FRAME
 from tiago_routine.util.planar import scan_points
 
 CONTROLLERS = {
@@ -48,6 +51,7 @@ class DirectArm:
         self.attached: list[str] = []
         self._gripper = None  # the last gripper trajectory's handle, until waited for
         self._running = None  # execute's handles and time limit, until waited for
+        self._pointing = None  # HeadPointing on the simulator's model, at the first look
 
     def joint_positions(self, names) -> np.ndarray:
         joint_names, positions, _, _ = self.sim.joint_state()
@@ -141,8 +145,15 @@ class DirectArm:
         rotation, origin = optical_in_base(self.sim.data)
         return DepthFrame(depth, self.camera.intrinsics(), rotation, origin).strided(stride)
 
-    def look(self, pan: float, tilt: float) -> None:
-        """As the head controller's client: no move when the head is already there."""
+    def look_at(self, point: np.ndarray) -> None:
+        """As the head controller's client: the pan and tilt of HeadPointing, no move when
+        the head is already there."""
+        if self._pointing is None:  # on the description, as the head controller's client
+            self._pointing = HeadPointing(mujoco.MjModel.from_xml_string(robot_description_xml()))
+        base, torso = self.sim.data.body(BASE_FRAME), self.sim.data.body(TORSO_FRAME)
+        in_world = base.xmat.reshape(3, 3) @ np.asarray(point, float) + base.xpos
+        local = torso.xmat.reshape(3, 3).T @ (in_world - torso.xpos)
+        pan, tilt = self._pointing.look_at(local)
         if np.abs(self.joint_positions(HEAD) - [pan, tilt]).max() <= HEAD_AT_TARGET:
             return
         handle = self.sim.start_trajectory(

@@ -14,6 +14,7 @@ import time
 import numpy as np
 import rospy
 import tf2_ros
+from geometry_msgs.msg import Point, PointStamped
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import JointTrajectoryPoint
 
@@ -28,6 +29,7 @@ from tiago_routine.adapters.tf_lookup import TF_ERRORS, lookup
 from tiago_routine.adapters.tiago_head_controller import HeadControllerError, TiagoHeadController
 from tiago_routine.errors import Preempted, TiagoRoutineError
 from tiago_routine.msg import FollowJointTrajectoryAction, FollowJointTrajectoryGoal
+from tiago_routine.operations.head_pointing import HeadPointingError
 from tiago_routine.operations.trajectory_timing import TimedTrajectory
 from tiago_routine.srv import Attach, AttachRequest
 from tiago_routine.util.conversions import from_transform
@@ -157,13 +159,17 @@ class ArmController:
         except DepthCameraError as error:
             raise ArmControllerError(str(error)) from error
 
-    def look(self, pan: float, tilt: float) -> None:
-        """The head to (pan, tilt), waited for (its controller's client, bounded)."""
+    def look_at(self, point: np.ndarray) -> None:
+        """The camera at ``point`` (the base frame), waited for (its controller's client,
+        bounded)."""
+        target = PointStamped()
+        target.header.frame_id, target.header.stamp = self.base_frame, rospy.Time(0)
+        target.point = Point(*map(float, point))
         try:
             if self._head is None:
                 self._head = TiagoHeadController(self.tf_buffer, server_timeout=self._head_timeout)
-            self._head.move(pan, tilt)
-        except HeadControllerError as error:
+            self._head.look_at(target)
+        except (HeadControllerError, HeadPointingError) as error:
             raise ArmControllerError(str(error)) from error
 
     # --- controllers -------------------------------------------------------------------------

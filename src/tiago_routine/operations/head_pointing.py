@@ -67,7 +67,11 @@ class HeadPointing:
             local = rotation.T @ ray
             return np.array([local[0], local[1], 0.1 * max(0.0, -local[2])])
 
-        start = np.array([math.atan2(target[1], target[0] - 0.2), 0.0])
+        # Started level, a target straight ahead (y within ~1e-9 of zero but not zero) left
+        # the solver at pan and tilt 0, 47 degrees off: start aimed down the ray instead.
+        start = np.array(
+            [math.atan2(target[1], target[0] - 0.2), math.atan2(target[2], math.hypot(*target[:2]))]
+        )
         start = np.clip(start, self.limits[:, 0] + 1e-6, self.limits[:, 1] - 1e-6)
         solution = least_squares(residual, start, bounds=(self.limits[:, 0], self.limits[:, 1]))
         pan, tilt = (float(v) for v in solution.x)

@@ -182,7 +182,7 @@ class ObjectsManipulator:
         spec = self.catalog[target_id]
         target = by_id[target_id]
         self.feedback("planning")
-        scene, self.figures.depth_cells = self.sensed.for_pick(detections)
+        scene, self.figures.depth_cells = self.sensed.for_pick(detections, target.pose.position)
         start = self.runner.current()
         reasons = []
         first: Motion | None = None  # to the safe pose: it runs while the rest is planned

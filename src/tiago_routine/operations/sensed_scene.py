@@ -70,8 +70,11 @@ class SensedScene:
             scene.add(table_slab(column, c.table_top, c.table_size, c.scene, self.table_yaw()))
         return scene
 
-    def for_pick(self, detections: list[Detection]) -> tuple[PlanningScene, int]:
-        """The pick's scene, and how many depth cells no detection explains."""
+    def for_pick(
+        self, detections: list[Detection], target: np.ndarray
+    ) -> tuple[PlanningScene, int]:
+        """The pick's scene (the head's frames round ``target``, base_footprint), and how many
+        depth cells no detection explains."""
         c = self.config
         scene = PlanningScene()
         points = self.arm.scan_points()
@@ -85,7 +88,7 @@ class SensedScene:
             scene.add(obj)
         for obj in laser_obstacles(points, c.scene, [scene.objects[PICK_TABLE]]):
             scene.add(obj)
-        occupancy = self._depth_boxes(scene, detections)
+        occupancy = self._depth_boxes(scene, detections, target)
         if occupancy is None:
             return scene, 0
         for obj in occupancy.boxes:
@@ -93,22 +96,24 @@ class SensedScene:
         return scene, occupancy.seen_cells
 
     def _depth_boxes(
-        self, scene: PlanningScene, detections: list[Detection]
+        self, scene: PlanningScene, detections: list[Detection], target: np.ndarray
     ) -> TableOccupancy | None:
         """What the depth camera leaves possibly occupied on the table beside the detections
-        (a tag Node B missed, space out of its view; table_occupancy), from a frame at each of
-        the settings' ``depth_views`` (Node B's view ahead, where the head already is, then
-        the arm's side of the near edge, out of that view), or the head's as it is when it
-        cannot be moved; None, with a warning, without any."""
+        (a tag Node B missed, space out of its view; table_occupancy), from a frame with the
+        head at ``target`` (base_footprint), then at each of the settings' ``depth_views``
+        (the near edge on the arm's side, where it swings over the table), or the head's as
+        it is when it cannot be moved; None, with a warning, without any."""
         c = self.config
         settings = c.scene
         frames, errors = [], []
-        for pan, tilt in settings.depth_views:
+        top = scene.objects[PICK_TABLE].position[2] + scene.objects[PICK_TABLE].size[-1]
+        views = [target[:2], *settings.depth_views]
+        for x, y in views:
             try:
-                self.arm.look(pan, tilt)
+                self.arm.look_at(np.array([x, y, top]))
                 frames.append(self.arm.depth_frame(settings.depth_stride))
             except TiagoRoutineError as error:
-                errors.append(f"pan {pan}, tilt {tilt}: {error}")
+                errors.append(f"at ({x:.2f}, {y:.2f}): {error}")
         if errors and not frames:  # the head may be stuck: what it sees as it is
             try:
                 frames.append(self.arm.depth_frame(settings.depth_stride))
@@ -136,5 +141,6 @@ class SensedScene:
         if occupancy.seen_cells:
             self.feedback(
                 f"{occupancy.seen_cells} depth cells on the table that no detection explains"
+                f" ({occupancy.unseen_cells} unseen)"
             )
         return occupancy

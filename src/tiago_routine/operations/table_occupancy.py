@@ -2,14 +2,15 @@
 MoveIt's octomap in 2.5-D, with the space no frame saw counted as occupied.
 
 The top is divided into columns (``depth_cell`` square), each into layers (``depth_layer``
-high) up to the tallest object the table can hold. A voxel is occupied when a frame's points
-on a body no detection explains (a tag not seen) fall in it, and may be occupied when no frame
-saw it at all (out of every image: the near edge beside the robot, where the arm swings, and
-the far half). A voxel a frame's ray went through is free; one behind a surface (an object's
+high) up to the tallest object the table can hold. Everything on the table stands on it, with
+no overhang: a column whose foot a frame sees is clear but for the bodies seen in it, and one
+whose foot no frame sees (out of every image: the near corners beside the robot, where the
+arm swings) may hide anything up to the tallest object. A body no detection explains (a tag
+not seen) stands as a box round its points, or to the tallest object's height where no frame
+saw above it (an obstacle whose top is out of view). A column behind a surface (an object's
 shadow) is left out, as an octomap leaves unknown space. Points on a detection (its depth
 edges, a detection's error) or on the robot stay the detection's collision object and the
-robot's. A column with such a voxel stands as a box from the top up to it: what is hidden stands
-on the table. Pure: frames in, boxes out.
+robot's. Pure: frames in, boxes out.
 """
 
 from __future__ import annotations
@@ -102,11 +103,14 @@ def table_occupancy(
     voxel = grid.voxel_of(points, settings)
     inside = voxel >= 0
     inside[inside] = ~ignored[voxel[inside]]
-    points, column = points[inside], voxel[inside] // layers
-    open_columns = unseen.any(axis=1)
-    highest = np.where(open_columns, layers - 1 - np.argmax(unseen[:, ::-1], axis=1), -1)
-    np.maximum.at(highest, column, voxel[inside] % layers)  # what is seen there too
-    boxes = _column_boxes(grid, np.where(open_columns, highest, -1), settings, height)
+    points, column, level = points[inside], voxel[inside] // layers, voxel[inside] % layers
+    # A column whose foot no frame saw may hide anything; a body seen in a column may reach
+    # higher than seen where no frame saw above it (an obstacle whose top is out of view).
+    seen_top = np.full(len(grid.cells), -1)
+    np.maximum.at(seen_top, column, level)
+    above = np.arange(layers)[None, :] > seen_top[:, None]
+    open_columns = unseen[:, 0] | ((seen_top >= 0) & (unseen & above).any(axis=1))
+    boxes = _column_boxes(grid, open_columns, settings, height)
     bodies = np.unique(column)
     boxes += _body_boxes(grid, points, column, bodies[~open_columns[bodies]], settings, len(boxes))
     return TableOccupancy(boxes, len(bodies), int(open_columns.sum()))
@@ -206,45 +210,34 @@ def _unexplained(
 
 
 def _column_boxes(
-    grid: _Grid, highest: np.ndarray, settings: SceneSettings, height: float
+    grid: _Grid, open_columns: np.ndarray, settings: SceneSettings, height: float
 ) -> list[CollisionObject]:
-    """One box per run of neighbouring columns along the table's x of the same height (the
-    top of their highest voxel), standing on the top, ``padding`` larger to the sides and
-    above."""
-    cell, layer, pad = settings.depth_cell, settings.depth_layer, settings.padding
-    tops = np.minimum(grid.heights[0] + layer * (highest + 0.5), height)
+    """One box per run of neighbouring open columns along the table's x, standing on the top
+    up to ``height``, ``padding`` larger to the sides and above."""
+    cell, pad = settings.depth_cell, settings.padding
     key = np.rint(grid.cells / cell - 0.5).astype(int)
-    boxes: list[CollisionObject] = []
-
-    def close(run: list[int]) -> None:
-        if not run:
-            return
+    runs: list[list[int]] = []
+    for k in np.lexsort((key[:, 0], key[:, 1])):  # along x within each y
+        if not open_columns[k]:
+            continue
+        last = runs[-1][-1] if runs else None
+        if last is not None and key[k, 1] == key[last, 1] and key[k, 0] == key[last, 0] + 1:
+            runs[-1].append(k)
+        else:
+            runs.append([k])
+    boxes = []
+    for n, run in enumerate(runs):
         xs = grid.cells[run, 0]
-        half = ((xs.max() - xs.min() + cell) / 2 + pad, cell / 2 + pad, (tops[run[0]] + pad) / 2)
+        half = ((xs.max() - xs.min() + cell) / 2 + pad, cell / 2 + pad, (height + pad) / 2)
         centre = grid.to_base(np.array([(xs.max() + xs.min()) / 2, grid.cells[run[0], 1], 0.0]))
         centre[2] = grid.top + half[2]
         boxes.append(
             CollisionObject(
-                f"depth_{len(boxes)}",
+                f"depth_{n}",
                 "box",
                 tuple(map(float, half)),
                 tuple(map(float, centre)),
                 grid.table.quaternion,
             )
         )
-
-    run: list[int] = []
-    for k in np.lexsort((key[:, 0], key[:, 1])):  # along x within each y
-        joins = (
-            run
-            and key[k, 1] == key[run[-1], 1]
-            and key[k, 0] == key[run[-1], 0] + 1
-            and highest[k] == highest[run[-1]]
-        )
-        if not joins:
-            close(run)
-            run = []
-        if highest[k] >= 0:
-            run.append(k)
-    close(run)
     return boxes
