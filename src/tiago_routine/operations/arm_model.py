@@ -102,10 +102,18 @@ class ArmModel:
         self._set(q)
         points = np.asarray(points, float).reshape(-1, 3)
         own = np.zeros(len(points), bool)
+        if not len(points):
+            return own
+        low, high = points.min(axis=0) - padding, points.max(axis=0) + padding
         for geom in self.own_geoms:
-            # (p - x) R is R^T (p - x) row by row: the points in the geom's frame
-            local = (points - self.data.geom_xpos[geom]) @ self.data.geom_xmat[geom].reshape(3, 3)
+            rotation = self.data.geom_xmat[geom].reshape(3, 3)
             centre, half = self.model.geom_aabb[geom, :3], self.model.geom_aabb[geom, 3:]
+            middle = self.data.geom_xpos[geom] + rotation @ centre
+            reach = np.abs(rotation) @ half  # the geom's box, square to the base frame
+            if np.any(middle + reach < low) or np.any(middle - reach > high):
+                continue  # nowhere near the points (the base and torso, an arm at home)
+            # (p - x) R is R^T (p - x) row by row: the points in the geom's frame
+            local = (points - self.data.geom_xpos[geom]) @ rotation
             own |= np.all(np.abs(local - centre) <= half + padding, axis=1)
         return own
 

@@ -54,9 +54,14 @@ class _Grid:
         """The flat voxel index of each of (N, 3) points, -1 for those outside the grid."""
         local = (points - [*self.table.position[:2], self.top]) @ self.rotation
         cell, layer = settings.depth_cell, settings.depth_layer
-        key = np.floor(local[:, :2] / cell).astype(int)
-        column = {tuple(k): i for i, k in enumerate(np.floor(self.cells / cell).astype(int))}
-        index = np.array([column.get(tuple(k), -1) for k in key], int)
+        keys = np.floor(self.cells / cell).astype(int)
+        low, size = keys.min(axis=0), np.ptp(keys, axis=0) + 1
+        lookup = np.full(size, -1)  # the columns by their place on the grid
+        lookup[tuple((keys - low).T)] = np.arange(len(keys))
+        key = np.floor(local[:, :2] / cell).astype(int) - low
+        on = np.all((key >= 0) & (key < size), axis=1)
+        index = np.full(len(points), -1)
+        index[on] = lookup[tuple(key[on].T)]
         level = np.rint((local[:, 2] - self.heights[0]) / layer).astype(int)
         level = np.minimum(level, len(self.heights) - 1)
         inside = (index >= 0) & (level >= 0)
