@@ -53,21 +53,19 @@ scene:
   laser_spacing: 0.05
   laser_height: 1.5
   # What the depth camera leaves possibly occupied on the pick-up table (a body whose tag was
-  # not seen, space out of view; operations.table_occupancy) joins a pick's scene as boxes
-  # standing on the top: columns this wide (m), in layers this high (m) from the band's lower
-  # end above the top up to the tallest object; a voxel is seen free when the ray through it
-  # ends this far (m) beyond it. Points within the band (m above the top) are grouped into
-  # bodies on a grid this fine (m); a body with a point this near a detection's shape (m) is
-  # that detection; what lies this near the base (m: the robot's own reach at home) or this
-  # near (m) the robot's own links (an arm stopped over the table) is the robot. Every
-  # depth_stride-th pixel. A frame with the head at the target, then at each of depth_views
-  # ((x, y) in base_footprint at the top's height): the near edge on the arm's side, out of
-  # the view ahead, where the arm swings over the table (bench_manipulation --seeds 4: pick
-  # arm 15.5 s without it, 12.5 with it).
+  # not seen, a column whose foot is out of view; operations.table_occupancy) joins a pick's
+  # scene as boxes standing on the top: columns this wide (m), in layers this high (m) from
+  # the band's lower end above the top up to the tallest object. Points within the band (m
+  # above the top) are grouped into bodies on a grid this fine (m); a body with a point this
+  # near a detection's shape (m) is that detection; what lies this near the base (m: the
+  # robot's own reach at home) or this near (m) the robot's own links (an arm stopped over the
+  # table) is the robot. Every depth_stride-th pixel. A frame with the head at the target,
+  # then at each of depth_views ((x, y) in base_footprint at the top's height): the near edge
+  # on the arm's side, out of a view of the target, where the arm swings over the table
+  # (bench_manipulation --seeds 4: pick arm 13.2 s without it, 12.4 with it).
   depth_band: [0.015, 0.4]
   depth_cell: 0.03
   depth_layer: 0.02
-  depth_free_margin: 0.01
   depth_self_radius: 0.4
   depth_self_padding: 0.03
   depth_body_cell: 0.01

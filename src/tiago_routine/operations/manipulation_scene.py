@@ -44,7 +44,6 @@ class SceneSettings:
     depth_cell: float = 0.03
     depth_clearance: float = 0.01
     depth_layer: float = 0.02
-    depth_free_margin: float = 0.01
     depth_views: tuple[tuple[float, float], ...] = ()  # (x, y) base_footprint
     depth_body_cell: float = 0.01
     depth_self_radius: float = 0.4
