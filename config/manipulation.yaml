@@ -73,6 +73,15 @@ scene:
   depth_stride: 2
   depth_views: [[0.6, -0.22]]
 
+# After a place, with the arm home, the head looks at the place point: the object stands there
+# when the depth points within this radius (m) of it are at least this many and their highest
+# is its height above the top to within this (m); else the place failed (it toppled or rolled
+# off after the release).
+place_check:
+  radius: 0.08
+  min_points: 20
+  height_tolerance: 0.01
+
 grasp:
   fingertip_clearance: 0.015  # the pads' tips stop this far above the table top
   finger_clearance: 0.015  # each pad opens this far beyond the object's face before a grasp

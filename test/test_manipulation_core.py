@@ -756,6 +756,45 @@ def test_an_obstacle_out_of_the_view_ahead_is_seen_from_the_arms_side(catalog, x
     assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
 
 
+def test_a_placed_object_that_rolls_off_is_a_failed_place(catalog, xml):
+    """The check after a place: the cube leaves the table at its release (as a toppled
+    object rolls off); the head's look at the place point finds nothing standing there, and
+    the place fails with why, the gripper empty."""
+    from sim_bridge.scenario import load_scenario
+    from sim_bridge.sensors import CameraRenderer
+    from sim_bridge.simulation import Simulation
+    from sim_bridge.snapshot import place_robot
+    from sim_bridge.world import build_world
+    from test_support.direct_arm import DirectArm
+
+    sim = Simulation(build_world(load_scenario("default")), seed=0)
+    place_robot(sim.world, sim.data, 7.52, -2.0, -math.pi / 2, HEAD_DOWN)
+    sim.step(300)
+    config = ManipulationConfig.from_config(
+        CONFIG, yaml.safe_load(config_file("room.yaml").read_text())
+    )
+    camera = CameraRenderer(sim.world.model)
+    arm = DirectArm(sim, camera)
+    statuses = []
+    manipulator = ObjectsManipulator(xml, catalog, config, arm, statuses.append)
+    detach = arm.detach
+
+    def rolls_off(name):
+        detach(name)
+        sim.set_model_pose(name, [10.2, -1.6, 0.03], [1, 0, 0, 0])  # on the floor
+
+    try:
+        manipulator.pick(3, _detections(sim))
+        _teleport(sim, 10.587, -1.1, 90)
+        arm.detach = rolls_off
+        with pytest.raises(ManipulationError, match="released red_cube on the table, but no body"):
+            manipulator.place()
+    finally:
+        camera.close()
+    assert manipulator.held is None and not sim.data.eq_active.any()
+    assert not any(s.startswith("placed") for s in statuses), statuses
+
+
 def test_a_restart_with_an_empty_gripper_releases_what_was_recorded(simulation, catalog, xml):
     from test_support.direct_arm import DirectArm
 

@@ -13,6 +13,7 @@ from tiago_routine.operations.grasps import GraspSettings
 from tiago_routine.operations.inverse_kinematics import IkSettings
 from tiago_routine.operations.manipulation_scene import SceneSettings
 from tiago_routine.operations.motion_planning import PlannerSettings
+from tiago_routine.operations.place_check import PlaceCheckSettings
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,7 @@ class ManipulationConfig:
     safe_pick: np.ndarray
     safe_place: np.ndarray
     scene: SceneSettings
+    place_check: PlaceCheckSettings
     grasp: GraspSettings
     ik: IkSettings
     planner: PlannerSettings
@@ -59,6 +61,7 @@ class ManipulationConfig:
             safe_pick=np.array(config["safe_pick"], float),
             safe_place=np.array(config["safe_place"], float),
             scene=SceneSettings.from_config(config["scene"]),
+            place_check=PlaceCheckSettings.from_config(config["place_check"]),
             grasp=GraspSettings.from_config(config["grasp"]),
             ik=IkSettings.from_config(config["ik"]),
             planner=PlannerSettings.from_config(config["planning"]),

@@ -10,7 +10,8 @@ never started. A pick succeeds only when the fingers stall near the object's wid
 still hold it after the lift.
 
 Place: safe_place -> above the table's centre -> linear descent until the object is just above
-the top -> open -> detach -> linear retreat -> home.
+the top -> open -> detach -> linear retreat -> home -> a look at the place point: the object
+must stand there upright (operations.place_check), else the place failed.
 
 The motions are planned by a ``ManipulationPlanner`` (operations.manipulation_planner) and run
 by a ``MotionRunner`` (operations.motion_runner, which keeps the route from home), on the
@@ -52,6 +53,7 @@ from tiago_routine.operations.motion_planning import (
     MotionPlanningError,
 )
 from tiago_routine.operations.motion_runner import HOME_TOLERANCE, MotionRunner
+from tiago_routine.operations.place_check import place_failure
 from tiago_routine.operations.sensed_scene import SensedScene
 
 FINGER_SLACK = 0.001  # m: fingers this much wider than a motion's model still count as within
@@ -362,6 +364,22 @@ class ObjectsManipulator:
             self.runner.stop_running()
             raise
 
+    def _check_placed(self, spec: ObjectSpec, circle) -> None:
+        """Raises ManipulationError when the released object does not stand upright on the
+        table (operations.place_check); a place the head cannot look at is taken as done,
+        with a warning."""
+        c = self.config
+        top = c.delivery_height
+        try:
+            self.arm.look_at(np.array([circle.x, circle.y, top + spec.height / 2]))
+            points = self.arm.depth_frame(c.scene.depth_stride).points()
+        except TiagoRoutineError as error:
+            self.feedback(f"cannot look at the placed {spec.name} ({error}): taken as placed")
+            return
+        why = place_failure(points, (circle.x, circle.y), top, spec, c.place_check)
+        if why is not None:
+            raise ManipulationError(f"released {spec.name} on the table, but {why}")
+
     def _place_from(self, to_safe: Motion, safe, start, planner, tables, circle, table) -> None:
         c = self.config
         spec = self.held.spec
@@ -394,6 +412,7 @@ class ObjectsManipulator:
             self.runner.gripper(c.gripper_closed, wait=False)
             self.runner.run(home)
             self.arm.wait_gripper()
+            self._check_placed(spec, circle)
             self.feedback(f"placed {spec.name}")
             return
         self.runner.finish()
