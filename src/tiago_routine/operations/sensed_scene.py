@@ -138,7 +138,7 @@ class SensedScene:
             self.tallest,
             own=lambda cloud: robot.own_points(q, cloud, settings.depth_self_padding),
         )
-        if occupancy.seen_cells:
+        if occupancy.seen_cells or occupancy.unseen_cells:
             self.feedback(
                 f"{occupancy.seen_cells} depth cells on the table that no detection explains"
                 f" ({occupancy.unseen_cells} unseen)"

@@ -1,5 +1,5 @@
 """What may stand on the pick-up table beyond the detections, from the head's depth frames:
-MoveIt's octomap in 2.5-D, with the space no frame saw counted as occupied.
+MoveIt's octomap in 2.5-D, with the columns whose foot no frame saw counted as occupied.
 
 The top is divided into columns (``depth_cell`` square), each into layers (``depth_layer``
 high) up to the tallest object the table can hold. Everything on the table stands on it, with
@@ -32,7 +32,7 @@ class TableOccupancy:
 
     boxes: list[CollisionObject]
     seen_cells: int  # columns with a body seen in them that no detection explains
-    unseen_cells: int  # columns no frame saw to the tallest object's height (the rest)
+    unseen_cells: int  # columns standing to the tallest object: a foot or a body's top unseen
 
 
 @dataclass(frozen=True)
