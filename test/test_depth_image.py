@@ -38,18 +38,17 @@ def test_a_depth_frame_projects_its_own_points_back_to_their_pixels():
     """DepthFrame: the points of its pixels, placed by its pose, project back onto the same
     pixels at the same depths, at full resolution and strided; out of the image is -1."""
     depth = np.full((480, 640), 2.0, np.float32)
-    depth[10, 20] = np.nan
+    depth[0, 0] = np.nan  # nothing returned there
     turn = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # optical in base
     frame = DepthFrame(depth, K, turn, np.array([0.1, 0.0, 1.2]))
-    assert np.isnan(frame.pixel_points()[10, 20]).all()  # nothing returned there
     for each in (frame, frame.strided(4)):
-        grid = each.pixel_points()
-        rows, columns = np.mgrid[0 : grid.shape[0], 0 : grid.shape[1]]
-        valid = np.isfinite(grid[..., 0])
-        row, column, z = each.project(grid[valid])
+        points = each.points()
+        rows, columns = np.mgrid[0 : each.depth.shape[0], 0 : each.depth.shape[1]]
+        valid = np.isfinite(each.depth)
+        assert len(points) == valid.sum()
+        row, column, z = each.project(points)
         assert np.array_equal(row, rows[valid]) and np.array_equal(column, columns[valid])
         assert np.allclose(z, 2.0)
-        assert len(each.points()) == valid.sum()
     ahead = frame.points()[0]
     behind = 2 * frame.origin - ahead  # the camera's back
     row, column, _ = frame.project(np.array([ahead, behind, [0.1, 50.0, 1.2]]))

@@ -67,8 +67,8 @@ class HeadPointing:
             local = rotation.T @ ray
             return np.array([local[0], local[1], 0.1 * max(0.0, -local[2])])
 
-        # Started level, a target straight ahead (y within ~1e-9 of zero but not zero) left
-        # the solver at pan and tilt 0, 47 degrees off: start aimed down the ray instead.
+        # Aimed down the ray: from a level start the solver stays at pan and tilt 0, 47
+        # degrees off, for a target straight ahead (y near zero but not zero).
         start = np.array(
             [math.atan2(target[1], target[0] - 0.2), math.atan2(target[2], math.hypot(*target[:2]))]
         )

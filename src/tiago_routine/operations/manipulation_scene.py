@@ -57,7 +57,7 @@ class SceneSettings:
             if key in values:
                 values[key] = tuple(values[key])
         if "depth_views" in values:
-            values["depth_views"] = tuple((float(p), float(t)) for p, t in values["depth_views"])
+            values["depth_views"] = tuple((float(x), float(y)) for x, y in values["depth_views"])
         return cls(**values)
 
 

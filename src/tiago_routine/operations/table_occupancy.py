@@ -50,6 +50,15 @@ class _Grid:
         points[..., :2] += self.table.position[:2]
         return points
 
+    def standing_box(self, name: str, xy, half: tuple[float, float, float]) -> CollisionObject:
+        """A box of half extents ``half`` (along the table's axes) standing on the top at
+        ``xy`` (the table's frame)."""
+        centre = self.to_base(np.array([xy[0], xy[1], 0.0]))
+        centre[2] = self.top + half[2]
+        return CollisionObject(
+            name, "box", tuple(map(float, half)), tuple(map(float, centre)), self.table.quaternion
+        )
+
     def voxel_of(self, points: np.ndarray, settings: SceneSettings) -> np.ndarray:
         """The flat voxel index of each of (N, 3) points, -1 for those outside the grid."""
         local = (points - [*self.table.position[:2], self.top]) @ self.rotation
@@ -137,17 +146,7 @@ def _body_boxes(
         mine = local[column == c]
         low, high = mine.min(axis=0), mine.max(axis=0)
         half = (*((high[:2] - low[:2]) / 2 + settings.padding), (high[2] + settings.padding) / 2)
-        centre = grid.to_base(np.array([*(high[:2] + low[:2]) / 2, 0.0]))
-        centre[2] = grid.top + half[2]
-        boxes.append(
-            CollisionObject(
-                f"depth_{first + n}",
-                "box",
-                tuple(map(float, half)),
-                tuple(map(float, centre)),
-                grid.table.quaternion,
-            )
-        )
+        boxes.append(grid.standing_box(f"depth_{first + n}", (high[:2] + low[:2]) / 2, half))
     return boxes
 
 
@@ -234,15 +233,9 @@ def _column_boxes(
     for n, run in enumerate(runs):
         xs = grid.cells[run, 0]
         half = ((xs.max() - xs.min() + cell) / 2 + pad, cell / 2 + pad, (height + pad) / 2)
-        centre = grid.to_base(np.array([(xs.max() + xs.min()) / 2, grid.cells[run[0], 1], 0.0]))
-        centre[2] = grid.top + half[2]
         boxes.append(
-            CollisionObject(
-                f"depth_{n}",
-                "box",
-                tuple(map(float, half)),
-                tuple(map(float, centre)),
-                grid.table.quaternion,
+            grid.standing_box(
+                f"depth_{n}", ((xs.max() + xs.min()) / 2, grid.cells[run[0], 1]), half
             )
         )
     return boxes

@@ -66,15 +66,6 @@ class DepthFrame:
             self.origin
         )
 
-    def pixel_points(self) -> np.ndarray:
-        """(H, W, 3): every pixel's point in the robot's frame (NaN where nothing returned)."""
-        z = np.asarray(self.depth, float)
-        z = np.where(np.isfinite(z) & (z > 0), z, np.nan)
-        v, u = np.mgrid[0 : z.shape[0], 0 : z.shape[1]]
-        k = np.asarray(self.camera_matrix, float)
-        optical = np.stack([(u - k[0, 2]) / k[0, 0] * z, (v - k[1, 2]) / k[1, 1] * z, z], -1)
-        return optical @ self.rotation.T + self.origin
-
     def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """For (N, 3) points in the robot's frame: their rows and columns in the image (-1
         where out of it or behind the camera) and their depths along the optical axis."""
