@@ -16,6 +16,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -131,7 +132,9 @@ class RosServices:
         except rospy.ROSException as error:
             raise StartError(f"no /map within {start} s (map_server down?)") from error
         self.grid = grid_from_message(grid)
-        self.walls = ScanMatcher(self.grid)
+        # The walls' distance field takes ~0.5 s wall (3.5 s of sim at the start-up's real-time
+        # factor): it is built while the routine starts; the first look-up waits for it.
+        self._walls = ThreadPoolExecutor(max_workers=1).submit(ScanMatcher, self.grid)
         navigation = load_navigation_config()
         self.obstacle_settings = ObstaclesSettings.from_config(navigation)
         self.costmap_settings = CostmapSettings.from_config(navigation)
@@ -167,6 +170,10 @@ class RosServices:
 
     def sim_time(self) -> float:
         return rospy.Time.now().to_sec()
+
+    @property
+    def walls(self) -> ScanMatcher:
+        return self._walls.result()
 
     def wall_clearance(self, x: float, y: float) -> float:
         return float(self.walls.distance(np.array([x]), np.array([y]))[0])
