@@ -62,7 +62,7 @@ scene:
   # table) is the robot. Every depth_stride-th pixel. A frame with the head at the target,
   # then at each of depth_views ((x, y) in base_footprint at the top's height): the near edge
   # on the arm's side, out of a view of the target, where the arm swings over the table
-  # (bench_manipulation --seeds 4: pick arm 13.2 s without it, 12.4 with it).
+  # (without it the arm goes round the unseen columns there).
   depth_band: [0.015, 0.4]
   depth_cell: 0.03
   depth_layer: 0.02
