@@ -683,6 +683,15 @@ def test_pick_and_place_the_cube_on_the_simulator(simulation, catalog, xml):
     assert np.allclose(fingers, config.gripper_closed, atol=0.002), fingers
 
 
+def _only_the_cube_moved(sim, resting: dict) -> None:
+    """The cube lifted; every other body of ``resting`` (its positions) still, untouched."""
+    assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
+    for body, position in resting.items():
+        if body != "red_cube":
+            assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
+    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+
+
 def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
     simulation, catalog, xml
 ):
@@ -710,11 +719,7 @@ def test_an_obstacle_whose_tag_was_missed_is_avoided_through_the_depth_camera(
     finally:
         camera.close()
     assert manipulator.figures.depth_cells > 0, statuses
-    assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
-    for body, position in resting.items():
-        if body != "red_cube":
-            assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
-    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+    _only_the_cube_moved(sim, resting)
 
 
 def test_an_obstacle_out_of_the_view_ahead_is_seen_from_the_arms_side(catalog, xml):
@@ -749,11 +754,7 @@ def test_an_obstacle_out_of_the_view_ahead_is_seen_from_the_arms_side(catalog, x
         manipulator.pick(3, detections)
     finally:
         camera.close()
-    assert sim.model_pose("red_cube")[0][2] > resting["red_cube"][2] + 0.03
-    for body, position in resting.items():
-        if body != "red_cube":
-            assert np.linalg.norm(sim.model_pose(body)[0] - position) < 0.005, body
-    assert not [k for k in sim.contacts if k[1] != "red_cube"], sim.contacts
+    _only_the_cube_moved(sim, resting)
 
 
 def test_a_placed_object_that_rolls_off_is_a_failed_place(catalog, xml):

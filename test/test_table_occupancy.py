@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import math
 
-import mujoco
 import numpy as np
 import pytest
 
@@ -44,9 +43,7 @@ def _frame(boxes: list[CollisionObject], pan=0.0, tilt=0.65) -> DepthFrame:
     rays = rays.reshape(-1, 3) @ rotation.T  # the optical z of a point t along a ray is t
     depth = np.where(rays[:, 2] < 0, -CAMERA[2] / np.minimum(rays[:, 2], -1e-9), np.inf)
     for box in boxes:
-        turn = np.zeros(9)
-        mujoco.mju_quat2Mat(turn, np.asarray(box.quaternion, float))
-        turn = turn.reshape(3, 3)
+        turn = box.rotation
         origin = (CAMERA - box.position) @ turn
         local = rays @ turn
         with np.errstate(divide="ignore", invalid="ignore"):

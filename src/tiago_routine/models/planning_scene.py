@@ -45,12 +45,17 @@ class CollisionObject:
         """The same object ``padding`` larger on every side."""
         return replace(self, size=tuple(s + padding for s in self.size))
 
-    def contains(self, points: np.ndarray) -> bool | np.ndarray:
-        """Whether ``points`` (a point, or (N, 3); same frame as the object) lie inside it."""
+    @property
+    def rotation(self) -> np.ndarray:
+        """The object's axes in its frame (3x3, from ``quaternion``)."""
         rotation = np.zeros(9)
         mujoco.mju_quat2Mat(rotation, np.asarray(self.quaternion, float))
+        return rotation.reshape(3, 3)
+
+    def contains(self, points: np.ndarray) -> bool | np.ndarray:
+        """Whether ``points`` (a point, or (N, 3); same frame as the object) lie inside it."""
         points = np.asarray(points, float)
-        local = (points.reshape(-1, 3) - self.position) @ rotation.reshape(3, 3)
+        local = (points.reshape(-1, 3) - self.position) @ self.rotation
         if self.shape == "box":
             inside = np.all(np.abs(local) <= self.size, axis=1)
         else:

@@ -18,7 +18,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-import mujoco
 import numpy as np
 
 from tiago_routine.models.planning_scene import CollisionObject
@@ -41,9 +40,13 @@ class _Grid:
 
     table: CollisionObject
     top: float
-    rotation: np.ndarray  # the table's frame in base_footprint
     cells: np.ndarray  # (C, 2)
     heights: np.ndarray  # (L,) above the top: each layer's centre
+
+    @property
+    def rotation(self) -> np.ndarray:
+        """The table's frame in base_footprint."""
+        return self.table.rotation
 
     def to_base(self, local: np.ndarray) -> np.ndarray:
         points = local @ self.rotation.T
@@ -164,23 +167,15 @@ def _grid(table: CollisionObject, settings: SceneSettings, height: float) -> _Gr
     """The columns whose centres lie over the top, their layers from the depth band's lower
     end up to ``height``."""
     top = table.position[2] + table.size[-1] - settings.padding  # the slab's is padded
-    rotation = np.zeros(9)
-    mujoco.mju_quat2Mat(rotation, np.asarray(table.quaternion, float))
-    rotation = rotation.reshape(3, 3)
-    cell, layer = settings.depth_cell, settings.depth_layer
+    cell, layer, low = settings.depth_cell, settings.depth_layer, settings.depth_band[0]
     reach = table.size[0] - settings.padding  # the top's half side, or the disc's radius
     count = int(np.ceil(reach / cell))
     along = (np.arange(-count, count) + 0.5) * cell
     cells = np.stack(np.meshgrid(along, along, indexing="ij"), -1).reshape(-1, 2)
-    grid = _Grid(table, top, rotation, cells, np.zeros(0))
-    on_top = grid.to_base(np.column_stack([cells, np.full(len(cells), top)]))
-    low = settings.depth_band[0]
     heights = low + layer * np.arange(int(np.ceil((height - low) / layer)) + 1)
-    return replace(
-        grid,
-        cells=cells[table.contains(on_top - [0.0, 0.0, settings.padding / 2])],
-        heights=np.minimum(heights, height),
-    )
+    grid = _Grid(table, top, cells, np.minimum(heights, height))
+    on_top = grid.to_base(np.column_stack([cells, np.full(len(cells), top)]))
+    return replace(grid, cells=cells[table.contains(on_top - [0.0, 0.0, settings.padding / 2])])
 
 
 def _unexplained(
